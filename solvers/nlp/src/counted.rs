@@ -1,0 +1,105 @@
+use crate::{Evaluation, Linearization, Problem, Smooth};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// Wraps a problem and counts its evaluations and linearisations, so that
+/// counting is not each solver's job (evaluations are a benchmark figure).
+#[derive(Debug)]
+pub struct Counted<'a, P: ?Sized> {
+    inner: &'a P,
+    evaluations: AtomicUsize,
+    linearizations: AtomicUsize,
+}
+
+impl<'a, P: ?Sized> Counted<'a, P> {
+    /// Starts counting from zero.
+    pub fn new(inner: &'a P) -> Self {
+        Counted {
+            inner,
+            evaluations: AtomicUsize::new(0),
+            linearizations: AtomicUsize::new(0),
+        }
+    }
+    /// Calls of [`Problem::evaluate`] so far.
+    pub fn evaluations(&self) -> usize {
+        self.evaluations.load(Ordering::Relaxed)
+    }
+    /// Calls of [`Smooth::linearize`] so far.
+    pub fn linearizations(&self) -> usize {
+        self.linearizations.load(Ordering::Relaxed)
+    }
+}
+
+impl<P: Problem + ?Sized> Problem for Counted<'_, P> {
+    fn dim(&self) -> usize {
+        self.inner.dim()
+    }
+    fn lower(&self) -> &[f64] {
+        self.inner.lower()
+    }
+    fn upper(&self) -> &[f64] {
+        self.inner.upper()
+    }
+    fn evaluate(&self, x: &[f64]) -> Evaluation {
+        self.evaluations.fetch_add(1, Ordering::Relaxed);
+        self.inner.evaluate(x)
+    }
+}
+
+impl<P: Smooth + ?Sized> Smooth for Counted<'_, P> {
+    fn term_dims(&self) -> &[usize] {
+        self.inner.term_dims()
+    }
+    fn n_constraints(&self) -> usize {
+        self.inner.n_constraints()
+    }
+    fn linearize(&self, x: &[f64], out: &mut Linearization) {
+        self.linearizations.fetch_add(1, Ordering::Relaxed);
+        self.inner.linearize(x, out)
+    }
+    fn smooth_region(&self, x: &[f64], lower: &mut [f64], upper: &mut [f64]) {
+        self.inner.smooth_region(x, lower, upper)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    struct Sphere {
+        lo: Vec<f64>,
+        hi: Vec<f64>,
+    }
+
+    impl Problem for Sphere {
+        fn dim(&self) -> usize {
+            self.lo.len()
+        }
+        fn lower(&self) -> &[f64] {
+            &self.lo
+        }
+        fn upper(&self) -> &[f64] {
+            &self.hi
+        }
+        fn evaluate(&self, x: &[f64]) -> Evaluation {
+            Evaluation {
+                objective: x.iter().map(|v| v * v).sum(),
+                violation: 0.0,
+            }
+        }
+    }
+
+    #[test]
+    fn counts_every_evaluation_and_passes_values_through() {
+        let p = Sphere {
+            lo: vec![-1.0; 2],
+            hi: vec![1.0; 2],
+        };
+        let c = Counted::new(&p);
+        assert_eq!(c.evaluations(), 0);
+        let e = c.evaluate(&[0.5, 0.5]);
+        c.evaluate(&[0.0, 0.0]);
+        assert_eq!(c.evaluations(), 2);
+        assert!((e.objective - 0.5).abs() < 1e-15);
+        assert_eq!(c.dim(), 2);
+    }
+}

@@ -1,0 +1,283 @@
+//! The swarm's state in flat, preallocated buffers (particle-major,
+//! `swarm_size × dim`), so that an iteration allocates nothing.
+
+use crate::settings::{fitness, Settings};
+use nlp::{Evaluation, Problem};
+use rand::Rng;
+use rayon::prelude::*;
+
+/// `a` ranks strictly before `b`; a NaN fitness never ranks before anything
+/// and everything else ranks before NaN, so a NaN cannot hold the lead.
+pub(crate) fn improves(a: f64, b: f64) -> bool {
+    a < b || (b.is_nan() && !a.is_nan())
+}
+
+pub(crate) struct Swarm<'a> {
+    dim: usize,
+    lower: &'a [f64],
+    upper: &'a [f64],
+    /// Largest speed of each variable, `velocity_clamp * range`.
+    vmax: Vec<f64>,
+    positions: Vec<f64>,
+    velocities: Vec<f64>,
+    evaluations: Vec<Evaluation>,
+    best_positions: Vec<f64>,
+    best_evaluations: Vec<Evaluation>,
+    best_fitness: Vec<f64>,
+    /// Particle whose personal best is the global best.
+    leader: usize,
+}
+
+impl<'a> Swarm<'a> {
+    /// Scatters the swarm uniformly in the box with uniform velocities in
+    /// `±vmax`. Draws, in order, for each particle and each variable: the
+    /// position, then the velocity. `initial` (already inside the box)
+    /// replaces particle 0's position after its draws, so the rest of the
+    /// stream does not depend on whether it is given.
+    pub(crate) fn new<R: Rng>(
+        lower: &'a [f64],
+        upper: &'a [f64],
+        vmax: Vec<f64>,
+        swarm_size: usize,
+        initial: Option<&[f64]>,
+        rng: &mut R,
+    ) -> Self {
+        let dim = lower.len();
+        let mut positions = Vec::with_capacity(swarm_size * dim);
+        let mut velocities = Vec::with_capacity(swarm_size * dim);
+        for _ in 0..swarm_size {
+            for j in 0..dim {
+                let x = lower[j] + rng.random::<f64>() * (upper[j] - lower[j]);
+                positions.push(x.min(upper[j]));
+                velocities.push((2.0 * rng.random::<f64>() - 1.0) * vmax[j]);
+            }
+        }
+        if let Some(x0) = initial {
+            positions[..dim].copy_from_slice(x0);
+        }
+        let unset = Evaluation {
+            objective: f64::NAN,
+            violation: f64::NAN,
+        };
+        Swarm {
+            dim,
+            lower,
+            upper,
+            vmax,
+            best_positions: positions.clone(),
+            positions,
+            velocities,
+            evaluations: vec![unset; swarm_size],
+            best_evaluations: vec![unset; swarm_size],
+            best_fitness: vec![f64::NAN; swarm_size],
+            leader: 0,
+        }
+    }
+
+    /// Evaluates every particle in parallel. Each result lands in its own
+    /// slot, so the outcome does not depend on the thread count.
+    pub(crate) fn evaluate<P: Problem + ?Sized>(&mut self, problem: &P) {
+        self.evaluations
+            .par_iter_mut()
+            .zip(self.positions.par_chunks_exact(self.dim))
+            .for_each(|(e, x)| *e = problem.evaluate(x));
+    }
+
+    /// Takes the evaluated initial swarm as the personal bests and elects
+    /// the leader (the lowest index among the fittest).
+    pub(crate) fn adopt_initial_bests(&mut self, settings: &Settings) {
+        self.best_positions.copy_from_slice(&self.positions);
+        self.best_evaluations.copy_from_slice(&self.evaluations);
+        for (f, e) in self.best_fitness.iter_mut().zip(&self.evaluations) {
+            *f = fitness(e, settings);
+        }
+        self.leader = 0;
+        for i in 1..self.best_fitness.len() {
+            if improves(self.best_fitness[i], self.best_fitness[self.leader]) {
+                self.leader = i;
+            }
+        }
+    }
+
+    /// Replaces, in index order, each personal best the latest evaluation
+    /// strictly improves on, and the leader likewise, so that ties keep the
+    /// earlier particle and the earlier iteration.
+    pub(crate) fn update_bests(&mut self, settings: &Settings) {
+        let d = self.dim;
+        for i in 0..self.evaluations.len() {
+            let f = fitness(&self.evaluations[i], settings);
+            if !improves(f, self.best_fitness[i]) {
+                continue;
+            }
+            self.best_fitness[i] = f;
+            self.best_evaluations[i] = self.evaluations[i];
+            self.best_positions[i * d..(i + 1) * d]
+                .copy_from_slice(&self.positions[i * d..(i + 1) * d]);
+            if improves(f, self.best_fitness[self.leader]) {
+                self.leader = i;
+            }
+        }
+    }
+
+    /// Moves every particle by Eqs. 20–21 with inertia `w`. Draws, in order,
+    /// for each particle and each variable: `r1`, then `r2`.
+    pub(crate) fn step<R: Rng>(&mut self, w: f64, c1: f64, c2: f64, rng: &mut R) {
+        let d = self.dim;
+        let g = self.leader * d;
+        for (k, (x, v)) in self
+            .positions
+            .iter_mut()
+            .zip(self.velocities.iter_mut())
+            .enumerate()
+        {
+            let j = k % d;
+            let r1: f64 = rng.random();
+            let r2: f64 = rng.random();
+            let pull = c1 * r1 * (self.best_positions[k] - *x)
+                + c2 * r2 * (self.best_positions[g + j] - *x);
+            let speed = (w * *v + pull).clamp(-self.vmax[j], self.vmax[j]);
+            let moved = *x + speed;
+            (*x, *v) = if moved < self.lower[j] {
+                (self.lower[j], 0.0)
+            } else if moved > self.upper[j] {
+                (self.upper[j], 0.0)
+            } else {
+                (moved, speed)
+            };
+        }
+    }
+
+    /// Number of particles whose latest evaluation is feasible.
+    pub(crate) fn feasible_particles(&self) -> usize {
+        self.evaluations.iter().filter(|e| e.is_feasible()).count()
+    }
+
+    pub(crate) fn best_fitness(&self) -> f64 {
+        self.best_fitness[self.leader]
+    }
+
+    pub(crate) fn best_evaluation(&self) -> Evaluation {
+        self.best_evaluations[self.leader]
+    }
+
+    pub(crate) fn best_position(&self) -> &[f64] {
+        let g = self.leader * self.dim;
+        &self.best_positions[g..g + self.dim]
+    }
+
+    /// Latest positions, one `Vec` per particle, and their evaluations.
+    pub(crate) fn into_final(self) -> (Vec<Vec<f64>>, Vec<Evaluation>) {
+        let positions = self.positions.chunks_exact(self.dim).map(<[f64]>::to_vec);
+        (positions.collect(), self.evaluations)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    struct Sum {
+        lo: Vec<f64>,
+        hi: Vec<f64>,
+    }
+
+    impl Problem for Sum {
+        fn dim(&self) -> usize {
+            self.lo.len()
+        }
+        fn lower(&self) -> &[f64] {
+            &self.lo
+        }
+        fn upper(&self) -> &[f64] {
+            &self.hi
+        }
+        fn evaluate(&self, x: &[f64]) -> Evaluation {
+            Evaluation {
+                objective: x.iter().sum(),
+                violation: 0.0,
+            }
+        }
+    }
+
+    #[test]
+    fn nan_never_leads() {
+        assert!(improves(1.0, f64::NAN));
+        assert!(improves(f64::INFINITY, f64::NAN));
+        assert!(!improves(f64::NAN, 1.0));
+        assert!(!improves(f64::NAN, f64::NAN));
+        assert!(!improves(1.0, 1.0));
+        assert!(improves(0.5, 1.0));
+    }
+
+    #[test]
+    fn velocities_stay_clamped_and_positions_inside_the_box() {
+        let p = Sum {
+            lo: vec![-1.0, 0.0, 5.0],
+            hi: vec![1.0, 10.0, 5.0],
+        };
+        let vmax: Vec<f64> = p.lo.iter().zip(&p.hi).map(|(l, h)| 0.1 * (h - l)).collect();
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut swarm = Swarm::new(&p.lo, &p.hi, vmax.clone(), 20, None, &mut rng);
+        let settings = Settings::default();
+        swarm.evaluate(&p);
+        swarm.adopt_initial_bests(&settings);
+        let mut largest = [0.0f64; 3];
+        for _ in 0..50 {
+            swarm.step(1.5, 2.0, 2.0, &mut rng);
+            swarm.evaluate(&p);
+            swarm.update_bests(&settings);
+            for (k, (x, v)) in swarm.positions.iter().zip(&swarm.velocities).enumerate() {
+                let j = k % 3;
+                assert!(v.abs() <= vmax[j], "v = {v}, vmax = {}", vmax[j]);
+                assert!(p.lo[j] <= *x && *x <= p.hi[j]);
+                largest[j] = largest[j].max(v.abs());
+            }
+        }
+        assert!(largest[0] > 0.9 * vmax[0], "the clamp was never reached");
+        assert_eq!(largest[2], 0.0);
+    }
+
+    #[test]
+    fn a_particle_leaving_the_box_stops_on_the_nearest_bound() {
+        let p = Sum {
+            lo: vec![0.0; 3],
+            hi: vec![1.0; 3],
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        let mut swarm = Swarm::new(&p.lo, &p.hi, vec![1.0; 3], 1, None, &mut rng);
+        swarm.positions.copy_from_slice(&[0.5, 0.5, 0.5]);
+        swarm.velocities.copy_from_slice(&[-0.75, 0.25, 0.75]);
+        swarm.step(1.0, 0.0, 0.0, &mut rng);
+        assert_eq!(swarm.positions, [0.0, 0.75, 1.0]);
+        assert_eq!(swarm.velocities, [0.0, 0.25, 0.0]);
+    }
+
+    #[test]
+    fn the_leader_is_the_fittest_personal_best() {
+        let p = Sum {
+            lo: vec![0.0; 2],
+            hi: vec![1.0; 2],
+        };
+        let vmax = vec![1.0; 2];
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let mut swarm = Swarm::new(&p.lo, &p.hi, vmax, 15, None, &mut rng);
+        let settings = Settings::default();
+        swarm.evaluate(&p);
+        swarm.adopt_initial_bests(&settings);
+        for _ in 0..10 {
+            swarm.step(0.7, 2.0, 2.0, &mut rng);
+            swarm.evaluate(&p);
+            swarm.update_bests(&settings);
+            let min = swarm
+                .best_fitness
+                .iter()
+                .cloned()
+                .fold(f64::INFINITY, f64::min);
+            assert_eq!(swarm.best_fitness(), min);
+            let x = swarm.best_position();
+            assert_eq!(x[0] + x[1], swarm.best_evaluation().objective);
+        }
+    }
+}

@@ -1,0 +1,55 @@
+//! What a solve reports.
+
+/// One iteration (one convex subproblem) of the solver.
+#[derive(Clone, Debug, PartialEq)]
+pub struct IterationRecord {
+    /// 0-based iteration index.
+    pub iteration: usize,
+    /// Objective `J` of the iterate after this iteration's accept/reject
+    /// decision (objective units).
+    pub objective: f64,
+    /// `max(0, max_i c_i)` of that iterate (constraint units).
+    pub max_violation: f64,
+    /// Trust radius the subproblem was solved with (∞-norm, scaled
+    /// variables).
+    pub trust_radius: f64,
+    /// The trial step was accepted.
+    pub accepted: bool,
+    /// Actual over predicted merit reduction; `NaN` when no trial point was
+    /// evaluated (failed subproblem, or a stationarity test ended or
+    /// skipped the step).
+    pub ratio: f64,
+    /// Clarabel's status name (`"Solved"`, `"AlmostSolved"`, …).
+    pub subproblem_status: String,
+    /// Clarabel's interior-point iterations, including those of the
+    /// second-order correction when one was solved.
+    pub subproblem_iterations: u32,
+    /// Clarabel's solve time in seconds, including the correction's.
+    pub subproblem_time_s: f64,
+    /// Clarabel's status for the second-order correction subproblem, solved
+    /// when the first trial point was rejected; `None` if none was solved.
+    pub correction_status: Option<String>,
+}
+
+/// Result of [`crate::solve`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Outcome {
+    /// Best point found (the start when nothing beat it), its
+    /// [`nlp::Problem::evaluate`] value, the status, the iterations and the
+    /// problem calls made (linearisations plus evaluations).
+    pub solution: nlp::Solution,
+    /// `J = max_k ‖g_k‖` of the returned point, from its linearisation.
+    pub objective: f64,
+    /// `max(0, max_i c_i)` of the returned point (constraint units).
+    pub max_violation: f64,
+    /// `J` of the start.
+    pub start_objective: f64,
+    /// `max(0, max_i c_i)` of the start.
+    pub start_max_violation: f64,
+    /// Time to linearise the start and build the Clarabel subproblem, s.
+    pub setup_time_s: f64,
+    /// Time spent iterating, s.
+    pub solve_time_s: f64,
+    /// Every iteration's record, in order.
+    pub log: Vec<IterationRecord>,
+}

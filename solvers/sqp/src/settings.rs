@@ -1,0 +1,305 @@
+//! Tuning of the refinement solver.
+
+use nlp::Error;
+
+/// Settings of [`crate::solve`].
+///
+/// Step lengths are measured in *scaled* variables: variable `j` is divided
+/// by its scale (the width of its bound box, or `max(1, |x0_j|)` when the box
+/// is unbounded or degenerate), so a trust radius of `0.1` lets every variable
+/// move by a tenth of its range.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Settings {
+    /// Iterations (convex subproblems solved) before giving up. Default `50`.
+    pub max_iterations: usize,
+    /// Trust radius of the first subproblem (∞-norm, scaled variables).
+    /// Default `0.1`.
+    pub trust_radius_initial: f64,
+    /// The solve stalls when the trust radius falls below this (scaled
+    /// variables). Default `1e-8`.
+    pub trust_radius_min: f64,
+    /// Largest trust radius (scaled variables). Default `1.0`, the whole box.
+    pub trust_radius_max: f64,
+    /// Largest constraint value `max_i c_i(x)` counted as feasible, in
+    /// constraint units. Default `1e-6`.
+    pub feasibility_tolerance: f64,
+    /// Stationarity test: converged when the predicted merit reduction is at
+    /// most `optimality_tolerance · (1 + |J(x)|)` (objective units, so the
+    /// test is relative for large objectives). Default `1e-9`.
+    pub optimality_tolerance: f64,
+    /// Stationarity test: converged when the step's ∞-norm in scaled
+    /// variables is at most this. Default `1e-9`.
+    pub step_tolerance: f64,
+    /// Initial exact-penalty weight μ of the merit `J + μ Σ max(c_i, 0)`, in
+    /// objective units per constraint unit. Default `1e3`.
+    pub penalty: f64,
+    /// Upper limit of μ. Default `1e8`.
+    pub penalty_max: f64,
+    /// Factor applied to μ when the subproblem keeps a constraint violated
+    /// although the trust region does not bind (dimensionless, `≥ 1`).
+    /// Default `10`.
+    pub penalty_growth: f64,
+    /// Proximal weight: the subproblem adds `½ w J₀ ‖z‖²` with `z` the scaled
+    /// step and `J₀ = J(x0)` (or `1` if that is not positive), so `w` is
+    /// dimensionless. It keeps the subproblem strictly convex. Default `1e-4`.
+    pub proximal_weight: f64,
+    /// Add a damped diagonal quasi-Newton estimate of the Lagrangian's
+    /// curvature to the subproblem (see [`crate`] docs). Default `true`.
+    pub quasi_newton: bool,
+    /// When a step is rejected, try one second-order correction (a second
+    /// subproblem with values shifted to the trial point) before shrinking
+    /// the trust region. Default `true`.
+    pub second_order_correction: bool,
+    /// Steps with merit ratio `ρ = actual / predicted` below this are
+    /// rejected (SCvx ρ0, dimensionless). Default `1e-4`.
+    pub ratio_reject: f64,
+    /// Accepted steps with `ρ` below this shrink the trust region (ρ1).
+    /// Default `0.25`.
+    pub ratio_shrink: f64,
+    /// Steps with `ρ` above this that reach the trust-region boundary grow it
+    /// (ρ2). Default `0.75`.
+    pub ratio_grow: f64,
+    /// Factor in `(0, 1)` applied to the trust radius when it shrinks.
+    /// Default `0.5`.
+    pub shrink_factor: f64,
+    /// Factor `≥ 1` applied to the trust radius when it grows. Default `2`.
+    pub grow_factor: f64,
+    /// Consecutive failed Clarabel solves before the solve ends with
+    /// [`nlp::Status::SubproblemFailed`]. Default `3`.
+    pub max_subproblem_failures: usize,
+    /// Clarabel's iteration limit per subproblem. Default `200`.
+    pub subproblem_max_iterations: u32,
+    /// Clarabel's gap and feasibility tolerances (its `tol_gap_abs`,
+    /// `tol_gap_rel`, `tol_feas`; dimensionless, on data the solver
+    /// normalises). Default `1e-9`.
+    pub subproblem_tolerance: f64,
+    /// Threads Clarabel may use (`0` lets it choose). Default `1`: solves
+    /// usually run side by side.
+    pub subproblem_threads: u32,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            max_iterations: 50,
+            trust_radius_initial: 0.1,
+            trust_radius_min: 1e-8,
+            trust_radius_max: 1.0,
+            feasibility_tolerance: 1e-6,
+            optimality_tolerance: 1e-9,
+            step_tolerance: 1e-9,
+            penalty: 1.0,
+            penalty_max: 1e8,
+            penalty_growth: 10.0,
+            proximal_weight: 1e-4,
+            quasi_newton: true,
+            second_order_correction: true,
+            ratio_reject: 1e-4,
+            ratio_shrink: 0.25,
+            ratio_grow: 0.75,
+            shrink_factor: 0.5,
+            grow_factor: 2.0,
+            max_subproblem_failures: 3,
+            subproblem_max_iterations: 200,
+            subproblem_tolerance: 1e-9,
+            subproblem_threads: 1,
+        }
+    }
+}
+
+fn invalid(name: &'static str, reason: &str) -> Error {
+    Error::InvalidSetting {
+        name,
+        reason: reason.to_string(),
+    }
+}
+
+fn positive(name: &'static str, value: f64) -> Result<(), Error> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(invalid(
+            name,
+            &format!("must be finite and > 0, got {value}"),
+        ))
+    }
+}
+
+impl Settings {
+    /// Checks every field against its documented range.
+    pub fn validate(&self) -> Result<(), Error> {
+        self.validate_trust_region()?;
+        positive("feasibility_tolerance", self.feasibility_tolerance)?;
+        positive("optimality_tolerance", self.optimality_tolerance)?;
+        positive("step_tolerance", self.step_tolerance)?;
+        self.validate_penalty()?;
+        if !(self.proximal_weight.is_finite() && self.proximal_weight >= 0.0) {
+            return Err(invalid("proximal_weight", "must be finite and >= 0"));
+        }
+        self.validate_ratios()?;
+        self.validate_subproblem()
+    }
+
+    fn validate_trust_region(&self) -> Result<(), Error> {
+        positive("trust_radius_min", self.trust_radius_min)?;
+        positive("trust_radius_initial", self.trust_radius_initial)?;
+        positive("trust_radius_max", self.trust_radius_max)?;
+        if self.trust_radius_initial < self.trust_radius_min {
+            return Err(invalid(
+                "trust_radius_initial",
+                "must be >= trust_radius_min",
+            ));
+        }
+        if self.trust_radius_initial > self.trust_radius_max {
+            return Err(invalid(
+                "trust_radius_initial",
+                "must be <= trust_radius_max",
+            ));
+        }
+        Ok(())
+    }
+
+    fn validate_penalty(&self) -> Result<(), Error> {
+        positive("penalty", self.penalty)?;
+        positive("penalty_max", self.penalty_max)?;
+        if self.penalty_max < self.penalty {
+            return Err(invalid("penalty_max", "must be >= penalty"));
+        }
+        if !(self.penalty_growth.is_finite() && self.penalty_growth >= 1.0) {
+            return Err(invalid("penalty_growth", "must be finite and >= 1"));
+        }
+        Ok(())
+    }
+
+    fn validate_ratios(&self) -> Result<(), Error> {
+        let ordered = 0.0 <= self.ratio_reject
+            && self.ratio_reject <= self.ratio_shrink
+            && self.ratio_shrink <= self.ratio_grow
+            && self.ratio_grow < 1.0;
+        if !ordered {
+            return Err(invalid(
+                "ratio_reject",
+                "need 0 <= ratio_reject <= ratio_shrink <= ratio_grow < 1",
+            ));
+        }
+        if !(self.shrink_factor > 0.0 && self.shrink_factor < 1.0) {
+            return Err(invalid("shrink_factor", "must lie in (0, 1)"));
+        }
+        if !(self.grow_factor.is_finite() && self.grow_factor >= 1.0) {
+            return Err(invalid("grow_factor", "must be finite and >= 1"));
+        }
+        Ok(())
+    }
+
+    fn validate_subproblem(&self) -> Result<(), Error> {
+        if self.max_subproblem_failures == 0 {
+            return Err(invalid("max_subproblem_failures", "must be >= 1"));
+        }
+        if self.subproblem_max_iterations == 0 {
+            return Err(invalid("subproblem_max_iterations", "must be >= 1"));
+        }
+        if !(self.subproblem_tolerance > 0.0 && self.subproblem_tolerance < 1.0) {
+            return Err(invalid("subproblem_tolerance", "must lie in (0, 1)"));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid() {
+        assert_eq!(Settings::default().validate(), Ok(()));
+    }
+
+    #[test]
+    fn out_of_range_fields_are_named() {
+        let cases: Vec<(&str, Settings)> = vec![
+            (
+                "trust_radius_min",
+                Settings {
+                    trust_radius_min: 0.0,
+                    ..Default::default()
+                },
+            ),
+            (
+                "trust_radius_initial",
+                Settings {
+                    trust_radius_initial: 2.0,
+                    ..Default::default()
+                },
+            ),
+            (
+                "feasibility_tolerance",
+                Settings {
+                    feasibility_tolerance: f64::NAN,
+                    ..Default::default()
+                },
+            ),
+            (
+                "penalty_max",
+                Settings {
+                    penalty_max: 0.5,
+                    ..Default::default()
+                },
+            ),
+            (
+                "penalty_growth",
+                Settings {
+                    penalty_growth: 0.5,
+                    ..Default::default()
+                },
+            ),
+            (
+                "proximal_weight",
+                Settings {
+                    proximal_weight: -1.0,
+                    ..Default::default()
+                },
+            ),
+            (
+                "ratio_reject",
+                Settings {
+                    ratio_grow: 0.1,
+                    ..Default::default()
+                },
+            ),
+            (
+                "shrink_factor",
+                Settings {
+                    shrink_factor: 1.0,
+                    ..Default::default()
+                },
+            ),
+            (
+                "grow_factor",
+                Settings {
+                    grow_factor: 0.9,
+                    ..Default::default()
+                },
+            ),
+            (
+                "max_subproblem_failures",
+                Settings {
+                    max_subproblem_failures: 0,
+                    ..Default::default()
+                },
+            ),
+            (
+                "subproblem_tolerance",
+                Settings {
+                    subproblem_tolerance: 0.0,
+                    ..Default::default()
+                },
+            ),
+        ];
+        for (name, settings) in cases {
+            match settings.validate() {
+                Err(Error::InvalidSetting { name: got, .. }) => assert_eq!(got, name),
+                other => panic!("{name}: expected InvalidSetting, got {other:?}"),
+            }
+        }
+    }
+}

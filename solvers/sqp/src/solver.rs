@@ -1,0 +1,590 @@
+//! The trust-region loop: solve the convex model, test the step on the
+//! true problem, keep the best point.
+
+use crate::model::{
+    corrected_linearization, lagrangian_gradient, model_max_violation, model_merit, Shape, Values,
+};
+use crate::quasi_newton::DiagonalHessian;
+use crate::subproblem::{ModelData, Subproblem, SubproblemSolution};
+use crate::{IterationRecord, Outcome, Settings};
+use nlp::{Error, Linearization, Observer, Smooth, Solution, Status};
+use std::cmp::Ordering;
+use std::time::Instant;
+
+/// Largest curvature the quasi-Newton diagonal may hold, relative to `J₀`.
+const MAX_CURVATURE: f64 = 1e8;
+/// A step component this close to the trust radius counts as binding.
+const BINDING: f64 = 0.999;
+
+/// Refines `x0` by sequential convex programming; see the crate docs.
+///
+/// Returns `Err` only for misuse: invalid settings, an `x0` of the wrong
+/// length, non-finite or outside the bounds, a problem whose
+/// linearisation has the wrong sizes, or one that is not finite at `x0`.
+pub fn solve<P, O>(
+    problem: &P,
+    x0: &[f64],
+    settings: &Settings,
+    observer: &mut O,
+) -> Result<Outcome, Error>
+where
+    P: Smooth + ?Sized,
+    O: Observer<IterationRecord>,
+{
+    settings.validate()?;
+    let shape = Shape::of(problem)?;
+    check_start(problem, x0)?;
+    let clock = Instant::now();
+    let mut run = Run::new(problem, &shape, x0, settings)?;
+    let setup_time_s = clock.elapsed().as_secs_f64();
+    let clock = Instant::now();
+    let status = run.iterate(observer)?;
+    let solve_time_s = clock.elapsed().as_secs_f64();
+    Ok(run.finish(status, setup_time_s, solve_time_s))
+}
+
+fn check_start<P: Smooth + ?Sized>(problem: &P, x0: &[f64]) -> Result<(), Error> {
+    if x0.len() != problem.dim() {
+        return Err(Error::InvalidProblem(format!(
+            "x0 has {} entries, the problem {}",
+            x0.len(),
+            problem.dim()
+        )));
+    }
+    if x0.iter().any(|v| !v.is_finite()) {
+        return Err(Error::InvalidProblem("x0 is not finite".into()));
+    }
+    let inside = x0
+        .iter()
+        .zip(problem.lower().iter().zip(problem.upper()))
+        .all(|(x, (l, u))| l <= x && x <= u);
+    if !inside {
+        return Err(Error::InvalidProblem("x0 lies outside the bounds".into()));
+    }
+    Ok(())
+}
+
+/// Scale of each variable: its bound range, or `max(1, |x0_j|)` when the
+/// range is infinite or empty.
+fn variable_scales(lower: &[f64], upper: &[f64], x0: &[f64]) -> Vec<f64> {
+    lower
+        .iter()
+        .zip(upper)
+        .zip(x0)
+        .map(|((l, u), x)| {
+            let range = u - l;
+            if range.is_finite() && range > 0.0 {
+                range
+            } else {
+                x.abs().max(1.0)
+            }
+        })
+        .collect()
+}
+
+/// A point with its linearisation.
+struct Point {
+    x: Vec<f64>,
+    lin: Linearization,
+    values: Values,
+}
+
+/// The step and its model predictions, in the subproblem's terms.
+struct Step {
+    solution: SubproblemSolution,
+    /// Unscaled step `d = S z`.
+    d: Vec<f64>,
+    /// Predicted merit reduction (linear model plus quasi-Newton curvature).
+    predicted: f64,
+    /// Some component sits on the trust-region boundary.
+    binding: bool,
+    /// Largest linearised constraint value after the step (clipped at 0).
+    model_violation: f64,
+}
+
+/// How a step test ended.
+struct Decision {
+    accepted: bool,
+    ratio: f64,
+    /// The second-order correction subproblem, when one was solved.
+    correction: Option<SubproblemSolution>,
+}
+
+impl Decision {
+    /// No trial point was evaluated.
+    fn untried() -> Self {
+        Decision {
+            accepted: false,
+            ratio: f64::NAN,
+            correction: None,
+        }
+    }
+}
+
+/// Step limits and model curvature of the current subproblem.
+struct Frame {
+    region_lower: Vec<f64>,
+    region_upper: Vec<f64>,
+    /// Scaled step limits, `[−Δ, Δ]` cut by the bounds and smooth region.
+    step_lower: Vec<f64>,
+    step_upper: Vec<f64>,
+    /// Quasi-Newton diagonal plus the proximal weight.
+    curvature: Vec<f64>,
+}
+
+impl Frame {
+    fn new(n: usize) -> Self {
+        Frame {
+            region_lower: vec![0.0; n],
+            region_upper: vec![0.0; n],
+            step_lower: vec![0.0; n],
+            step_upper: vec![0.0; n],
+            curvature: vec![0.0; n],
+        }
+    }
+
+    /// Fills the limits for a subproblem at `x` with trust radius `radius`.
+    fn prepare<P: Smooth + ?Sized>(&mut self, problem: &P, x: &[f64], scale: &[f64], radius: f64) {
+        problem.smooth_region(x, &mut self.region_lower, &mut self.region_upper);
+        let bounds = problem.lower().iter().zip(problem.upper());
+        let region = self
+            .region_lower
+            .iter_mut()
+            .zip(self.region_upper.iter_mut());
+        for (j, ((lo, hi), (l, u))) in region.zip(bounds).enumerate() {
+            *lo = lo.max(*l).min(x[j]);
+            *hi = hi.min(*u).max(x[j]);
+            self.step_lower[j] = ((*lo - x[j]) / scale[j]).max(-radius);
+            self.step_upper[j] = ((*hi - x[j]) / scale[j]).min(radius);
+        }
+    }
+
+    fn set_curvature(&mut self, hessian: &DiagonalHessian, proximal: f64) {
+        for (c, h) in self.curvature.iter_mut().zip(hessian.diagonal()) {
+            *c = h + proximal;
+        }
+    }
+
+    /// A step component sits on the trust-region boundary (not merely on a
+    /// bound).
+    fn binding(&self, z: &[f64], radius: f64) -> bool {
+        z.iter()
+            .zip(self.step_lower.iter().zip(&self.step_upper))
+            .any(|(&v, (&lo, &hi))| {
+                (v >= BINDING * radius && hi >= radius) || (v <= -BINDING * radius && lo <= -radius)
+            })
+    }
+}
+
+/// Fixed inputs of one solve.
+struct Context<'a, P: ?Sized> {
+    problem: &'a P,
+    shape: &'a Shape,
+    settings: &'a Settings,
+    scale: Vec<f64>,
+    /// `J₀`: the start objective, or `1` if that is not positive.
+    objective_scale: f64,
+}
+
+/// Mutable state of one solve.
+struct Run<'a, P: ?Sized> {
+    ctx: Context<'a, P>,
+    frame: Frame,
+    subproblem: Subproblem,
+    hessian: DiagonalHessian,
+    current: Point,
+    best: (Vec<f64>, Values),
+    start: Values,
+    radius: f64,
+    penalty: f64,
+    failures: usize,
+    linearizations: usize,
+    log: Vec<IterationRecord>,
+}
+
+fn model_data<'b, P: ?Sized>(
+    ctx: &'b Context<'_, P>,
+    frame: &'b Frame,
+    lin: &'b Linearization,
+    radius: f64,
+    penalty: f64,
+) -> ModelData<'b> {
+    ModelData {
+        lin,
+        scale: &ctx.scale,
+        radius,
+        step_lower: &frame.step_lower,
+        step_upper: &frame.step_upper,
+        curvature: &frame.curvature,
+        penalty,
+        objective_scale: ctx.objective_scale,
+    }
+}
+
+impl<'a, P: Smooth + ?Sized> Run<'a, P> {
+    fn new(
+        problem: &'a P,
+        shape: &'a Shape,
+        x0: &[f64],
+        settings: &'a Settings,
+    ) -> Result<Self, Error> {
+        let mut lin = Linearization::for_problem(problem);
+        problem.linearize(x0, &mut lin);
+        shape.check(&lin)?;
+        let values = Values::of(&lin, &shape.term_dims);
+        if !values.is_finite() {
+            return Err(Error::InvalidProblem(
+                "the linearisation at x0 is not finite".into(),
+            ));
+        }
+        let objective_scale = if values.objective > 0.0 {
+            values.objective
+        } else {
+            1.0
+        };
+        let ctx = Context {
+            problem,
+            shape,
+            settings,
+            scale: variable_scales(problem.lower(), problem.upper(), x0),
+            objective_scale,
+        };
+        let hessian = DiagonalHessian::new(shape.n, MAX_CURVATURE * objective_scale);
+        let radius = settings.trust_radius_initial;
+        let mut frame = Frame::new(shape.n);
+        frame.prepare(problem, x0, &ctx.scale, radius);
+        frame.set_curvature(&hessian, settings.proximal_weight * objective_scale);
+        let data = model_data(&ctx, &frame, &lin, radius, settings.penalty);
+        let subproblem = Subproblem::new(shape, &data, settings)?;
+        Ok(Run {
+            ctx,
+            frame,
+            subproblem,
+            hessian,
+            best: (x0.to_vec(), values),
+            start: values,
+            current: Point {
+                x: x0.to_vec(),
+                lin,
+                values,
+            },
+            radius,
+            penalty: settings.penalty,
+            failures: 0,
+            linearizations: 1,
+            log: Vec::new(),
+        })
+    }
+
+    /// Runs iterations until a termination test fires.
+    fn iterate<O: Observer<IterationRecord>>(&mut self, observer: &mut O) -> Result<Status, Error> {
+        for k in 0..self.ctx.settings.max_iterations {
+            let (record, status) = self.iteration(k)?;
+            observer.observe(k, &record);
+            self.log.push(record);
+            if let Some(status) = status {
+                return Ok(status);
+            }
+        }
+        Ok(Status::MaxIterations)
+    }
+
+    /// One subproblem and, unless it failed or a stationarity test fires,
+    /// one trial point.
+    fn iteration(&mut self, k: usize) -> Result<(IterationRecord, Option<Status>), Error> {
+        let radius = self.radius;
+        let solution = self.solve_subproblem()?;
+        if !solution.usable {
+            let status = self.on_failure();
+            return Ok((
+                self.record(k, radius, Decision::untried(), &solution),
+                status,
+            ));
+        }
+        self.failures = 0;
+        let step = self.model_step(solution);
+        let settings = self.ctx.settings;
+        let tolerance = settings.optimality_tolerance * (1.0 + self.current.values.objective.abs());
+        let stationary = !step.binding
+            && (step.predicted <= tolerance
+                || inf_norm(&step.solution.step) <= settings.step_tolerance);
+        let (decision, status) = if stationary {
+            (Decision::untried(), self.on_stationary())
+        } else {
+            let decision = self.try_step(&step)?;
+            self.adapt_penalty(&step);
+            (
+                decision,
+                (self.radius < settings.trust_radius_min).then_some(Status::Stalled),
+            )
+        };
+        Ok((self.record(k, radius, decision, &step.solution), status))
+    }
+
+    /// Solves the subproblem at the current point.
+    fn solve_subproblem(&mut self) -> Result<SubproblemSolution, Error> {
+        let ctx = &self.ctx;
+        self.frame
+            .prepare(ctx.problem, &self.current.x, &ctx.scale, self.radius);
+        self.frame.set_curvature(
+            &self.hessian,
+            ctx.settings.proximal_weight * ctx.objective_scale,
+        );
+        let data = model_data(
+            ctx,
+            &self.frame,
+            &self.current.lin,
+            self.radius,
+            self.penalty,
+        );
+        self.subproblem.solve(&data)
+    }
+
+    /// The step of a usable solution and its predicted merit reduction.
+    fn model_step(&self, solution: SubproblemSolution) -> Step {
+        let d: Vec<f64> = solution
+            .step
+            .iter()
+            .zip(&self.ctx.scale)
+            .map(|(z, s)| z * s)
+            .collect();
+        let curvature: f64 = solution
+            .step
+            .iter()
+            .zip(self.hessian.diagonal())
+            .map(|(z, h)| 0.5 * h * z * z)
+            .sum();
+        let model = model_merit(&self.current.lin, self.ctx.shape, &d, self.penalty);
+        let predicted = self.current.values.merit(self.penalty) - model - curvature;
+        let binding = self.frame.binding(&solution.step, self.radius);
+        let model_violation = model_max_violation(&self.current.lin, self.ctx.shape, &d);
+        Step {
+            solution,
+            d,
+            predicted,
+            binding,
+            model_violation,
+        }
+    }
+
+    /// A failed Clarabel solve shrinks the trust region; repeated failures
+    /// end the solve.
+    fn on_failure(&mut self) -> Option<Status> {
+        self.failures += 1;
+        self.radius *= self.ctx.settings.shrink_factor;
+        if self.failures >= self.ctx.settings.max_subproblem_failures {
+            Some(Status::SubproblemFailed)
+        } else {
+            (self.radius < self.ctx.settings.trust_radius_min).then_some(Status::Stalled)
+        }
+    }
+
+    /// The model cannot improve the current point: converged if it is
+    /// feasible; otherwise raise the penalty, or stall at its limit (a
+    /// stationary point of the violation).
+    fn on_stationary(&mut self) -> Option<Status> {
+        let settings = self.ctx.settings;
+        if self.current.values.max_violation <= settings.feasibility_tolerance {
+            Some(Status::Converged)
+        } else if self.penalty < settings.penalty_max {
+            self.penalty = (self.penalty * settings.penalty_growth).min(settings.penalty_max);
+            None
+        } else {
+            Some(Status::Stalled)
+        }
+    }
+
+    /// Evaluates the trial point (and, if it fails, a second-order
+    /// correction), accepts or rejects it and updates the trust radius and
+    /// curvature.
+    fn try_step(&mut self, step: &Step) -> Result<Decision, Error> {
+        let settings = self.ctx.settings;
+        let trial = self.linearize_trial(&step.d)?;
+        self.consider_best(&trial);
+        let mut ratio = self.ratio(&trial, step.predicted);
+        if settings.quasi_newton && trial.values.is_finite() {
+            self.update_curvature(&trial, &step.solution);
+        }
+        let mut chosen = trial;
+        let mut correction = None;
+        let worth_correcting = chosen.values.is_finite() && step.predicted > 0.0;
+        if ratio < settings.ratio_reject && worth_correcting && settings.second_order_correction {
+            let (solution, corrected) = self.correct(&chosen)?;
+            if let Some(point) = corrected {
+                self.consider_best(&point);
+                let corrected_ratio = self.ratio(&point, step.predicted);
+                if corrected_ratio >= settings.ratio_reject {
+                    (chosen, ratio) = (point, corrected_ratio);
+                }
+            }
+            correction = Some(solution);
+        }
+        let accepted = ratio >= settings.ratio_reject;
+        self.radius = self.next_radius(ratio, inf_norm(&step.solution.step), step.binding);
+        if accepted {
+            self.current = chosen;
+        }
+        Ok(Decision {
+            accepted,
+            ratio,
+            correction,
+        })
+    }
+
+    /// Actual over predicted merit reduction; `−∞` for a non-finite point or
+    /// a non-positive prediction.
+    fn ratio(&self, point: &Point, predicted: f64) -> f64 {
+        if point.values.is_finite() && predicted > 0.0 {
+            (self.current.values.merit(self.penalty) - point.values.merit(self.penalty)) / predicted
+        } else {
+            f64::NEG_INFINITY
+        }
+    }
+
+    /// Second-order correction (Fletcher): re-solves the subproblem at the
+    /// current point with term and constraint values shifted so that the
+    /// model reproduces the true values at the rejected trial point, which
+    /// removes the curvature error that makes the exact-penalty merit reject
+    /// good steps (the Maratos effect). Returns the solve and, if usable,
+    /// the linearised corrected point.
+    fn correct(&mut self, trial: &Point) -> Result<(SubproblemSolution, Option<Point>), Error> {
+        let d: Vec<f64> = trial
+            .x
+            .iter()
+            .zip(&self.current.x)
+            .map(|(t, x)| t - x)
+            .collect();
+        let lin = corrected_linearization(&self.current.lin, &trial.lin, self.ctx.shape, &d);
+        let data = model_data(&self.ctx, &self.frame, &lin, self.radius, self.penalty);
+        let solution = self.subproblem.solve(&data)?;
+        if !solution.usable {
+            return Ok((solution, None));
+        }
+        let d: Vec<f64> = solution
+            .step
+            .iter()
+            .zip(&self.ctx.scale)
+            .map(|(z, s)| z * s)
+            .collect();
+        let point = self.linearize_trial(&d)?;
+        Ok((solution, Some(point)))
+    }
+
+    /// `x + d`, clipped into the smooth region, and its linearisation.
+    fn linearize_trial(&mut self, d: &[f64]) -> Result<Point, Error> {
+        let frame = &self.frame;
+        let x: Vec<f64> = self
+            .current
+            .x
+            .iter()
+            .zip(d)
+            .zip(frame.region_lower.iter().zip(&frame.region_upper))
+            .map(|((x, d), (lo, hi))| (x + d).clamp(*lo, *hi))
+            .collect();
+        let mut lin = Linearization::for_problem(self.ctx.problem);
+        self.ctx.problem.linearize(&x, &mut lin);
+        self.linearizations += 1;
+        self.ctx.shape.check(&lin)?;
+        let values = Values::of(&lin, &self.ctx.shape.term_dims);
+        Ok(Point { x, lin, values })
+    }
+
+    fn consider_best(&mut self, point: &Point) {
+        let tolerance = self.ctx.settings.feasibility_tolerance;
+        if point.values.compare(&self.best.1, tolerance) == Ordering::Less {
+            self.best = (point.x.clone(), point.values);
+        }
+    }
+
+    /// Secant update from the current point to `trial` with the
+    /// subproblem's multipliers.
+    fn update_curvature(&mut self, trial: &Point, solution: &SubproblemSolution) {
+        let shape = self.ctx.shape;
+        let (eta, nu) = (&solution.term_multipliers, &solution.constraint_multipliers);
+        let mut before = vec![0.0; shape.n];
+        let mut after = vec![0.0; shape.n];
+        lagrangian_gradient(&self.current.lin, shape, eta, nu, &mut before);
+        lagrangian_gradient(&trial.lin, shape, eta, nu, &mut after);
+        let scale = &self.ctx.scale;
+        let s: Vec<f64> = (0..shape.n)
+            .map(|j| (trial.x[j] - self.current.x[j]) / scale[j])
+            .collect();
+        let y: Vec<f64> = (0..shape.n)
+            .map(|j| (after[j] - before[j]) * scale[j])
+            .collect();
+        self.hessian.update(&s, &y);
+    }
+
+    /// SCvx trust-region rule. A rejected step shrinks the radius below the
+    /// step actually taken, so the next step differs.
+    fn next_radius(&self, ratio: f64, taken: f64, binding: bool) -> f64 {
+        let s = self.ctx.settings;
+        let radius = if ratio < s.ratio_reject {
+            s.shrink_factor * self.radius.min(taken)
+        } else if ratio < s.ratio_shrink {
+            s.shrink_factor * self.radius
+        } else if ratio > s.ratio_grow && binding {
+            s.grow_factor * self.radius
+        } else {
+            self.radius
+        };
+        radius.min(s.trust_radius_max)
+    }
+
+    /// Raises μ when the model leaves a constraint violated although the
+    /// trust region does not bind: the penalty, not the step length, chose
+    /// the violation.
+    fn adapt_penalty(&mut self, step: &Step) {
+        let s = self.ctx.settings;
+        if step.model_violation > s.feasibility_tolerance && !step.binding {
+            self.penalty = (self.penalty * s.penalty_growth).min(s.penalty_max);
+        }
+    }
+
+    fn record(
+        &self,
+        k: usize,
+        radius: f64,
+        decision: Decision,
+        solution: &SubproblemSolution,
+    ) -> IterationRecord {
+        let correction = decision.correction.as_ref();
+        IterationRecord {
+            iteration: k,
+            objective: self.current.values.objective,
+            max_violation: self.current.values.max_violation,
+            trust_radius: radius,
+            accepted: decision.accepted,
+            ratio: decision.ratio,
+            subproblem_status: solution.status.clone(),
+            subproblem_iterations: solution.iterations + correction.map_or(0, |c| c.iterations),
+            subproblem_time_s: solution.time_s + correction.map_or(0.0, |c| c.time_s),
+            correction_status: correction.map(|c| c.status.clone()),
+        }
+    }
+
+    fn finish(self, status: Status, setup_time_s: f64, solve_time_s: f64) -> Outcome {
+        let (x, values) = self.best;
+        let evaluation = self.ctx.problem.evaluate(&x);
+        Outcome {
+            solution: Solution {
+                x,
+                evaluation,
+                status,
+                iterations: self.log.len(),
+                evaluations: self.linearizations + 1,
+            },
+            objective: values.objective,
+            max_violation: values.max_violation,
+            start_objective: self.start.objective,
+            start_max_violation: self.start.max_violation,
+            setup_time_s,
+            solve_time_s,
+            log: self.log,
+        }
+    }
+}
+
+fn inf_norm(v: &[f64]) -> f64 {
+    v.iter().fold(0.0, |m, x| m.max(x.abs()))
+}

@@ -1,0 +1,153 @@
+//! Runs a method on a scenario with a solver and keeps everything the
+//! reports need: per-phase results, trajectories, timings, evaluations,
+//! and the verdict (feasibility per family, J2, gap to the bound, hit).
+
+mod knowledge;
+mod record;
+mod two_phase;
+
+pub use knowledge::{planner_track, PlannerTrack};
+pub use record::{MissionOutcome, PhaseRun, RunRecord};
+pub use two_phase::run_two_phase;
+
+use crate::scenario::Scenario;
+use crate::transcription::{Recorder, Sample, Violations};
+use std::time::Instant;
+
+/// The planning methods of SPEC §1.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Method {
+    /// Phase 1, then phase 2 from phase 1's end.
+    TwoPhase,
+    /// The mission as one process.
+    Whole,
+}
+
+impl Method {
+    /// Name used in files and tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::TwoPhase => "two-phase",
+            Method::Whole => "whole",
+        }
+    }
+}
+
+/// Settings of one run: the scenario's own unless overridden.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Overrides {
+    pub seed: Option<u64>,
+    pub swarm_size: Option<usize>,
+    pub iterations: Option<usize>,
+    pub points: Option<usize>,
+    pub constraint_handling: Option<pso::ConstraintHandling>,
+}
+
+/// The settings a run actually used.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunSettings {
+    pub seed: u64,
+    pub points: usize,
+    pub pso: pso::Settings,
+}
+
+impl RunSettings {
+    /// The scenario's settings with `overrides` applied.
+    pub fn new(scenario: &Scenario, overrides: &Overrides) -> RunSettings {
+        let p = &scenario.pso;
+        let handling = p
+            .constraint_handling
+            .parse()
+            .expect("validated with the scenario");
+        let seed = overrides.seed.unwrap_or(p.seed);
+        RunSettings {
+            seed,
+            points: overrides.points.unwrap_or(scenario.collocation.points),
+            pso: pso::Settings {
+                swarm_size: overrides.swarm_size.unwrap_or(p.swarm_size),
+                iterations: overrides.iterations.unwrap_or(p.iterations),
+                inertia_start: p.inertia_start,
+                inertia_end: p.inertia_end,
+                c1: p.c1,
+                c2: p.c2,
+                velocity_clamp: p.velocity_clamp,
+                constraint_handling: overrides.constraint_handling.unwrap_or(handling),
+                infeasible_score: p.infeasible_score,
+                seed,
+            },
+        }
+    }
+
+    /// PSO settings for one stage of a run: stage `k` draws from its own
+    /// random stream, derived from the run's seed.
+    pub fn pso_for_stage(&self, stage: u64) -> pso::Settings {
+        pso::Settings {
+            seed: derive_seed(self.seed, stage),
+            ..self.pso.clone()
+        }
+    }
+}
+
+/// SplitMix64 of `seed + stage`: independent streams per stage from one seed.
+pub fn derive_seed(seed: u64, stage: u64) -> u64 {
+    let mut z = seed.wrapping_add(stage.wrapping_mul(0x9E37_79B9_7F4A_7C15));
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// Solves one transcription with the PSO, timed and counted.
+pub(crate) fn solve_with_pso<P: nlp::Problem>(
+    problem: &P,
+    settings: &pso::Settings,
+) -> Result<(pso::Outcome, Vec<pso::IterationRecord>, f64), nlp::Error> {
+    let counted = nlp::Counted::new(problem);
+    let mut history = nlp::History::default();
+    let start = Instant::now();
+    let mut outcome = pso::solve(&counted, settings, &mut history)?;
+    let wall = start.elapsed().as_secs_f64();
+    outcome.solution.evaluations = counted.evaluations();
+    Ok((outcome, history.0, wall))
+}
+
+/// A phase's result assembled from a solve and the re-simulation of its
+/// best point.
+pub(crate) fn phase_run(
+    label: &'static str,
+    outcome: &pso::Outcome,
+    history: Vec<pso::IterationRecord>,
+    wall_time_s: f64,
+    recorder: Recorder,
+) -> PhaseRun {
+    PhaseRun {
+        label,
+        x: outcome.solution.x.clone(),
+        objective: outcome.solution.evaluation.objective,
+        violations: recorder.violations,
+        samples: recorder.samples,
+        wall_time_s,
+        evaluations: outcome.solution.evaluations,
+        iterations: outcome.solution.iterations,
+        history,
+    }
+}
+
+/// Worst value per family over several phases.
+pub(crate) fn combine(phases: &[&Violations]) -> Violations {
+    let mut all = Violations::default();
+    for v in phases {
+        for f in crate::model::Family::ALL {
+            if v.applied(f) {
+                all.record(f, v.worst(f));
+            }
+        }
+    }
+    all
+}
+
+/// The last sampling moment of a trajectory.
+pub(crate) fn last_sample(samples: &[Sample]) -> &Sample {
+    samples
+        .last()
+        .expect("a simulation records at least its start")
+}

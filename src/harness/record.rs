@@ -1,0 +1,89 @@
+//! What one run leaves behind.
+
+use super::Method;
+use crate::model::State;
+use crate::target::Track;
+use crate::transcription::{Sample, Violations};
+
+/// One solved phase (or the whole mission as one phase).
+#[derive(Clone, Debug)]
+pub struct PhaseRun {
+    /// `"1"`, `"2"` or `"whole"`: the trajectory CSV's phase column.
+    pub label: &'static str,
+    /// Best decision vector.
+    pub x: Vec<f64>,
+    /// Its objective as the solver saw it (tf1, or J2 against the planned target).
+    pub objective: f64,
+    /// Worst value per family of the re-simulated best point.
+    pub violations: Violations,
+    /// Every sampling moment of the re-simulated best point.
+    pub samples: Vec<Sample>,
+    /// Solver wall time (s).
+    pub wall_time_s: f64,
+    /// Forward simulations performed by the solver.
+    pub evaluations: usize,
+    /// Solver iterations.
+    pub iterations: usize,
+    /// Best fitness per iteration.
+    pub history: Vec<pso::IterationRecord>,
+}
+
+/// The verdict on a mission, from the re-simulated trajectories.
+#[derive(Clone, Debug)]
+pub struct MissionOutcome {
+    /// tf1 (s), when phase 1 (or the whole method's contact) happened.
+    pub tf1: Option<f64>,
+    /// Mission time of the strike (s).
+    pub strike_time: Option<f64>,
+    /// J2 against the true target (m).
+    pub j2: Option<f64>,
+    /// J2 against the target the planner planned for (m).
+    pub j2_planned: Option<f64>,
+    /// Every constraint family satisfied over the whole mission.
+    pub feasible: bool,
+    /// Feasible and J2 ≤ target radius + hit tolerance.
+    pub hit: bool,
+    /// Worst value per family over the mission.
+    pub violations: Violations,
+    /// Both vehicles at the strike.
+    pub terminal: Option<(State<f64>, State<f64>)>,
+    /// True and planned target centre at the strike (m).
+    pub target_true: Option<[f64; 3]>,
+    pub target_planned: Option<[f64; 3]>,
+    /// The track planned against.
+    pub planned_track: Option<Track>,
+    /// Why the mission ended early, if it did.
+    pub note: Option<String>,
+}
+
+/// One run: scenario × method × solver × seed.
+#[derive(Clone, Debug)]
+pub struct RunRecord {
+    pub scenario: String,
+    pub method: Method,
+    pub solver: String,
+    pub seed: u64,
+    pub constraint_handling: pso::ConstraintHandling,
+    /// The triangle bound d_safe / 2 (m).
+    pub lower_bound_m: f64,
+    pub phases: Vec<PhaseRun>,
+    pub outcome: MissionOutcome,
+}
+
+impl RunRecord {
+    /// J2 − bound for a feasible result (m).
+    pub fn gap(&self) -> Option<f64> {
+        match (self.outcome.feasible, self.outcome.j2) {
+            (true, Some(j2)) => Some(j2 - self.lower_bound_m),
+            _ => None,
+        }
+    }
+    /// Total solver wall time (s).
+    pub fn wall_time_s(&self) -> f64 {
+        self.phases.iter().map(|p| p.wall_time_s).sum()
+    }
+    /// Total forward simulations.
+    pub fn evaluations(&self) -> usize {
+        self.phases.iter().map(|p| p.evaluations).sum()
+    }
+}

@@ -1,0 +1,83 @@
+//! The two-phase method (SPEC §1): plan phase 1, then phase 2 from phase
+//! 1's end, each with its own swarm of the same size and budget.
+
+use super::{combine, last_sample, phase_run, planner_track, solve_with_pso};
+use super::{Method, MissionOutcome, RunRecord, RunSettings};
+use crate::scenario::Scenario;
+use crate::transcription::{Phase1, Phase2, Violations};
+
+/// Runs the two-phase method with the PSO.
+pub fn run_two_phase(scenario: &Scenario, settings: &RunSettings) -> Result<RunRecord, nlp::Error> {
+    let phase1 = Phase1::new(scenario, settings.points);
+    let (outcome, history, wall) = solve_with_pso(&phase1, &settings.pso_for_stage(1))?;
+    let (end1, recorder1) = phase1.record(&outcome.solution.x);
+    let run1 = phase_run("1", &outcome, history, wall, recorder1);
+    let mut record = RunRecord {
+        scenario: scenario.name.clone(),
+        method: Method::TwoPhase,
+        solver: "pso".into(),
+        seed: settings.seed,
+        constraint_handling: settings.pso.constraint_handling,
+        lower_bound_m: scenario.lower_bound_m(),
+        phases: Vec::new(),
+        outcome: no_strike(
+            &run1.violations,
+            "phase 1 made no contact by phase1.max_time_s",
+        ),
+    };
+    let Some(tf1) = end1.contact_time else {
+        record.phases.push(run1);
+        return Ok(record);
+    };
+    let start = (last_sample(&run1.samples).uaav, phase1.auv_start());
+    let planned = planner_track(scenario, tf1);
+    let phase2 = Phase2::new(scenario, settings.points, start, tf1, planned.track);
+    let (outcome, history, wall) = solve_with_pso(&phase2, &settings.pso_for_stage(2))?;
+    let (strike, recorder2) = phase2.record(&outcome.solution.x);
+    let run2 = phase_run("2", &outcome, history, wall, recorder2);
+    let violations = combine(&[&run1.violations, &run2.violations]);
+    let strike_time = tf1 + strike.duration;
+    let truth = scenario.true_track();
+    let j2 = strike.j2_against(&truth, strike_time);
+    let feasible = violations.feasible();
+    record.outcome = MissionOutcome {
+        tf1: Some(tf1),
+        strike_time: Some(strike_time),
+        j2: Some(j2),
+        j2_planned: Some(strike.j2()),
+        feasible,
+        hit: feasible && j2 <= scenario.target.radius_m + scenario.mission.hit_tolerance_m,
+        violations,
+        terminal: Some((strike.uaav, strike.auv)),
+        target_true: Some(truth.position(strike_time)),
+        target_planned: Some(strike.target),
+        planned_track: Some(planned.track),
+        note: (!run2.violations.feasible()).then(|| {
+            if run1.violations.feasible() {
+                "phase 2 found no feasible strike".to_string()
+            } else {
+                "phase 1 is infeasible".to_string()
+            }
+        }),
+    };
+    record.phases.extend([run1, run2]);
+    Ok(record)
+}
+
+/// The outcome of a mission that never reached its strike.
+pub(crate) fn no_strike(violations: &Violations, note: &str) -> MissionOutcome {
+    MissionOutcome {
+        tf1: None,
+        strike_time: None,
+        j2: None,
+        j2_planned: None,
+        feasible: false,
+        hit: false,
+        violations: *violations,
+        terminal: None,
+        target_true: None,
+        target_planned: None,
+        planned_track: None,
+        note: Some(note.to_string()),
+    }
+}

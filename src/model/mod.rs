@@ -1,0 +1,14 @@
+//! The vehicles and their world (SPEC §2–3): state, control, Eq. 1 and its
+//! RK4 integration, the debris and seabed, and every constraint family.
+
+pub mod constraints;
+pub mod dynamics;
+pub mod environment;
+pub mod real;
+pub mod vehicle;
+
+pub use constraints::{ConstraintSet, Family, Sink, FAMILY_COUNT};
+pub use dynamics::rk4_step;
+pub use environment::{Seabed, Sphere};
+pub use real::Real;
+pub use vehicle::{Control, Limits, State};

@@ -1,0 +1,317 @@
+//! Scenario files (SPEC §7): every setting of one mission, read from TOML
+//! with unknown fields refused, then validated so that a bad file is
+//! refused with the file, the field and the reason.
+
+use crate::model::{ConstraintSet, Limits, Seabed, Sphere, State};
+use crate::target::{KalmanSettings, Track};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// A scenario file was unreadable or invalid.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// The file could not be read.
+    #[error("{file}: cannot read the file: {source}")]
+    Io {
+        file: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// A field is missing, unknown, of the wrong type or out of range.
+    #[error("{file}: field `{field}`: {reason}")]
+    Invalid {
+        file: PathBuf,
+        field: String,
+        reason: String,
+    },
+}
+
+/// One mission: vehicles, target, obstacles, transcription and solver
+/// settings. Field units are in their names.
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Short name, used in output file names.
+    pub name: String,
+    /// One line for the reports.
+    pub description: String,
+    pub mission: Mission,
+    pub uaav: Uaav,
+    pub auv: Auv,
+    pub target: Target,
+    pub strike: Strike,
+    pub seabed: Seabed,
+    /// Debris spheres (may be empty).
+    #[serde(default)]
+    pub debris: Vec<Sphere>,
+    pub phase1: Phase1Settings,
+    pub phase2: FinalTimeBounds,
+    pub whole: FinalTimeBounds,
+    pub collocation: CollocationSettings,
+    pub pso: PsoSettings,
+    pub report: ReportSettings,
+}
+
+/// Mission-wide settings.
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Mission {
+    /// Sampling interval Δt (s); SPEC: 1.
+    pub dt_s: f64,
+    /// Margin for the strict `z > 0` of Eqs. 7 and 9 (m); SPEC: e.g. 1e-3.
+    pub strict_margin_m: f64,
+    /// A strike hits when J2 ≤ target radius + this (m); SPEC: 0.5.
+    pub hit_tolerance_m: f64,
+}
+
+/// Initial state shared by both vehicles' tables.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Start {
+    /// Position (m), z positive downward.
+    pub position_m: [f64; 3],
+    /// Speed V (m/s).
+    pub speed_mps: f64,
+    /// Pitch θ (rad).
+    pub theta_rad: f64,
+    /// Yaw φ (rad).
+    pub phi_rad: f64,
+}
+
+impl Start {
+    /// As a model state.
+    pub fn state(&self) -> State<f64> {
+        State {
+            position: self.position_m,
+            speed: self.speed_mps,
+            theta: self.theta_rad,
+            phi: self.phi_rad,
+        }
+    }
+}
+
+/// The aerial-aquatic vehicle.
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Uaav {
+    pub start: Start,
+    /// Limits in air (Eqs. 2, 5).
+    pub air: Limits,
+    /// Limits in water (Eqs. 3, 5).
+    pub water: Limits,
+    /// V_Ucri (m/s, Eq. 6).
+    pub v_cri_mps: f64,
+    /// z_Ucri (m, Eq. 6).
+    pub z_cri_m: f64,
+}
+
+/// The underwater vehicle.
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Auv {
+    pub start: Start,
+    /// Limits (Eqs. 4, 10).
+    pub limits: Limits,
+}
+
+/// What the planner knows of the target's motion.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Knowledge {
+    /// The true motion (static and moving-known).
+    Exact,
+    /// A constant-velocity Kalman filter's prediction from noisy
+    /// measurements (moving-kalman).
+    Kalman,
+}
+
+/// The target: a sphere whose centre moves at constant velocity.
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Target {
+    /// Centre at mission time 0 (m).
+    pub position_m: [f64; 3],
+    /// True velocity (m/s).
+    pub velocity_mps: [f64; 3],
+    /// Radius (m); SPEC: 5.
+    pub radius_m: f64,
+    pub knowledge: Knowledge,
+    /// Required when `knowledge = "kalman"`.
+    pub kalman: Option<KalmanConfig>,
+}
+
+/// Measurements and filter of the moving-kalman scenario (SPEC §7).
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct KalmanConfig {
+    /// Noise σ per axis of each position measurement (m); SPEC: 1.
+    pub measurement_sigma_m: f64,
+    /// Measurements start this long before t0 = 0 (s); SPEC: 10.
+    pub window_s: f64,
+    /// White-acceleration process noise of the filter (m/s²).
+    pub process_accel_sigma_mps2: f64,
+    /// Prior σ of the velocity (m/s).
+    pub initial_velocity_sigma_mps: f64,
+    /// Seed of the measurement noise.
+    pub noise_seed: u64,
+}
+
+/// Strike geometry (Eqs. 7, 13, 14).
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Strike {
+    /// d_com (m); SPEC: 50.
+    pub d_com_m: f64,
+    /// d_safe (m); SPEC: 10. The triangle bound is d_safe / 2.
+    pub d_safe_m: f64,
+    /// θ_min (degrees); SPEC: 30.
+    pub theta_min_deg: f64,
+    /// φ_min (degrees); SPEC: 30.
+    pub phi_min_deg: f64,
+}
+
+/// Phase 1 (SPEC §4–5).
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Phase1Settings {
+    /// Phase 1 fails when Eq. 7 does not hold by this time (s).
+    pub max_time_s: f64,
+    /// Lower end of the height collocation (m). (choice) The AUV's depth;
+    /// the paper's Eq. 18 uses 0.
+    pub z_end_m: f64,
+}
+
+/// Bounds of a free final time (s).
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct FinalTimeBounds {
+    pub tf_min_s: f64,
+    pub tf_max_s: f64,
+}
+
+/// Collocation (Eq. 17).
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct CollocationSettings {
+    /// Points per control channel D; SPEC: 20.
+    pub points: usize,
+}
+
+/// The paper's PSO (SPEC §6).
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct PsoSettings {
+    /// Swarm size N; SPEC: 100.
+    pub swarm_size: usize,
+    /// Iterations; SPEC: 100.
+    pub iterations: usize,
+    /// Seed of the swarm's random draws.
+    pub seed: u64,
+    /// `flat` (the paper's) or `graded` (SPEC §6).
+    pub constraint_handling: String,
+    /// Score of an infeasible particle; the paper's 1000.
+    pub infeasible_score: f64,
+    /// Inertia weight at the first update; SPEC: 0.9.
+    pub inertia_start: f64,
+    /// Inertia weight at the last update; SPEC: 0.4.
+    pub inertia_end: f64,
+    /// Cognitive coefficient c1; SPEC: 2.
+    pub c1: f64,
+    /// Social coefficient c2; SPEC: 2.
+    pub c2: f64,
+    /// Velocity clamp as a fraction of each variable's range; 1.
+    pub velocity_clamp: f64,
+}
+
+/// Report settings.
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReportSettings {
+    /// RK4 sub-steps per sampling interval of the between-samples check (SPEC §3).
+    pub subgrid_steps: usize,
+}
+
+impl Scenario {
+    /// Reads and validates a scenario file.
+    pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+            file: path.to_path_buf(),
+            source,
+        })?;
+        Scenario::parse(&text, path)
+    }
+
+    /// Parses and validates scenario text; `file` names it in errors.
+    pub fn parse(text: &str, file: &Path) -> Result<Scenario, ScenarioError> {
+        let invalid = |field: String, reason: String| ScenarioError::Invalid {
+            file: file.to_path_buf(),
+            field,
+            reason,
+        };
+        let deserializer = toml::Deserializer::parse(text)
+            .map_err(|e| invalid("(document)".into(), one_line(&e.to_string())))?;
+        let scenario: Scenario = serde_path_to_error::deserialize(deserializer).map_err(|e| {
+            let field = e.path().to_string();
+            invalid(field, one_line(&e.into_inner().to_string()))
+        })?;
+        scenario
+            .validate()
+            .map_err(|(field, reason)| invalid(field, reason))?;
+        Ok(scenario)
+    }
+
+    /// The constraint settings of the model.
+    pub fn constraints(&self) -> ConstraintSet {
+        ConstraintSet {
+            uaav_air: self.uaav.air,
+            uaav_water: self.uaav.water,
+            auv: self.auv.limits,
+            v_cri_mps: self.uaav.v_cri_mps,
+            z_cri_m: self.uaav.z_cri_m,
+            d_com_m: self.strike.d_com_m,
+            d_safe_m: self.strike.d_safe_m,
+            theta_min_rad: self.strike.theta_min_deg.to_radians(),
+            phi_min_rad: self.strike.phi_min_deg.to_radians(),
+            strict_margin_m: self.mission.strict_margin_m,
+            debris: self.debris.clone(),
+            seabed: self.seabed,
+        }
+    }
+
+    /// The target's true motion.
+    pub fn true_track(&self) -> Track {
+        Track {
+            start: self.target.position_m,
+            velocity: self.target.velocity_mps,
+        }
+    }
+
+    /// Filter settings of a Kalman scenario.
+    pub fn kalman_settings(&self) -> Option<KalmanSettings> {
+        self.target.kalman.as_ref().map(|k| KalmanSettings {
+            measurement_sigma: k.measurement_sigma_m,
+            process_accel_sigma: k.process_accel_sigma_mps2,
+            initial_velocity_sigma: k.initial_velocity_sigma_mps,
+        })
+    }
+
+    /// The triangle bound J2 ≥ d_safe / 2 (SPEC §4).
+    pub fn lower_bound_m(&self) -> f64 {
+        0.5 * self.strike.d_safe_m
+    }
+
+    /// Range checks after parsing: `Err((field, reason))`.
+    fn validate(&self) -> Result<(), (String, String)> {
+        crate::scenario_validation::validate(self)
+    }
+}
+
+/// Error messages of the TOML parser span several lines; reports want one.
+fn one_line(message: &str) -> String {
+    message
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join(" ")
+}

@@ -1,0 +1,225 @@
+//! Range checks of a parsed [`Scenario`]: everything serde cannot see.
+//! Each check names the field in the file's own dotted path.
+
+use crate::model::Limits;
+use crate::scenario::{FinalTimeBounds, Knowledge, Scenario, Start};
+
+type Check = Result<(), (String, String)>;
+
+fn fail(field: &str, reason: impl Into<String>) -> Check {
+    Err((field.to_string(), reason.into()))
+}
+
+fn finite(field: &str, v: f64) -> Check {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        fail(field, format!("must be a finite number, got {v}"))
+    }
+}
+
+fn positive(field: &str, v: f64) -> Check {
+    finite(field, v)?;
+    if v > 0.0 {
+        Ok(())
+    } else {
+        fail(field, format!("must be positive, got {v}"))
+    }
+}
+
+fn non_negative(field: &str, v: f64) -> Check {
+    finite(field, v)?;
+    if v >= 0.0 {
+        Ok(())
+    } else {
+        fail(field, format!("must not be negative, got {v}"))
+    }
+}
+
+fn finite_all(field: &str, values: &[f64]) -> Check {
+    values.iter().try_for_each(|&v| finite(field, v))
+}
+
+fn limits(field: &str, l: &Limits) -> Check {
+    positive(&format!("{field}.q_max"), l.q_max)?;
+    positive(&format!("{field}.r_max"), l.r_max)?;
+    positive(&format!("{field}.a_max"), l.a_max)?;
+    positive(&format!("{field}.v_max"), l.v_max)
+}
+
+fn start(field: &str, s: &Start, v_max: f64) -> Check {
+    finite_all(&format!("{field}.position_m"), &s.position_m)?;
+    non_negative(&format!("{field}.speed_mps"), s.speed_mps)?;
+    if s.speed_mps > v_max {
+        return fail(
+            &format!("{field}.speed_mps"),
+            format!("{} exceeds the speed limit {v_max}", s.speed_mps),
+        );
+    }
+    finite(&format!("{field}.theta_rad"), s.theta_rad)?;
+    finite(&format!("{field}.phi_rad"), s.phi_rad)
+}
+
+fn final_time(field: &str, b: &FinalTimeBounds) -> Check {
+    positive(&format!("{field}.tf_min_s"), b.tf_min_s)?;
+    positive(&format!("{field}.tf_max_s"), b.tf_max_s)?;
+    if b.tf_min_s >= b.tf_max_s {
+        return fail(
+            &format!("{field}.tf_min_s"),
+            format!(
+                "bounds reversed: tf_min_s = {} is not below tf_max_s = {}",
+                b.tf_min_s, b.tf_max_s
+            ),
+        );
+    }
+    Ok(())
+}
+
+/// Every range check of the scenario, first failure first.
+pub fn validate(s: &Scenario) -> Check {
+    if s.name.trim().is_empty() || s.name.contains(['/', '\\']) {
+        return fail("name", "must be a non-empty file-name-safe word");
+    }
+    mission(s)?;
+    vehicles(s)?;
+    target(s)?;
+    environment(s)?;
+    transcription(s)?;
+    pso(s)
+}
+
+fn mission(s: &Scenario) -> Check {
+    positive("mission.dt_s", s.mission.dt_s)?;
+    positive("mission.strict_margin_m", s.mission.strict_margin_m)?;
+    non_negative("mission.hit_tolerance_m", s.mission.hit_tolerance_m)
+}
+
+fn vehicles(s: &Scenario) -> Check {
+    limits("uaav.air", &s.uaav.air)?;
+    limits("uaav.water", &s.uaav.water)?;
+    limits("auv.limits", &s.auv.limits)?;
+    positive("uaav.v_cri_mps", s.uaav.v_cri_mps)?;
+    positive("uaav.z_cri_m", s.uaav.z_cri_m)?;
+    start("uaav.start", &s.uaav.start, s.uaav.air.v_max)?;
+    start("auv.start", &s.auv.start, s.auv.limits.v_max)?;
+    if s.uaav.start.position_m[2] >= 0.0 {
+        return fail(
+            "uaav.start.position_m",
+            "the UAAV must start in air (z < 0; z is positive downward)",
+        );
+    }
+    if s.auv.start.position_m[2] < s.mission.strict_margin_m {
+        return fail(
+            "auv.start.position_m",
+            "the AUV must start under water (z > 0; z is positive downward)",
+        );
+    }
+    Ok(())
+}
+
+fn target(s: &Scenario) -> Check {
+    let t = &s.target;
+    finite_all("target.position_m", &t.position_m)?;
+    finite_all("target.velocity_mps", &t.velocity_mps)?;
+    if t.position_m[2] < 0.0 {
+        return fail(
+            "target.position_m",
+            "the target must not start above the surface (z ≥ 0)",
+        );
+    }
+    positive("target.radius_m", t.radius_m)?;
+    match (t.knowledge, &t.kalman) {
+        (Knowledge::Kalman, None) => fail("target.kalman", "required when knowledge = \"kalman\""),
+        (Knowledge::Exact, Some(_)) => {
+            fail("target.kalman", "only allowed when knowledge = \"kalman\"")
+        }
+        (_, Some(k)) => {
+            positive("target.kalman.measurement_sigma_m", k.measurement_sigma_m)?;
+            non_negative("target.kalman.window_s", k.window_s)?;
+            non_negative(
+                "target.kalman.process_accel_sigma_mps2",
+                k.process_accel_sigma_mps2,
+            )?;
+            positive(
+                "target.kalman.initial_velocity_sigma_mps",
+                k.initial_velocity_sigma_mps,
+            )
+        }
+        _ => Ok(()),
+    }?;
+    positive("strike.d_com_m", s.strike.d_com_m)?;
+    positive("strike.d_safe_m", s.strike.d_safe_m)?;
+    non_negative("strike.theta_min_deg", s.strike.theta_min_deg)?;
+    non_negative("strike.phi_min_deg", s.strike.phi_min_deg)
+}
+
+fn environment(s: &Scenario) -> Check {
+    let b = &s.seabed;
+    finite("seabed.depth_m", b.depth_m)?;
+    finite("seabed.slope_x", b.slope_x)?;
+    finite("seabed.slope_y", b.slope_y)?;
+    non_negative("seabed.clearance_m", b.clearance_m)?;
+    let auv = s.auv.start.position_m;
+    if auv[2] > b.depth(auv[0], auv[1]) - b.clearance_m {
+        return fail(
+            "seabed.depth_m",
+            "the AUV starts below the seabed's clearance",
+        );
+    }
+    for (k, d) in s.debris.iter().enumerate() {
+        finite_all(&format!("debris[{k}].center"), &d.center)?;
+        positive(&format!("debris[{k}].radius_m"), d.radius_m)?;
+    }
+    Ok(())
+}
+
+fn transcription(s: &Scenario) -> Check {
+    positive("phase1.max_time_s", s.phase1.max_time_s)?;
+    finite("phase1.z_end_m", s.phase1.z_end_m)?;
+    if s.phase1.z_end_m <= s.uaav.start.position_m[2] {
+        return fail(
+            "phase1.z_end_m",
+            "must lie below the UAAV's starting height (z_end > z_U(t0))",
+        );
+    }
+    final_time("phase2", &s.phase2)?;
+    final_time("whole", &s.whole)?;
+    if s.collocation.points < 2 {
+        return fail(
+            "collocation.points",
+            format!("needs at least 2 points, got {}", s.collocation.points),
+        );
+    }
+    if s.report.subgrid_steps < 1 {
+        return fail("report.subgrid_steps", "must be at least 1");
+    }
+    Ok(())
+}
+
+fn pso(s: &Scenario) -> Check {
+    let p = &s.pso;
+    if p.swarm_size < 1 {
+        return fail("pso.swarm_size", "must be at least 1");
+    }
+    if p.iterations < 1 {
+        return fail("pso.iterations", "must be at least 1");
+    }
+    if p.constraint_handling
+        .parse::<pso::ConstraintHandling>()
+        .is_err()
+    {
+        return fail(
+            "pso.constraint_handling",
+            format!(
+                "must be \"flat\" or \"graded\", got \"{}\"",
+                p.constraint_handling
+            ),
+        );
+    }
+    finite("pso.infeasible_score", p.infeasible_score)?;
+    non_negative("pso.inertia_start", p.inertia_start)?;
+    non_negative("pso.inertia_end", p.inertia_end)?;
+    positive("pso.c1", p.c1)?;
+    positive("pso.c2", p.c2)?;
+    positive("pso.velocity_clamp", p.velocity_clamp)
+}

@@ -1,0 +1,140 @@
+//! Chebyshev collocation points (Eq. 17) and linear interpolation of the
+//! control values between them (Eq. 19).
+//!
+//! The points are kept on the unit interval; each transcription maps its
+//! own coordinate onto it affinely: height for phase 1 (Eq. 18), time for
+//! phase 2 and the whole method. Outside the interval the nearest end
+//! value holds.
+
+use crate::model::Real;
+
+/// `D` Chebyshev points `z_m = cos((n − m)π / n)`, `m = 0..n`, `n = D − 1`,
+/// mapped from [−1, 1] onto [0, 1] (ascending, both ends included).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Collocation {
+    nodes: Vec<f64>,
+}
+
+impl Collocation {
+    /// `points ≥ 2` collocation points (Eq. 17).
+    pub fn new(points: usize) -> Self {
+        assert!(points >= 2, "collocation needs at least two points");
+        let n = (points - 1) as f64;
+        let nodes = (0..points)
+            .map(|m| {
+                let z = (std::f64::consts::PI * (n - m as f64) / n).cos();
+                0.5 * (z + 1.0)
+            })
+            .collect();
+        Collocation { nodes }
+    }
+
+    /// Number of points `D`.
+    pub fn points(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// The points on [0, 1], ascending.
+    pub fn nodes(&self) -> &[f64] {
+        &self.nodes
+    }
+
+    /// The points mapped affinely onto `[start, end]` (Eq. 18 for heights).
+    pub fn mapped(&self, start: f64, end: f64) -> Vec<f64> {
+        self.nodes
+            .iter()
+            .map(|u| start + (end - start) * u)
+            .collect()
+    }
+
+    /// Where `u` (unit coordinate) falls: the segment `i` and the weight
+    /// `w ∈ [0, 1]` of its right end. Clamped outside [0, 1].
+    pub fn locate<T: Real>(&self, u: T) -> Segment<T> {
+        let last = self.nodes.len() - 1;
+        let ur = u.re();
+        if ur <= 0.0 || ur.is_nan() {
+            return Segment {
+                index: 0,
+                weight: T::cst(0.0),
+            };
+        }
+        if ur >= 1.0 {
+            return Segment {
+                index: last - 1,
+                weight: T::cst(1.0),
+            };
+        }
+        let right = self.nodes.partition_point(|&node| node <= ur).min(last);
+        let index = right - 1;
+        let width = self.nodes[right] - self.nodes[index];
+        Segment {
+            index,
+            weight: (u - self.nodes[index]) / width,
+        }
+    }
+}
+
+/// A location between two collocation points.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Segment<T> {
+    /// Left point of the segment.
+    pub index: usize,
+    /// Weight of the right point.
+    pub weight: T,
+}
+
+impl<T: Real> Segment<T> {
+    /// Eq. 19: the value between the two points, from one value per point.
+    #[inline]
+    pub fn interpolate(&self, values: &[T]) -> T {
+        let left = values[self.index];
+        left + (values[self.index + 1] - left) * self.weight
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn chebyshev_points_match_eq_17() {
+        let c = Collocation::new(5);
+        // n = 4: cos(π), cos(3π/4), cos(π/2), cos(π/4), cos(0) mapped to [0, 1].
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        let expected = [0.0, 0.5 * (1.0 - h), 0.5, 0.5 * (1.0 + h), 1.0];
+        for (a, b) in c.nodes().iter().zip(expected) {
+            assert!((a - b).abs() < 1e-15, "{a} vs {b}");
+        }
+        assert!(c.nodes().windows(2).all(|w| w[0] < w[1]));
+    }
+
+    #[test]
+    fn mapping_by_height_covers_start_to_end() {
+        let heights = Collocation::new(20).mapped(-200.0, 20.0);
+        assert!((heights[0] + 200.0).abs() < 1e-12);
+        assert!((heights[19] - 20.0).abs() < 1e-12);
+        // Chebyshev points cluster at the ends.
+        assert!(heights[1] - heights[0] < heights[10] - heights[9]);
+    }
+
+    #[test]
+    fn interpolation_is_exact_at_points_and_linear_between() {
+        let c = Collocation::new(4);
+        let values = [1.0, -2.0, 4.0, 0.5];
+        for (m, &node) in c.nodes().iter().enumerate() {
+            let v = c.locate(node).interpolate(&values);
+            assert!((v - values[m]).abs() < 1e-12, "point {m}");
+        }
+        let mid = 0.5 * (c.nodes()[1] + c.nodes()[2]);
+        assert!((c.locate(mid).interpolate(&values) - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn end_values_hold_outside_the_interval() {
+        let c = Collocation::new(6);
+        let values = [3.0, 1.0, 1.0, 1.0, 1.0, -7.0];
+        assert_eq!(c.locate(-0.5).interpolate(&values), 3.0);
+        assert_eq!(c.locate(1.0).interpolate(&values), -7.0);
+        assert_eq!(c.locate(12.0).interpolate(&values), -7.0);
+    }
+}

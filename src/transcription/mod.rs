@@ -1,0 +1,69 @@
+//! Collocated transcriptions of the mission (SPEC §5): decision vector,
+//! bounds, forward simulation, constraint values and objective, in one
+//! object that every solver uses.
+//!
+//! A transcription's `simulate` is generic over the scalar type and
+//! streams every constraint value into a [`Sink`](crate::model::Sink): the
+//! swarm's fitness folds them into worst values without allocating, the
+//! trajectory writer records every sampling moment, and a gradient solver
+//! can read them as constraint rows.
+
+pub mod collocation;
+pub mod phase1;
+pub mod phase2;
+pub mod violations;
+
+pub use collocation::Collocation;
+pub use phase1::Phase1;
+pub use phase2::Phase2;
+pub use violations::{Recorder, Sample, Violations};
+
+use crate::model::{Control, Limits, Real};
+use collocation::Segment;
+
+/// The control of one vehicle at a location of the collocation, from three
+/// consecutive channels of `points` values each (q, r, a) starting at
+/// channel `first` of `x`.
+#[inline]
+fn control_at<T: Real>(segment: &Segment<T>, x: &[T], points: usize, first: usize) -> Control<T> {
+    let channel = |c: usize| &x[(first + c) * points..(first + c + 1) * points];
+    Control {
+        q: segment.interpolate(channel(0)),
+        r: segment.interpolate(channel(1)),
+        a: segment.interpolate(channel(2)),
+    }
+}
+
+/// Bounds of three control channels (q, r, a) of `points` values each.
+fn control_bounds(limits: &Limits, points: usize, lower: &mut Vec<f64>, upper: &mut Vec<f64>) {
+    for bound in [limits.q_max, limits.r_max, limits.a_max] {
+        lower.extend(std::iter::repeat_n(-bound, points));
+        upper.extend(std::iter::repeat_n(bound, points));
+    }
+}
+
+/// The larger of two vehicles' limits, channel by channel: the box of a
+/// control whose limit depends on the medium (Eqs. 2–3), the medium's own
+/// limit being checked at every sampling moment.
+fn envelope(a: &Limits, b: &Limits) -> Limits {
+    Limits {
+        q_max: a.q_max.max(b.q_max),
+        r_max: a.r_max.max(b.r_max),
+        a_max: a.a_max.max(b.a_max),
+        v_max: a.v_max.max(b.v_max),
+    }
+}
+
+/// Splits a final time into whole sampling intervals and the fractional
+/// last one (SPEC §2): `(whole, remainder)`, the remainder being counted
+/// only when longer than a nanosecond-scale tolerance.
+fn split_final_time<T: Real>(tf: T, dt: f64) -> (usize, Option<T>) {
+    let whole = (tf.re() / dt).floor().max(0.0);
+    let remainder = tf - whole * dt;
+    let whole = whole as usize;
+    if remainder.re() > 1e-9 * dt {
+        (whole, Some(remainder))
+    } else {
+        (whole, None)
+    }
+}

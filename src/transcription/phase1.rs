@@ -1,0 +1,139 @@
+//! Phase 1 (SPEC §4–5): the UAAV dives from the air to meet the static AUV.
+//! Decision vector: `D` values each of q_U, r_U, a_U collocated by height
+//! over [z_U(t0), z_end] (Eqs. 17–19); J1 = tf1 (Eq. 15), the first
+//! sampling moment at which Eq. 7 holds.
+
+use super::{control_at, control_bounds, envelope, Collocation, Recorder, Violations};
+use crate::model::{rk4_step, ConstraintSet, Control, Family, Real, Sink, State};
+use crate::scenario::Scenario;
+
+/// The phase-1 transcription.
+#[derive(Clone, Debug)]
+pub struct Phase1 {
+    constraints: ConstraintSet,
+    uaav0: State<f64>,
+    auv0: State<f64>,
+    collocation: Collocation,
+    z_start: f64,
+    z_end: f64,
+    dt: f64,
+    max_time: f64,
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+}
+
+/// How a phase-1 simulation ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Phase1End<T> {
+    /// tf1 (s), or `None` when Eq. 7 never held by `max_time`.
+    pub contact_time: Option<f64>,
+    /// The UAAV at the last simulated moment.
+    pub uaav: State<T>,
+}
+
+impl Phase1 {
+    /// Phase 1 of `scenario` with `points` collocation points.
+    pub fn new(scenario: &Scenario, points: usize) -> Self {
+        let limits = envelope(&scenario.uaav.air, &scenario.uaav.water);
+        let (mut lower, mut upper) = (Vec::new(), Vec::new());
+        control_bounds(&limits, points, &mut lower, &mut upper);
+        let uaav0 = scenario.uaav.start.state();
+        Phase1 {
+            constraints: scenario.constraints(),
+            uaav0,
+            auv0: scenario.auv.start.state(),
+            collocation: Collocation::new(points),
+            z_start: uaav0.position[2],
+            z_end: scenario.phase1.z_end_m,
+            dt: scenario.mission.dt_s,
+            max_time: scenario.phase1.max_time_s,
+            lower,
+            upper,
+        }
+    }
+
+    /// The collocation heights (m), from z_U(t0) down to z_end (Eq. 18).
+    pub fn heights(&self) -> Vec<f64> {
+        self.collocation.mapped(self.z_start, self.z_end)
+    }
+
+    /// The UAAV's control at depth `z`: interpolated by height, end values
+    /// held above z_U(t0) and below z_end (Eq. 19).
+    fn control<T: Real>(&self, x: &[T], z: T) -> Control<T> {
+        let u = (z - self.z_start) / (self.z_end - self.z_start);
+        control_at(&self.collocation.locate(u), x, self.collocation.points(), 0)
+    }
+
+    /// Simulates phase 1 from t0 until contact or `max_time`, streaming
+    /// every constraint into `sink`. The AUV is static throughout.
+    pub fn simulate<T: Real, S: Sink<T>>(&self, x: &[T], sink: &mut S) -> Phase1End<T> {
+        let auv = self.auv0.lift::<T>();
+        let still = Control::zero();
+        self.constraints.auv_sample(sink, &auv, Some(&still));
+        let mut s = self.uaav0.lift::<T>();
+        let mut miss = f64::INFINITY;
+        let mut k = 0usize;
+        loop {
+            let t = k as f64 * self.dt;
+            let u = self.control(x, s.z());
+            let contact = self.constraints.contact(&s, &auv);
+            let last = contact.re() <= 0.0 || t + self.dt > self.max_time + 1e-9;
+            sink.sample(T::cst(t), (&s, &u), (&auv, &still));
+            self.constraints
+                .uaav_sample(sink, &s, (!last).then_some(&u));
+            if contact.re() <= 0.0 {
+                sink.constraint(Family::Contact, contact);
+                return Phase1End {
+                    contact_time: Some(t),
+                    uaav: s,
+                };
+            }
+            miss = miss.min(contact.re());
+            if last {
+                sink.constraint(Family::Contact, T::cst(miss));
+                return Phase1End {
+                    contact_time: None,
+                    uaav: s,
+                };
+            }
+            let next = rk4_step(&s, &u, T::cst(self.dt));
+            self.constraints.surface_interval(sink, &s, &next);
+            s = next;
+            k += 1;
+        }
+    }
+
+    /// Simulates `x` and keeps every sampling moment.
+    pub fn record(&self, x: &[f64]) -> (Phase1End<f64>, Recorder) {
+        let mut recorder = Recorder::default();
+        let end = self.simulate(x, &mut recorder);
+        (end, recorder)
+    }
+
+    /// The AUV's state during phase 1.
+    pub fn auv_start(&self) -> State<f64> {
+        self.auv0
+    }
+}
+
+impl nlp::Problem for Phase1 {
+    fn dim(&self) -> usize {
+        self.lower.len()
+    }
+    fn lower(&self) -> &[f64] {
+        &self.lower
+    }
+    fn upper(&self) -> &[f64] {
+        &self.upper
+    }
+    /// J1 = tf1 (Eq. 15); a phase without contact scores `max_time` and is
+    /// infeasible, its miss distance counting in the violation.
+    fn evaluate(&self, x: &[f64]) -> nlp::Evaluation {
+        let mut violations = Violations::default();
+        let end = self.simulate(x, &mut violations);
+        nlp::Evaluation {
+            objective: end.contact_time.unwrap_or(self.max_time),
+            violation: violations.graded_measure(),
+        }
+    }
+}

@@ -1,0 +1,165 @@
+//! Phase 2 (SPEC §4–5): from phase 1's end both vehicles travel under water
+//! and strike the target at one shared final time tf2 (Eq. 8). Decision
+//! vector: `D` values each of q_U, r_U, a_U, q_A, r_A, a_A collocated by
+//! time over [0, tf2], then tf2 itself (6D + 1 values).
+//! J2 = max(‖p_U − p_T‖, ‖p_A − p_T‖) at tf2 (Eq. 16, choice).
+
+use super::{control_at, control_bounds, split_final_time, Collocation, Recorder, Violations};
+use crate::model::real::{norm3, sub3};
+use crate::model::{rk4_step, ConstraintSet, Real, Sink, State};
+use crate::scenario::Scenario;
+use crate::target::Track;
+
+/// The phase-2 transcription from given initial states.
+#[derive(Clone, Debug)]
+pub struct Phase2 {
+    constraints: ConstraintSet,
+    uaav0: State<f64>,
+    auv0: State<f64>,
+    start_time: f64,
+    target: Track,
+    collocation: Collocation,
+    dt: f64,
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+}
+
+/// Both vehicles at the strike.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Strike<T> {
+    /// tf2, the phase's duration (s).
+    pub duration: T,
+    pub uaav: State<T>,
+    pub auv: State<T>,
+    /// Planned target centre at the strike (m).
+    pub target: [T; 3],
+}
+
+impl<T: Real> Strike<T> {
+    /// J2 against the planned target (Eq. 16).
+    pub fn j2(&self) -> T {
+        let u = norm3(sub3(self.uaav.position, self.target));
+        let a = norm3(sub3(self.auv.position, self.target));
+        u.max(a)
+    }
+}
+
+impl Strike<f64> {
+    /// J2 against another track of the target, at the same mission time.
+    pub fn j2_against(&self, track: &Track, mission_time: f64) -> f64 {
+        let p = track.position(mission_time);
+        let u = norm3(sub3(self.uaav.position, p));
+        let a = norm3(sub3(self.auv.position, p));
+        u.max(a)
+    }
+}
+
+impl Phase2 {
+    /// Phase 2 of `scenario` starting at mission time `start_time` from the
+    /// given states, planned against `target`.
+    pub fn new(
+        scenario: &Scenario,
+        points: usize,
+        start: (State<f64>, State<f64>),
+        start_time: f64,
+        target: Track,
+    ) -> Self {
+        let (mut lower, mut upper) = (Vec::new(), Vec::new());
+        control_bounds(&scenario.uaav.water, points, &mut lower, &mut upper);
+        control_bounds(&scenario.auv.limits, points, &mut lower, &mut upper);
+        lower.push(scenario.phase2.tf_min_s);
+        upper.push(scenario.phase2.tf_max_s);
+        Phase2 {
+            constraints: scenario.constraints(),
+            uaav0: start.0,
+            auv0: start.1,
+            start_time,
+            target,
+            collocation: Collocation::new(points),
+            dt: scenario.mission.dt_s,
+            lower,
+            upper,
+        }
+    }
+
+    /// Mission time at which the phase starts (tf1).
+    pub fn start_time(&self) -> f64 {
+        self.start_time
+    }
+
+    /// Simulates both vehicles over [0, tf2], streaming every constraint
+    /// into `sink`: Eqs. 3–5, 9–13 at every sampling moment, Eq. 6 over
+    /// every interval, Eq. 14 at tf2.
+    pub fn simulate<T: Real, S: Sink<T>>(&self, x: &[T], sink: &mut S) -> Strike<T> {
+        let d = self.collocation.points();
+        let tf = x[6 * d];
+        let (whole, remainder) = split_final_time(tf, self.dt);
+        let mut uaav = self.uaav0.lift::<T>();
+        let mut auv = self.auv0.lift::<T>();
+        let c = &self.constraints;
+        let steps = whole + usize::from(remainder.is_some());
+        for k in 0..steps {
+            let t = k as f64 * self.dt;
+            let segment = self.collocation.locate(T::cst(t) / tf);
+            let (uu, ua) = (control_at(&segment, x, d, 0), control_at(&segment, x, d, 3));
+            sink.sample(T::cst(self.start_time + t), (&uaav, &uu), (&auv, &ua));
+            c.uaav_sample(sink, &uaav, Some(&uu));
+            c.auv_sample(sink, &auv, Some(&ua));
+            c.pair_sample(sink, &uaav, &auv);
+            let h = match remainder {
+                Some(r) if k == whole => r,
+                _ => T::cst(self.dt),
+            };
+            let next = rk4_step(&uaav, &uu, h);
+            c.surface_interval(sink, &uaav, &next);
+            uaav = next;
+            auv = rk4_step(&auv, &ua, h);
+        }
+        let segment = self.collocation.locate(T::cst(1.0));
+        let (uu, ua) = (control_at(&segment, x, d, 0), control_at(&segment, x, d, 3));
+        sink.sample(tf + self.start_time, (&uaav, &uu), (&auv, &ua));
+        c.uaav_sample(sink, &uaav, None);
+        c.auv_sample(sink, &auv, None);
+        c.pair_sample(sink, &uaav, &auv);
+        c.strike(sink, &uaav, &auv);
+        Strike {
+            duration: tf,
+            uaav,
+            auv,
+            target: self.target_at(tf),
+        }
+    }
+
+    /// The planned target centre at phase time `tf`.
+    fn target_at<T: Real>(&self, tf: T) -> [T; 3] {
+        let t = tf + self.start_time;
+        std::array::from_fn(|i| t * self.target.velocity[i] + self.target.start[i])
+    }
+
+    /// Simulates `x` and keeps every sampling moment.
+    pub fn record(&self, x: &[f64]) -> (Strike<f64>, Recorder) {
+        let mut recorder = Recorder::default();
+        let strike = self.simulate(x, &mut recorder);
+        (strike, recorder)
+    }
+}
+
+impl nlp::Problem for Phase2 {
+    fn dim(&self) -> usize {
+        self.lower.len()
+    }
+    fn lower(&self) -> &[f64] {
+        &self.lower
+    }
+    fn upper(&self) -> &[f64] {
+        &self.upper
+    }
+    fn evaluate(&self, x: &[f64]) -> nlp::Evaluation {
+        let mut violations = Violations::default();
+        let strike = self.simulate(x, &mut violations);
+        nlp::Evaluation {
+            objective: strike.j2(),
+            violation: violations.graded_measure(),
+        }
+    }
+}

@@ -1,0 +1,140 @@
+//! Worst value per constraint family, and the normalised measure of
+//! infeasibility that the `graded` constraint handling scores (SPEC §6).
+
+use crate::model::{Control, Family, Real, Sink, State, FAMILY_COUNT};
+
+/// Worst (largest) signed violation of every family over a trajectory;
+/// `-∞` for a family that never applied.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Violations {
+    worst: [f64; FAMILY_COUNT],
+}
+
+impl Default for Violations {
+    fn default() -> Self {
+        Violations {
+            worst: [f64::NEG_INFINITY; FAMILY_COUNT],
+        }
+    }
+}
+
+/// Unit in which each family's violation counts in the graded measure:
+/// 1 (ratio) for controls, 10 m/s for speeds, 10 m for distances, 0.5 rad
+/// for angles. (choice) Any fixed positive scales keep "every feasible
+/// particle beats every infeasible one"; these make one unit of each
+/// family matter about equally.
+fn graded_scale(family: Family) -> f64 {
+    match family.unit() {
+        "ratio" => 1.0,
+        "m/s" => 10.0,
+        "rad" => 0.5,
+        _ => 10.0,
+    }
+}
+
+impl Violations {
+    /// Worst value of `family` (`-∞` when it never applied).
+    pub fn worst(&self, family: Family) -> f64 {
+        self.worst[family.index()]
+    }
+
+    /// Whether `family` applied at least once.
+    pub fn applied(&self, family: Family) -> bool {
+        self.worst[family.index()] > f64::NEG_INFINITY
+    }
+
+    /// Overwrites one family's worst value.
+    pub fn set(&mut self, family: Family, value: f64) {
+        self.worst[family.index()] = value;
+    }
+
+    /// Folds one value into its family.
+    #[inline]
+    pub fn record(&mut self, family: Family, value: f64) {
+        let w = &mut self.worst[family.index()];
+        if value > *w || value.is_nan() {
+            *w = value;
+        }
+    }
+
+    /// Every family satisfied (a NaN counts as violated).
+    pub fn feasible(&self) -> bool {
+        self.worst.iter().all(|&w| w <= 0.0)
+    }
+
+    /// The largest violation over all families, in their own units (0 when feasible).
+    pub fn max_violation(&self) -> f64 {
+        self.worst.iter().fold(0.0, |acc: f64, &w| {
+            if w.is_nan() {
+                f64::INFINITY
+            } else {
+                acc.max(w)
+            }
+        })
+    }
+
+    /// Sum over families of each family's worst violation in its graded
+    /// unit: a measure that does not reward short missions (SPEC §6).
+    pub fn graded_measure(&self) -> f64 {
+        Family::ALL
+            .iter()
+            .map(|&f| {
+                let w = self.worst(f);
+                if w.is_nan() {
+                    1e6
+                } else {
+                    w.max(0.0) / graded_scale(f)
+                }
+            })
+            .sum()
+    }
+
+    /// Families that are violated.
+    pub fn violated(&self) -> Vec<Family> {
+        Family::ALL
+            .iter()
+            .copied()
+            .filter(|&f| !(self.worst(f) <= 0.0))
+            .collect()
+    }
+}
+
+impl<T: Real> Sink<T> for Violations {
+    #[inline]
+    fn constraint(&mut self, family: Family, value: T) {
+        self.record(family, value.re());
+    }
+}
+
+/// One sampling moment of a recorded trajectory, plain values.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sample {
+    /// Mission time (s) from t0 = 0.
+    pub t: f64,
+    pub uaav: State<f64>,
+    pub uaav_control: Control<f64>,
+    pub auv: State<f64>,
+    pub auv_control: Control<f64>,
+}
+
+/// A sink that keeps every sampling moment as well as the violations.
+#[derive(Clone, Debug, Default)]
+pub struct Recorder {
+    pub violations: Violations,
+    pub samples: Vec<Sample>,
+}
+
+impl<T: Real> Sink<T> for Recorder {
+    fn constraint(&mut self, family: Family, value: T) {
+        self.violations.record(family, value.re());
+    }
+    fn sample(&mut self, t: T, uaav: (&State<T>, &Control<T>), auv: (&State<T>, &Control<T>)) {
+        self.samples.push(Sample {
+            t: t.re(),
+            uaav: uaav.0.re(),
+            uaav_control: uaav.1.re(),
+            auv: auv.0.re(),
+            auv_control: auv.1.re(),
+        });
+    }
+}
