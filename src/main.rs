@@ -1,11 +1,11 @@
-//! The command line: `cargo run --release` runs the two-phase PSO on the
-//! bundled scenarios and writes the reports.
+//! The command line: `cargo run --release` runs the two-phase and the whole
+//! method with the PSO on the bundled scenarios and writes the reports.
 
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use uaav_auv_bench::harness::{run_two_phase, Overrides, RunRecord, RunSettings};
+use uaav_auv_bench::harness::{run_two_phase, run_whole, Overrides, RunRecord, RunSettings};
 use uaav_auv_bench::report::{summary_markdown, trajectory_csv, write_atomic};
 use uaav_auv_bench::scenario::Scenario;
 
@@ -93,11 +93,13 @@ fn run(args: &RunArgs) -> Result<()> {
     let mut records = Vec::new();
     for scenario in &scenarios {
         let settings = RunSettings::new(scenario, &overrides);
-        let record = run_two_phase(scenario, &settings)
-            .with_context(|| format!("solving scenario {}", scenario.name))?;
-        print_line(&record);
-        write_trajectory(&args.out_dir, &record)?;
-        records.push(record);
+        for run in [run_two_phase, run_whole] {
+            let record = run(scenario, &settings)
+                .with_context(|| format!("solving scenario {}", scenario.name))?;
+            print_line(&record);
+            write_trajectory(&args.out_dir, &record)?;
+            records.push(record);
+        }
     }
     let command = std::env::args().collect::<Vec<_>>().join(" ");
     let path = args.out_dir.join("summary.md");

@@ -5,13 +5,15 @@
 mod knowledge;
 mod record;
 mod two_phase;
+mod whole;
 
 pub use knowledge::{planner_track, PlannerTrack};
-pub use record::{MissionOutcome, PhaseRun, RunRecord};
+pub use record::{MissionOutcome, PhaseRun, RunRecord, SwarmCensus};
 pub use two_phase::run_two_phase;
+pub use whole::run_whole;
 
 use crate::scenario::Scenario;
-use crate::transcription::{Recorder, Sample, Violations};
+use crate::transcription::{Recorder, Sample, Transcription, Violations};
 use std::time::Instant;
 
 /// The planning methods of SPEC §1.
@@ -112,8 +114,9 @@ pub(crate) fn solve_with_pso<P: nlp::Problem>(
 
 /// A phase's result assembled from a solve and the re-simulation of its
 /// best point.
-pub(crate) fn phase_run(
+pub(crate) fn phase_run<P: Transcription + Sync>(
     label: &'static str,
+    problem: &P,
     outcome: &pso::Outcome,
     history: Vec<pso::IterationRecord>,
     wall_time_s: f64,
@@ -129,7 +132,18 @@ pub(crate) fn phase_run(
         evaluations: outcome.solution.evaluations,
         iterations: outcome.solution.iterations,
         history,
+        final_swarm: census(problem, &outcome.final_positions),
     }
+}
+
+/// Constraint census of a final swarm, re-simulated in parallel.
+fn census<P: Transcription + Sync>(problem: &P, positions: &[Vec<f64>]) -> SwarmCensus {
+    use rayon::prelude::*;
+    let violations: Vec<Violations> = positions
+        .par_iter()
+        .map(|x| problem.violations(x))
+        .collect();
+    SwarmCensus::of(&violations)
 }
 
 /// Worst value per family over several phases.

@@ -1,7 +1,7 @@
 //! What one run leaves behind.
 
 use super::Method;
-use crate::model::State;
+use crate::model::{Family, State, FAMILY_COUNT};
 use crate::target::Track;
 use crate::transcription::{Sample, Violations};
 
@@ -26,6 +26,38 @@ pub struct PhaseRun {
     pub iterations: usize,
     /// Best fitness per iteration.
     pub history: Vec<pso::IterationRecord>,
+    /// Constraint census of the solver's final population.
+    pub final_swarm: SwarmCensus,
+}
+
+/// How many particles of a final swarm violate each family (the paper's
+/// Table 4).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SwarmCensus {
+    pub particles: usize,
+    pub feasible: usize,
+    violating: [usize; FAMILY_COUNT],
+}
+
+impl SwarmCensus {
+    /// Counts the families each of `violations` breaks.
+    pub fn of(violations: &[Violations]) -> SwarmCensus {
+        let mut violating = [0; FAMILY_COUNT];
+        for v in violations {
+            for f in v.violated() {
+                violating[f.index()] += 1;
+            }
+        }
+        SwarmCensus {
+            particles: violations.len(),
+            feasible: violations.iter().filter(|v| v.feasible()).count(),
+            violating,
+        }
+    }
+    /// Particles violating `family`.
+    pub fn violating(&self, family: Family) -> usize {
+        self.violating[family.index()]
+    }
 }
 
 /// The verdict on a mission, from the re-simulated trajectories.

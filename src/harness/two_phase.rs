@@ -4,6 +4,8 @@
 use super::{combine, last_sample, phase_run, planner_track, solve_with_pso};
 use super::{Method, MissionOutcome, RunRecord, RunSettings};
 use crate::scenario::Scenario;
+use crate::target::Track;
+use crate::transcription::phase2::Strike;
 use crate::transcription::{Phase1, Phase2, Violations};
 
 /// Runs the two-phase method with the PSO.
@@ -11,7 +13,7 @@ pub fn run_two_phase(scenario: &Scenario, settings: &RunSettings) -> Result<RunR
     let phase1 = Phase1::new(scenario, settings.points);
     let (outcome, history, wall) = solve_with_pso(&phase1, &settings.pso_for_stage(1))?;
     let (end1, recorder1) = phase1.record(&outcome.solution.x);
-    let run1 = phase_run("1", &outcome, history, wall, recorder1);
+    let run1 = phase_run("1", &phase1, &outcome, history, wall, recorder1);
     let mut record = RunRecord {
         scenario: scenario.name.clone(),
         method: Method::TwoPhase,
@@ -34,32 +36,22 @@ pub fn run_two_phase(scenario: &Scenario, settings: &RunSettings) -> Result<RunR
     let phase2 = Phase2::new(scenario, settings.points, start, tf1, planned.track);
     let (outcome, history, wall) = solve_with_pso(&phase2, &settings.pso_for_stage(2))?;
     let (strike, recorder2) = phase2.record(&outcome.solution.x);
-    let run2 = phase_run("2", &outcome, history, wall, recorder2);
+    let run2 = phase_run("2", &phase2, &outcome, history, wall, recorder2);
     let violations = combine(&[&run1.violations, &run2.violations]);
-    let strike_time = tf1 + strike.duration;
-    let truth = scenario.true_track();
-    let j2 = strike.j2_against(&truth, strike_time);
-    let feasible = violations.feasible();
-    record.outcome = MissionOutcome {
-        tf1: Some(tf1),
-        strike_time: Some(strike_time),
-        j2: Some(j2),
-        j2_planned: Some(strike.j2()),
-        feasible,
-        hit: feasible && j2 <= scenario.target.radius_m + scenario.mission.hit_tolerance_m,
-        violations,
-        terminal: Some((strike.uaav, strike.auv)),
-        target_true: Some(truth.position(strike_time)),
-        target_planned: Some(strike.target),
-        planned_track: Some(planned.track),
-        note: (!run2.violations.feasible()).then(|| {
-            if run1.violations.feasible() {
-                "phase 2 found no feasible strike".to_string()
-            } else {
-                "phase 1 is infeasible".to_string()
-            }
-        }),
+    let note = match (run1.violations.feasible(), run2.violations.feasible()) {
+        (true, true) => None,
+        (true, false) => Some("phase 2 found no feasible strike"),
+        (false, _) => Some("phase 1 is infeasible"),
     };
+    record.outcome = strike_outcome(
+        scenario,
+        tf1,
+        &strike,
+        tf1 + strike.duration,
+        violations,
+        planned.track,
+        note,
+    );
     record.phases.extend([run1, run2]);
     Ok(record)
 }
@@ -79,5 +71,35 @@ pub(crate) fn no_strike(violations: &Violations, note: &str) -> MissionOutcome {
         target_planned: None,
         planned_track: None,
         note: Some(note.to_string()),
+    }
+}
+
+/// The verdict on a mission that reached its strike at mission time
+/// `strike_time`: J2 against the true target, feasibility, hit.
+pub(crate) fn strike_outcome(
+    scenario: &Scenario,
+    tf1: f64,
+    strike: &Strike<f64>,
+    strike_time: f64,
+    violations: Violations,
+    planned: Track,
+    note: Option<&str>,
+) -> MissionOutcome {
+    let truth = scenario.true_track();
+    let j2 = strike.j2_against(&truth, strike_time);
+    let feasible = violations.feasible();
+    MissionOutcome {
+        tf1: Some(tf1),
+        strike_time: Some(strike_time),
+        j2: Some(j2),
+        j2_planned: Some(strike.j2()),
+        feasible,
+        hit: feasible && j2 <= scenario.target.radius_m + scenario.mission.hit_tolerance_m,
+        violations,
+        terminal: Some((strike.uaav, strike.auv)),
+        target_true: Some(truth.position(strike_time)),
+        target_planned: Some(strike.target),
+        planned_track: Some(planned),
+        note: note.map(str::to_string),
     }
 }

@@ -2,7 +2,9 @@
 
 use super::paper::{paper_figure, INDEPENDENT_STATIC};
 use super::{fmt_opt, fmt_violation};
-use crate::harness::RunRecord;
+use crate::harness::{Method, RunRecord};
+use crate::model::constraints::wrap_angle;
+use crate::model::real::{norm3, sub3};
 use crate::model::Family;
 use std::fmt::Write;
 
@@ -18,7 +20,10 @@ pub fn summary_markdown(records: &[RunRecord], command: &str) -> String {
          re-simulating the best decision vector. Timings are wall-clock and vary run to run.\n"
     );
     results_table(&mut md, records);
+    verdict_section(&mut md, records);
     feasibility_table(&mut md, records);
+    terminal_section(&mut md, records);
+    census_section(&mut md, records);
     prediction_section(&mut md, records);
     let _ = writeln!(md, "\nFor comparison, {INDEPENDENT_STATIC}.");
     md
@@ -28,10 +33,13 @@ fn results_table(md: &mut String, records: &[RunRecord]) {
     let _ = writeln!(md, "## Results\n");
     let _ = writeln!(
         md,
-        "| scenario | method | solver | handling | seed | feasible | hit | tf1 (s) | J2 (m) | gap (m) | \
-         phase times (s) | evaluations | paper |"
+        "| scenario | method | solver | handling | seed | feasible | hit | tf1 (s) | tf (s) | J2 (m) | gap (m) | \
+         wall time (s) | phase times (s) | evaluations | paper |"
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(
+        md,
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+    );
     for r in records {
         let o = &r.outcome;
         let times: Vec<String> = r
@@ -41,7 +49,7 @@ fn results_table(md: &mut String, records: &[RunRecord]) {
             .collect();
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.2} | {} | {} | {} |",
             r.scenario,
             r.method.name(),
             r.solver,
@@ -50,8 +58,10 @@ fn results_table(md: &mut String, records: &[RunRecord]) {
             yes_no(o.feasible),
             yes_no(o.hit),
             fmt_opt(o.tf1, 3),
+            fmt_opt(o.strike_time, 3),
             fmt_opt(o.j2, 4),
             fmt_opt(r.gap(), 4),
+            r.wall_time_s(),
             times.join(", "),
             r.evaluations(),
             paper_figure(&r.scenario, r.method),
@@ -127,6 +137,151 @@ fn prediction_section(md: &mut String, records: &[RunRecord]) {
             fmt_opt(r.outcome.j2, 4)
         );
     }
+}
+
+/// Whether the two-phase method beats the whole method, scenario by
+/// scenario, from the records of this run.
+fn verdict_section(md: &mut String, records: &[RunRecord]) {
+    let pairs: Vec<(&RunRecord, &RunRecord)> = records
+        .iter()
+        .filter(|r| r.method == Method::TwoPhase)
+        .filter_map(|two| {
+            let whole = records.iter().find(|w| {
+                w.method == Method::Whole && w.scenario == two.scenario && w.solver == two.solver
+            })?;
+            Some((two, whole))
+        })
+        .collect();
+    if pairs.is_empty() {
+        return;
+    }
+    let _ = writeln!(md, "\n## Two-phase against whole\n");
+    let _ = writeln!(
+        md,
+        "The paper's claim: the two-phase method succeeds where the whole method fails. \
+         Ranked by hit, then feasibility, then J2 (each method had the budget shown above).\n"
+    );
+    for (two, whole) in pairs {
+        let verdict = match rank(two).partial_cmp(&rank(whole)) {
+            Some(std::cmp::Ordering::Less) => "two-phase is better",
+            Some(std::cmp::Ordering::Greater) => "whole is better (disagrees with the paper)",
+            _ => "tie",
+        };
+        let _ = writeln!(
+            md,
+            "- {} ({}): {verdict} — two-phase {}, whole {}.",
+            two.scenario,
+            two.solver,
+            describe(two),
+            describe(whole)
+        );
+    }
+}
+
+/// Smaller is better: (missed, infeasible, J2).
+fn rank(r: &RunRecord) -> (bool, bool, f64) {
+    (
+        !r.outcome.hit,
+        !r.outcome.feasible,
+        r.outcome.j2.unwrap_or(f64::INFINITY),
+    )
+}
+
+fn describe(r: &RunRecord) -> String {
+    let o = &r.outcome;
+    let state = match (o.hit, o.feasible) {
+        (true, _) => "hit",
+        (false, true) => "feasible miss",
+        (false, false) => "infeasible",
+    };
+    format!("{state}, J2 = {} m", fmt_opt(o.j2, 4))
+}
+
+/// The paper's Tables 2–3: both vehicles at the strike.
+fn terminal_section(md: &mut String, records: &[RunRecord]) {
+    let _ = writeln!(md, "\n## Terminal states\n");
+    let _ = writeln!(
+        md,
+        "Both vehicles at the strike (the paper's Tables 2-3); range is the distance to the true \
+         target centre, Δθ and Δφ the wrapped differences of Eq. 14.\n"
+    );
+    let _ = writeln!(md, "| scenario | method | vehicle | x (m) | y (m) | z (m) | θ (deg) | φ (deg) | V (m/s) | range (m) |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
+    let mut differences = Vec::new();
+    for r in records {
+        let (Some((u, a)), Some(t)) = (r.outcome.terminal, r.outcome.target_true) else {
+            let _ = writeln!(
+                md,
+                "| {} | {} | — | no strike |  |  |  |  |  |  |",
+                r.scenario,
+                r.method.name()
+            );
+            continue;
+        };
+        for (name, s) in [("UAAV", &u), ("AUV", &a)] {
+            let range = norm3(sub3(s.position, t));
+            let _ = writeln!(
+                md,
+                "| {} | {} | {name} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.3} |",
+                r.scenario,
+                r.method.name(),
+                s.position[0],
+                s.position[1],
+                s.position[2],
+                s.theta.to_degrees(),
+                s.phi.to_degrees(),
+                s.speed,
+                range
+            );
+        }
+        let d_theta = wrap_angle(u.theta - a.theta).to_degrees();
+        let d_phi = wrap_angle(u.phi - a.phi).to_degrees();
+        differences.push(format!(
+            "{} {}: Δθ = {d_theta:.2}°, Δφ = {d_phi:.2}°",
+            r.scenario,
+            r.method.name()
+        ));
+    }
+    for d in differences {
+        let _ = writeln!(md, "\n- {d}");
+    }
+}
+
+/// The paper's Table 4: of the whole method's final swarm, how many
+/// particles violate each family.
+fn census_section(md: &mut String, records: &[RunRecord]) {
+    let whole: Vec<&RunRecord> = records
+        .iter()
+        .filter(|r| r.method == Method::Whole)
+        .collect();
+    if whole.is_empty() {
+        return;
+    }
+    let _ = writeln!(md, "\n## Whole method: final swarm by constraint family\n");
+    let _ = writeln!(
+        md,
+        "Particles of the final swarm violating each family (the paper's Table 4).\n"
+    );
+    let mut header = "| family | equation |".to_string();
+    let mut rule = "|---|---|".to_string();
+    for r in &whole {
+        let _ = write!(header, " {} |", r.scenario);
+        rule.push_str("---|");
+    }
+    let _ = writeln!(md, "{header}\n{rule}");
+    for f in Family::ALL {
+        let mut line = format!("| {} | {} |", f.name(), f.equation());
+        for r in &whole {
+            let _ = write!(line, " {} |", r.phases[0].final_swarm.violating(f));
+        }
+        let _ = writeln!(md, "{line}");
+    }
+    let mut line = "| feasible particles | |".to_string();
+    for r in &whole {
+        let c = &r.phases[0].final_swarm;
+        let _ = write!(line, " {} of {} |", c.feasible, c.particles);
+    }
+    let _ = writeln!(md, "{line}");
 }
 
 fn point(p: [f64; 3]) -> String {

@@ -12,13 +12,22 @@ pub mod collocation;
 pub mod phase1;
 pub mod phase2;
 pub mod violations;
+pub mod whole;
 
 pub use collocation::Collocation;
 pub use phase1::Phase1;
 pub use phase2::Phase2;
 pub use violations::{Recorder, Sample, Violations};
+pub use whole::Whole;
 
 use crate::model::{Control, Limits, Real};
+
+/// What the harness asks of every transcription beyond its value: the
+/// worst violation per family of a decision vector.
+pub trait Transcription: nlp::Problem {
+    /// Simulates `x` and folds every constraint into its family's worst value.
+    fn violations(&self, x: &[f64]) -> Violations;
+}
 use collocation::Segment;
 
 /// The control of one vehicle at a location of the collocation, from three

@@ -116,6 +116,14 @@ impl Phase1 {
     }
 }
 
+impl super::Transcription for Phase1 {
+    fn violations(&self, x: &[f64]) -> Violations {
+        let mut v = Violations::default();
+        self.simulate(x, &mut v);
+        v
+    }
+}
+
 impl nlp::Problem for Phase1 {
     fn dim(&self) -> usize {
         self.lower.len()

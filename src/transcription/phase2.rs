@@ -144,6 +144,14 @@ impl Phase2 {
     }
 }
 
+impl super::Transcription for Phase2 {
+    fn violations(&self, x: &[f64]) -> Violations {
+        let mut v = Violations::default();
+        self.simulate(x, &mut v);
+        v
+    }
+}
+
 impl nlp::Problem for Phase2 {
     fn dim(&self) -> usize {
         self.lower.len()

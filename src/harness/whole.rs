@@ -1,0 +1,43 @@
+//! The whole method (SPEC §1): the mission planned as one process by one
+//! swarm with the budget of one phase of the two-phase method (SPEC §6).
+
+use super::two_phase::{no_strike, strike_outcome};
+use super::{phase_run, planner_track, solve_with_pso, Method, RunRecord, RunSettings};
+use crate::scenario::Scenario;
+use crate::transcription::Whole;
+
+/// Runs the whole method with the PSO. A Kalman scenario plans with the
+/// measurements up to t0 = 0 (SPEC §7).
+pub fn run_whole(scenario: &Scenario, settings: &RunSettings) -> Result<RunRecord, nlp::Error> {
+    let planned = planner_track(scenario, 0.0);
+    let problem = Whole::new(scenario, settings.points, planned.track);
+    let (outcome, history, wall) = solve_with_pso(&problem, &settings.pso_for_stage(3))?;
+    let (end, recorder) = problem.record(&outcome.solution.x);
+    let run = phase_run("whole", &problem, &outcome, history, wall, recorder);
+    let violations = run.violations;
+    let mut record = RunRecord {
+        scenario: scenario.name.clone(),
+        method: Method::Whole,
+        solver: "pso".into(),
+        seed: settings.seed,
+        constraint_handling: settings.pso.constraint_handling,
+        lower_bound_m: scenario.lower_bound_m(),
+        phases: Vec::new(),
+        outcome: no_strike(&violations, "the UAAV made no contact with the AUV by tf"),
+    };
+    if let Some(tc) = end.contact_time {
+        let note = (!violations.feasible()).then_some("the best particle is infeasible");
+        let strike = &end.strike;
+        record.outcome = strike_outcome(
+            scenario,
+            tc,
+            strike,
+            strike.duration,
+            violations,
+            planned.track,
+            note,
+        );
+    }
+    record.phases.push(run);
+    Ok(record)
+}

@@ -1,0 +1,176 @@
+//! The whole method (SPEC §1, §5): the mission as one process with one set
+//! of Chebyshev-by-time collocation points. The UAAV's controls span
+//! [0, tf]; the AUV stays static until the contact moment t_c, the first
+//! sampling moment at which Eq. 7 holds, and its controls span [t_c, tf].
+//! Decision vector: `D` values each of q_U, r_U, a_U, q_A, r_A, a_A, then
+//! tf (6D + 1 values, the same layout as phase 2). J2 at tf (Eq. 16).
+
+use super::phase2::Strike;
+use super::{
+    control_at, control_bounds, envelope, split_final_time, Collocation, Recorder, Violations,
+};
+use crate::model::{rk4_step, ConstraintSet, Control, Family, Real, Sink, State};
+use crate::scenario::Scenario;
+use crate::target::Track;
+
+/// The whole-mission transcription.
+#[derive(Clone, Debug)]
+pub struct Whole {
+    constraints: ConstraintSet,
+    uaav0: State<f64>,
+    auv0: State<f64>,
+    target: Track,
+    collocation: Collocation,
+    dt: f64,
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+}
+
+/// How a whole-mission simulation ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WholeEnd<T> {
+    /// t_c (s), or `None` when Eq. 7 never held by tf.
+    pub contact_time: Option<f64>,
+    /// Both vehicles at tf.
+    pub strike: Strike<T>,
+}
+
+impl Whole {
+    /// The whole mission of `scenario` with `points` collocation points,
+    /// planned against `target`.
+    pub fn new(scenario: &Scenario, points: usize, target: Track) -> Self {
+        let (mut lower, mut upper) = (Vec::new(), Vec::new());
+        let uaav = envelope(&scenario.uaav.air, &scenario.uaav.water);
+        control_bounds(&uaav, points, &mut lower, &mut upper);
+        control_bounds(&scenario.auv.limits, points, &mut lower, &mut upper);
+        lower.push(scenario.whole.tf_min_s);
+        upper.push(scenario.whole.tf_max_s);
+        Whole {
+            constraints: scenario.constraints(),
+            uaav0: scenario.uaav.start.state(),
+            auv0: scenario.auv.start.state(),
+            target,
+            collocation: Collocation::new(points),
+            dt: scenario.mission.dt_s,
+            lower,
+            upper,
+        }
+    }
+
+    /// Simulates the mission over [0, tf], streaming every constraint into
+    /// `sink`: the UAAV's own constraints throughout (Eqs. 2–3, 5, 6, 11,
+    /// 12), the AUV's (Eqs. 4, 10–12), the pair's (Eqs. 9, 13) from t_c on,
+    /// Eq. 7 at t_c and Eq. 14 at tf.
+    pub fn simulate<T: Real, S: Sink<T>>(&self, x: &[T], sink: &mut S) -> WholeEnd<T> {
+        let d = self.collocation.points();
+        let tf = x[6 * d];
+        let (whole, remainder) = split_final_time(tf, self.dt);
+        let steps = whole + usize::from(remainder.is_some());
+        let c = &self.constraints;
+        let (mut uaav, mut auv) = (self.uaav0.lift::<T>(), self.auv0.lift::<T>());
+        let mut contact: Option<f64> = None;
+        let mut miss = f64::INFINITY;
+        for k in 0..=steps {
+            let last = k == steps;
+            let t = if last { tf } else { T::cst(k as f64 * self.dt) };
+            if contact.is_none() {
+                let value = c.contact(&uaav, &auv);
+                if value.re() <= 0.0 {
+                    sink.constraint(Family::Contact, value);
+                    contact = Some(t.re());
+                } else {
+                    miss = miss.min(value.re());
+                }
+            }
+            let uu = control_at(&self.collocation.locate(t / tf), x, d, 0);
+            let ua = self.auv_control(x, t, tf, contact);
+            sink.sample(t, (&uaav, &uu), (&auv, &ua));
+            c.uaav_sample(sink, &uaav, (!last).then_some(&uu));
+            c.auv_sample(sink, &auv, (!last).then_some(&ua));
+            if contact.is_some() {
+                c.pair_sample(sink, &uaav, &auv);
+            }
+            if last {
+                break;
+            }
+            let h = if k == whole {
+                remainder.unwrap_or(T::cst(self.dt))
+            } else {
+                T::cst(self.dt)
+            };
+            let next = rk4_step(&uaav, &uu, h);
+            c.surface_interval(sink, &uaav, &next);
+            uaav = next;
+            if contact.is_some() {
+                auv = rk4_step(&auv, &ua, h);
+            }
+        }
+        if contact.is_none() {
+            sink.constraint(Family::Contact, T::cst(miss));
+        }
+        c.strike(sink, &uaav, &auv);
+        WholeEnd {
+            contact_time: contact,
+            strike: Strike {
+                duration: tf,
+                uaav,
+                auv,
+                target: std::array::from_fn(|i| {
+                    tf * self.target.velocity[i] + self.target.start[i]
+                }),
+            },
+        }
+    }
+
+    /// The AUV's control at mission time `t`: zero before contact, then
+    /// collocated by time over [t_c, tf].
+    fn auv_control<T: Real>(&self, x: &[T], t: T, tf: T, contact: Option<f64>) -> Control<T> {
+        match contact {
+            None => Control::zero(),
+            Some(tc) => {
+                let span = tf - tc;
+                let u = if span.re() > 0.0 {
+                    (t - tc) / span
+                } else {
+                    T::cst(1.0)
+                };
+                control_at(&self.collocation.locate(u), x, self.collocation.points(), 3)
+            }
+        }
+    }
+
+    /// Simulates `x` and keeps every sampling moment.
+    pub fn record(&self, x: &[f64]) -> (WholeEnd<f64>, Recorder) {
+        let mut recorder = Recorder::default();
+        let end = self.simulate(x, &mut recorder);
+        (end, recorder)
+    }
+}
+
+impl super::Transcription for Whole {
+    fn violations(&self, x: &[f64]) -> Violations {
+        let mut v = Violations::default();
+        self.simulate(x, &mut v);
+        v
+    }
+}
+
+impl nlp::Problem for Whole {
+    fn dim(&self) -> usize {
+        self.lower.len()
+    }
+    fn lower(&self) -> &[f64] {
+        &self.lower
+    }
+    fn upper(&self) -> &[f64] {
+        &self.upper
+    }
+    fn evaluate(&self, x: &[f64]) -> nlp::Evaluation {
+        let mut violations = Violations::default();
+        let end = self.simulate(x, &mut violations);
+        nlp::Evaluation {
+            objective: end.strike.j2(),
+            violation: violations.graded_measure(),
+        }
+    }
+}
