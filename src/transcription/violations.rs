@@ -59,7 +59,7 @@ impl Violations {
 
     /// Every family satisfied (a NaN counts as violated).
     pub fn feasible(&self) -> bool {
-        self.worst.iter().all(|&w| w <= 0.0)
+        Family::ALL.iter().all(|&f| !self.is_violated(f))
     }
 
     /// The largest violation over all families, in their own units (0 when feasible).
@@ -89,13 +89,15 @@ impl Violations {
             .sum()
     }
 
+    /// Whether `family` is violated (a NaN counts as violated).
+    pub fn is_violated(&self, family: Family) -> bool {
+        let w = self.worst(family);
+        w > 0.0 || w.is_nan()
+    }
+
     /// Families that are violated.
     pub fn violated(&self) -> Vec<Family> {
-        Family::ALL
-            .iter()
-            .copied()
-            .filter(|&f| !(self.worst(f) <= 0.0))
-            .collect()
+        Family::ALL.iter().copied().filter(|&f| self.is_violated(f)).collect()
     }
 }
 

@@ -1,0 +1,83 @@
+//! Runs of the harness: a seed fixes every result whatever the thread
+//! count, and the reports are generated from the run records.
+
+mod common;
+
+use common::bundled;
+use uaav_auv_bench::harness::{run_two_phase, run_whole, Overrides, RunRecord, RunSettings};
+use uaav_auv_bench::report::summary_markdown;
+
+fn small(seed: u64) -> Overrides {
+    Overrides {
+        seed: Some(seed),
+        swarm_size: Some(20),
+        iterations: Some(15),
+        ..Default::default()
+    }
+}
+
+fn run_in_pool(threads: usize, f: impl FnOnce() -> RunRecord + Send) -> RunRecord {
+    rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(f)
+}
+
+fn fingerprint(r: &RunRecord) -> Vec<u64> {
+    let mut bits: Vec<u64> = r.phases.iter().flat_map(|p| p.x.iter().map(|v| v.to_bits())).collect();
+    bits.extend(r.outcome.j2.map(f64::to_bits));
+    bits.extend(r.outcome.tf1.map(f64::to_bits));
+    bits
+}
+
+/// The same seed gives bit-identical runs on one and on two threads.
+#[test]
+fn a_seed_fixes_the_result_whatever_the_thread_count() {
+    let s = bundled("moving-kalman");
+    let settings = RunSettings::new(&s, &small(3));
+    let one = run_in_pool(1, || run_two_phase(&s, &settings).unwrap());
+    let two = run_in_pool(2, || run_two_phase(&s, &settings).unwrap());
+    assert_eq!(fingerprint(&one), fingerprint(&two));
+    let whole_one = run_in_pool(1, || run_whole(&s, &settings).unwrap());
+    let whole_two = run_in_pool(2, || run_whole(&s, &settings).unwrap());
+    assert_eq!(fingerprint(&whole_one), fingerprint(&whole_two));
+    let other = run_two_phase(&s, &RunSettings::new(&s, &small(4))).unwrap();
+    assert_ne!(fingerprint(&one), fingerprint(&other), "another seed gives another run");
+}
+
+/// Every evaluation is counted: N × iterations per swarm, per phase.
+#[test]
+fn budgets_are_the_same_per_phase_and_method() {
+    let s = bundled("static");
+    let settings = RunSettings::new(&s, &small(1));
+    let two = run_two_phase(&s, &settings).unwrap();
+    let whole = run_whole(&s, &settings).unwrap();
+    for p in two.phases.iter().chain(&whole.phases) {
+        assert_eq!(p.evaluations, 20 * 15, "phase {}", p.label);
+        assert_eq!(p.history.len(), 15);
+        assert_eq!(p.final_swarm.particles, 20);
+    }
+}
+
+/// The comparison table and verdict come from the records: change a
+/// record and the report changes with it.
+#[test]
+fn the_summary_is_generated_from_the_records() {
+    let s = bundled("static");
+    let settings = RunSettings::new(&s, &small(2));
+    let mut records = vec![run_two_phase(&s, &settings).unwrap(), run_whole(&s, &settings).unwrap()];
+    let md = summary_markdown(&records, "test");
+    for r in &records {
+        if let Some(j2) = r.outcome.j2 {
+            assert!(md.contains(&format!("{j2:.4}")), "J2 {j2:.4} of {} missing", r.method.name());
+        }
+    }
+    assert!(md.contains("## Two-phase against whole"));
+    assert!(md.contains("Table 4"));
+    // Make the whole method a perfect hit: the verdict must follow.
+    let whole = &mut records[1];
+    whole.outcome.feasible = true;
+    whole.outcome.hit = true;
+    whole.outcome.j2 = Some(5.0);
+    records[0].outcome.hit = false;
+    let md = summary_markdown(&records, "test");
+    assert!(md.contains("whole is better (disagrees with the paper)"), "{md}");
+    assert!(md.contains("5.0000"));
+}

@@ -1,0 +1,145 @@
+//! The three transcriptions on hand-built decision vectors: sampling
+//! moments, the fractional final step, contact, the static AUV, J2.
+
+mod common;
+
+use common::{bundled, edited};
+use nlp::Problem;
+use uaav_auv_bench::model::Family;
+use uaav_auv_bench::transcription::{Phase1, Phase2, Whole};
+
+const D: usize = 20;
+
+/// The UAAV starting 5 m above the AUV's position, diving at 0.5 rad and
+/// 10 m/s: it enters the water within the contact distance in seconds.
+fn near_start() -> uaav_auv_bench::scenario::Scenario {
+    edited(
+        "static",
+        &[(
+            "start = { position_m = [-2000.0, 500.0, -200.0], speed_mps = 100.0, theta_rad = 0.0, phi_rad = 0.0 }",
+            "start = { position_m = [-1010.0, 100.0, -5.0], speed_mps = 10.0, theta_rad = 0.5, phi_rad = 0.0 }",
+        )],
+    )
+}
+
+/// Level flight at z = −200 m never reaches the water: no contact, the
+/// phase fails at max_time with the miss distance as its violation.
+#[test]
+fn phase1_level_flight_never_makes_contact() {
+    let s = bundled("static");
+    let p = Phase1::new(&s, D);
+    let x = vec![0.0; 3 * D];
+    let (end, rec) = p.record(&x);
+    assert_eq!(end.contact_time, None);
+    assert!((rec.samples.last().unwrap().t - s.phase1.max_time_s).abs() < 1e-9);
+    assert!(rec.violations.worst(Family::Contact) > 200.0);
+    let e = p.evaluate(&x);
+    assert!(!e.is_feasible());
+    assert_eq!(e.objective, s.phase1.max_time_s);
+}
+
+/// A UAAV diving from just above the AUV makes contact at the first
+/// sampling moment where it is under water and within d_com.
+#[test]
+fn phase1_dive_makes_contact_at_first_qualifying_moment() {
+    let s = near_start();
+    let p = Phase1::new(&s, D);
+    let (end, rec) = p.record(&vec![0.0; 3 * D]);
+    let tf1 = end.contact_time.expect("contact");
+    // z(t) = −5 + 10 sin(0.5) t at constant speed and pitch: under water after 1.04 s.
+    assert_eq!(tf1, 2.0);
+    let last = rec.samples.last().unwrap();
+    assert!(last.uaav.position[2] > 0.0);
+    for s in &rec.samples {
+        assert_eq!(s.auv, rec.samples[0].auv, "the AUV is static in phase 1");
+    }
+    assert!(rec.violations.worst(Family::Contact) <= 0.0);
+}
+
+fn phase2_from_start(tf: f64) -> (Phase2, Vec<f64>) {
+    let s = bundled("static");
+    let uaav = uaav_auv_bench::model::State {
+        position: [-1000.0, 130.0, 25.0],
+        speed: 20.0,
+        theta: 0.0,
+        phi: 0.0,
+    };
+    let p = Phase2::new(&s, D, (uaav, s.auv.start.state()), 17.0, s.true_track());
+    let mut x = vec![0.0; 6 * D + 1];
+    x[6 * D] = tf;
+    (p, x)
+}
+
+/// A fractional tf2 ends with a shorter last step at exactly tf1 + tf2.
+#[test]
+fn phase2_samples_every_dt_and_the_fractional_end() {
+    let (p, x) = phase2_from_start(20.5);
+    let (strike, rec) = p.record(&x);
+    let times: Vec<f64> = rec.samples.iter().map(|s| s.t).collect();
+    assert_eq!(times.len(), 22);
+    assert!((times[0] - 17.0).abs() < 1e-12);
+    assert!((times[20] - 37.0).abs() < 1e-12);
+    assert!((times[21] - 37.5).abs() < 1e-12);
+    // Level flight at 20 m/s for 20.5 s.
+    assert!((strike.uaav.position[0] - (-1000.0 + 20.0 * 20.5)).abs() < 1e-9);
+    let (p, x) = phase2_from_start(20.0);
+    assert_eq!(p.record(&x).1.samples.len(), 21);
+}
+
+/// J2 is the larger of the two distances to the target at the strike.
+#[test]
+fn phase2_objective_is_the_larger_distance() {
+    let (p, x) = phase2_from_start(20.0);
+    let (strike, _) = p.record(&x);
+    let uaav = [-600.0f64, 130.0, 25.0];
+    let auv = [-1000.0f64, 100.0, 20.0];
+    let d = |a: [f64; 3]| (a[0].powi(2) + a[1].powi(2) + (a[2] - 30.0).powi(2)).sqrt();
+    assert!((strike.j2() - d(uaav).max(d(auv))).abs() < 1e-9);
+    assert!((p.evaluate(&x).objective - strike.j2()).abs() < 1e-12);
+}
+
+/// Whole method, no contact: the AUV never moves and the mission is infeasible.
+#[test]
+fn whole_without_contact_keeps_the_auv_static() {
+    let s = bundled("static");
+    let w = Whole::new(&s, D, s.true_track());
+    let mut x = vec![0.0; 6 * D + 1];
+    x[6 * D] = 40.0;
+    for v in &mut x[5 * D..6 * D] {
+        *v = 5.0; // the AUV would accelerate if it were allowed to move
+    }
+    let (end, rec) = w.record(&x);
+    assert_eq!(end.contact_time, None);
+    assert!(rec.samples.iter().all(|s| s.auv == rec.samples[0].auv));
+    assert!(rec.violations.worst(Family::Contact) > 0.0);
+    assert!(!rec.violations.applied(Family::Separation), "Eq. 13 applies only after contact");
+    assert!(!w.evaluate(&x).is_feasible());
+}
+
+/// Whole method with contact: the AUV is static up to t_c, then follows
+/// its own controls collocated over [t_c, tf].
+#[test]
+fn whole_with_contact_releases_the_auv_at_contact() {
+    let s = near_start();
+    let w = Whole::new(&s, D, s.true_track());
+    let mut x = vec![0.0; 6 * D + 1];
+    x[6 * D] = 30.0;
+    for v in &mut x[5 * D..6 * D] {
+        *v = 1.0;
+    }
+    let (end, rec) = w.record(&x);
+    let tc = end.contact_time.expect("contact");
+    assert_eq!(tc, 2.0);
+    let start = rec.samples[0].auv;
+    for sample in &rec.samples {
+        if sample.t <= tc {
+            assert_eq!(sample.auv, start, "static before contact at t = {}", sample.t);
+        }
+    }
+    let last = rec.samples.last().unwrap();
+    assert!((last.t - 30.0).abs() < 1e-12);
+    // 28 s at 1 m/s² from rest, straight ahead along x.
+    assert!((last.auv.speed - 28.0).abs() < 1e-9);
+    assert!((last.auv.position[0] - (start.position[0] + 0.5 * 28.0 * 28.0)).abs() < 1e-6);
+    assert!(rec.violations.applied(Family::Separation));
+}
