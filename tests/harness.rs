@@ -17,11 +17,19 @@ fn small(seed: u64) -> Overrides {
 }
 
 fn run_in_pool(threads: usize, f: impl FnOnce() -> RunRecord + Send) -> RunRecord {
-    rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap().install(f)
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap()
+        .install(f)
 }
 
 fn fingerprint(r: &RunRecord) -> Vec<u64> {
-    let mut bits: Vec<u64> = r.phases.iter().flat_map(|p| p.x.iter().map(|v| v.to_bits())).collect();
+    let mut bits: Vec<u64> = r
+        .phases
+        .iter()
+        .flat_map(|p| p.x.iter().map(|v| v.to_bits()))
+        .collect();
     bits.extend(r.outcome.j2.map(f64::to_bits));
     bits.extend(r.outcome.tf1.map(f64::to_bits));
     bits
@@ -39,7 +47,11 @@ fn a_seed_fixes_the_result_whatever_the_thread_count() {
     let whole_two = run_in_pool(2, || run_whole(&s, &settings).unwrap());
     assert_eq!(fingerprint(&whole_one), fingerprint(&whole_two));
     let other = run_two_phase(&s, &RunSettings::new(&s, &small(4))).unwrap();
-    assert_ne!(fingerprint(&one), fingerprint(&other), "another seed gives another run");
+    assert_ne!(
+        fingerprint(&one),
+        fingerprint(&other),
+        "another seed gives another run"
+    );
 }
 
 /// Every evaluation is counted: N × iterations per swarm, per phase.
@@ -62,11 +74,18 @@ fn budgets_are_the_same_per_phase_and_method() {
 fn the_summary_is_generated_from_the_records() {
     let s = bundled("static");
     let settings = RunSettings::new(&s, &small(2));
-    let mut records = vec![run_two_phase(&s, &settings).unwrap(), run_whole(&s, &settings).unwrap()];
+    let mut records = vec![
+        run_two_phase(&s, &settings).unwrap(),
+        run_whole(&s, &settings).unwrap(),
+    ];
     let md = summary_markdown(&records, "test");
     for r in &records {
         if let Some(j2) = r.outcome.j2 {
-            assert!(md.contains(&format!("{j2:.4}")), "J2 {j2:.4} of {} missing", r.method.name());
+            assert!(
+                md.contains(&format!("{j2:.4}")),
+                "J2 {j2:.4} of {} missing",
+                r.method.name()
+            );
         }
     }
     assert!(md.contains("## Two-phase against whole"));
@@ -78,6 +97,45 @@ fn the_summary_is_generated_from_the_records() {
     whole.outcome.j2 = Some(5.0);
     records[0].outcome.hit = false;
     let md = summary_markdown(&records, "test");
-    assert!(md.contains("whole is better (disagrees with the paper)"), "{md}");
+    assert!(
+        md.contains("whole is better (disagrees with the paper)"),
+        "{md}"
+    );
     assert!(md.contains("5.0000"));
+}
+
+/// Two vehicles that pass through each other between two samples are
+/// 20 m apart at both samples but 0 m apart half-way: only the sub-grid
+/// sees it.
+#[test]
+fn the_sub_grid_sees_a_crossing_between_samples() {
+    use uaav_auv_bench::harness::between_samples;
+    use uaav_auv_bench::model::{Control, Family, State};
+    use uaav_auv_bench::transcription::{Sample, Violations};
+    let s = bundled("static");
+    let state = |x: f64, phi: f64| State {
+        position: [x, 500.0, 20.0],
+        speed: 20.0,
+        theta: 0.0,
+        phi,
+    };
+    let sample = |t: f64, xu: f64, xa: f64| Sample {
+        t,
+        uaav: state(xu, 0.0),
+        uaav_control: Control::zero(),
+        auv: state(xa, std::f64::consts::PI),
+        auv_control: Control::zero(),
+    };
+    let samples = [sample(0.0, 0.0, 20.0), sample(1.0, 20.0, 0.0)];
+    let mut v = Violations::default();
+    between_samples(&s.constraints(), &samples, 10, Some(0.0), &mut v);
+    let d_safe = s.strike.d_safe_m;
+    assert!(
+        (v.worst(Family::Separation) - d_safe).abs() < 1e-9,
+        "{}",
+        v.worst(Family::Separation)
+    );
+    let mut before_contact = Violations::default();
+    between_samples(&s.constraints(), &samples, 10, None, &mut before_contact);
+    assert!(!before_contact.applied(Family::Separation));
 }

@@ -4,11 +4,13 @@
 
 mod knowledge;
 mod record;
+mod subgrid;
 mod two_phase;
 mod whole;
 
 pub use knowledge::{planner_track, PlannerTrack};
 pub use record::{MissionOutcome, PhaseRun, RunRecord, SwarmCensus};
+pub use subgrid::between_samples;
 pub use two_phase::run_two_phase;
 pub use whole::run_whole;
 

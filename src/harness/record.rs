@@ -84,6 +84,9 @@ pub struct MissionOutcome {
     pub target_planned: Option<[f64; 3]>,
     /// The track planned against.
     pub planned_track: Option<Track>,
+    /// Worst values of Eqs. 9, 11, 12, 13 between sampling moments, on
+    /// the sub-grid of SPEC §3 (information, not part of the verdict).
+    pub between_samples: Violations,
     /// Why the mission ended early, if it did.
     pub note: Option<String>,
 }

@@ -1,7 +1,7 @@
 //! The two-phase method (SPEC §1): plan phase 1, then phase 2 from phase
 //! 1's end, each with its own swarm of the same size and budget.
 
-use super::{combine, last_sample, phase_run, planner_track, solve_with_pso};
+use super::{between_samples, combine, last_sample, phase_run, planner_track, solve_with_pso};
 use super::{Method, MissionOutcome, RunRecord, RunSettings};
 use crate::scenario::Scenario;
 use crate::target::Track;
@@ -52,6 +52,11 @@ pub fn run_two_phase(scenario: &Scenario, settings: &RunSettings) -> Result<RunR
         planned.track,
         note,
     );
+    let c = scenario.constraints();
+    let steps = scenario.report.subgrid_steps;
+    let between = &mut record.outcome.between_samples;
+    between_samples(&c, &run1.samples, steps, None, between);
+    between_samples(&c, &run2.samples, steps, Some(tf1), between);
     record.phases.extend([run1, run2]);
     Ok(record)
 }
@@ -70,6 +75,7 @@ pub(crate) fn no_strike(violations: &Violations, note: &str) -> MissionOutcome {
         target_true: None,
         target_planned: None,
         planned_track: None,
+        between_samples: Violations::default(),
         note: Some(note.to_string()),
     }
 }
@@ -100,6 +106,7 @@ pub(crate) fn strike_outcome(
         target_true: Some(truth.position(strike_time)),
         target_planned: Some(strike.target),
         planned_track: Some(planned),
+        between_samples: Violations::default(),
         note: note.map(str::to_string),
     }
 }

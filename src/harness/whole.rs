@@ -2,7 +2,9 @@
 //! swarm with the budget of one phase of the two-phase method (SPEC §6).
 
 use super::two_phase::{no_strike, strike_outcome};
-use super::{phase_run, planner_track, solve_with_pso, Method, RunRecord, RunSettings};
+use super::{
+    between_samples, phase_run, planner_track, solve_with_pso, Method, RunRecord, RunSettings,
+};
 use crate::scenario::Scenario;
 use crate::transcription::Whole;
 
@@ -36,6 +38,14 @@ pub fn run_whole(scenario: &Scenario, settings: &RunSettings) -> Result<RunRecor
             violations,
             planned.track,
             note,
+        );
+        let (c, steps) = (scenario.constraints(), scenario.report.subgrid_steps);
+        between_samples(
+            &c,
+            &run.samples,
+            steps,
+            Some(tc),
+            &mut record.outcome.between_samples,
         );
     }
     record.phases.push(run);

@@ -22,6 +22,7 @@ pub fn summary_markdown(records: &[RunRecord], command: &str) -> String {
     results_table(&mut md, records);
     verdict_section(&mut md, records);
     feasibility_table(&mut md, records);
+    between_section(&mut md, records);
     terminal_section(&mut md, records);
     census_section(&mut md, records);
     prediction_section(&mut md, records);
@@ -195,6 +196,41 @@ fn describe(r: &RunRecord) -> String {
         (false, false) => "infeasible",
     };
     format!("{state}, J2 = {} m", fmt_opt(o.j2, 4))
+}
+
+/// SPEC §3: Eqs. 9, 11, 12, 13 between sampling moments, as information.
+fn between_section(md: &mut String, records: &[RunRecord]) {
+    let _ = writeln!(md, "\n## Between sampling moments\n");
+    let _ = writeln!(
+        md,
+        "Eqs. 9, 11, 12 and 13 are required at sampling moments (as in the paper); this is the \
+         worst value on a finer sub-grid of the same trajectory (RK4 with the same held controls, \
+         `report.subgrid_steps` sub-steps per interval). Information beside the verdict, not part of it.\n"
+    );
+    let _ = writeln!(
+        md,
+        "| scenario | method | submerged (m) | debris (m) | seabed (m) | separation (m) |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|");
+    for r in records {
+        let b = &r.outcome.between_samples;
+        let cells: Vec<String> = [
+            Family::Submerged,
+            Family::Debris,
+            Family::Seabed,
+            Family::Separation,
+        ]
+        .iter()
+        .map(|&f| fmt_violation(b, f))
+        .collect();
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} |",
+            r.scenario,
+            r.method.name(),
+            cells.join(" | ")
+        );
+    }
 }
 
 /// The paper's Tables 2–3: both vehicles at the strike.

@@ -97,7 +97,11 @@ impl Violations {
 
     /// Families that are violated.
     pub fn violated(&self) -> Vec<Family> {
-        Family::ALL.iter().copied().filter(|&f| self.is_violated(f)).collect()
+        Family::ALL
+            .iter()
+            .copied()
+            .filter(|&f| self.is_violated(f))
+            .collect()
     }
 }
 
