@@ -112,7 +112,10 @@ fn whole_without_contact_keeps_the_auv_static() {
     assert_eq!(end.contact_time, None);
     assert!(rec.samples.iter().all(|s| s.auv == rec.samples[0].auv));
     assert!(rec.violations.worst(Family::Contact) > 0.0);
-    assert!(!rec.violations.applied(Family::Separation), "Eq. 13 applies only after contact");
+    assert!(
+        !rec.violations.applied(Family::Separation),
+        "Eq. 13 applies only after contact"
+    );
     assert!(!w.evaluate(&x).is_feasible());
 }
 
@@ -133,7 +136,11 @@ fn whole_with_contact_releases_the_auv_at_contact() {
     let start = rec.samples[0].auv;
     for sample in &rec.samples {
         if sample.t <= tc {
-            assert_eq!(sample.auv, start, "static before contact at t = {}", sample.t);
+            assert_eq!(
+                sample.auv, start,
+                "static before contact at t = {}",
+                sample.t
+            );
         }
     }
     let last = rec.samples.last().unwrap();

@@ -82,6 +82,18 @@ impl RunSettings {
         }
     }
 
+    /// Checks what the overrides may have put out of range (the scenario's
+    /// own values were validated with the file).
+    pub fn validate(&self) -> Result<(), nlp::Error> {
+        if self.points < 2 {
+            return Err(nlp::Error::InvalidSetting {
+                name: "points",
+                reason: format!("collocation needs at least 2 points, got {}", self.points),
+            });
+        }
+        self.pso.validate()
+    }
+
     /// PSO settings for one stage of a run: stage `k` draws from its own
     /// random stream, derived from the run's seed.
     pub fn pso_for_stage(&self, stage: u64) -> pso::Settings {

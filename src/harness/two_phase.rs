@@ -10,6 +10,7 @@ use crate::transcription::{Phase1, Phase2, Violations};
 
 /// Runs the two-phase method with the PSO.
 pub fn run_two_phase(scenario: &Scenario, settings: &RunSettings) -> Result<RunRecord, nlp::Error> {
+    settings.validate()?;
     let phase1 = Phase1::new(scenario, settings.points);
     let (outcome, history, wall) = solve_with_pso(&phase1, &settings.pso_for_stage(1))?;
     let (end1, recorder1) = phase1.record(&outcome.solution.x);

@@ -11,6 +11,7 @@ use crate::transcription::Whole;
 /// Runs the whole method with the PSO. A Kalman scenario plans with the
 /// measurements up to t0 = 0 (SPEC §7).
 pub fn run_whole(scenario: &Scenario, settings: &RunSettings) -> Result<RunRecord, nlp::Error> {
+    settings.validate()?;
     let planned = planner_track(scenario, 0.0);
     let problem = Whole::new(scenario, settings.points, planned.track);
     let (outcome, history, wall) = solve_with_pso(&problem, &settings.pso_for_stage(3))?;

@@ -1,0 +1,473 @@
+//! The command line, run as a process: bad scenarios are refused cleanly,
+//! a tiny run writes the summary and the trajectory CSVs, and the output
+//! does not depend on the run or the thread count.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const BIN: &str = env!("CARGO_BIN_EXE_uaav-auv-bench");
+const HEADER: &str = "phase,vehicle,t,x,y,z,V,theta,phi,q,r,a";
+const TWO_PHASE_CSV: &str = "trajectories/static-two-phase-pso.csv";
+const WHOLE_CSV: &str = "trajectories/static-whole-pso.csv";
+
+fn manifest(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
+}
+
+fn static_text() -> String {
+    std::fs::read_to_string(manifest("scenarios/static.toml")).expect("read scenarios/static.toml")
+}
+
+/// `text` with `from` replaced by `to`; `from` must occur exactly once.
+fn edit(text: &str, from: &str, to: &str) -> String {
+    let n = text.matches(from).count();
+    assert_eq!(n, 1, "`{from}` occurs {n} times, expected once");
+    let edited = text.replacen(from, to, 1);
+    assert_ne!(edited, text);
+    edited
+}
+
+/// Writes `text` to `dir/name` and returns the path.
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// Runs the binary with `args`, in the crate's folder.
+fn run(args: &[&std::ffi::OsStr]) -> Output {
+    Command::new(BIN)
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("spawn the binary")
+}
+
+/// The tiny run of the brief on `scenario`, writing into `out`, plus `extra`.
+fn tiny_run(scenario: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut args: Vec<&std::ffi::OsStr> = vec![
+        "--scenario".as_ref(),
+        scenario.as_os_str(),
+        "--iterations".as_ref(),
+        "3".as_ref(),
+        "--swarm-size".as_ref(),
+        "8".as_ref(),
+        "--out-dir".as_ref(),
+        out.as_os_str(),
+    ];
+    args.extend(extra.iter().map(|s| -> &std::ffi::OsStr { s.as_ref() }));
+    run(&args)
+}
+
+fn text_of(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+fn assert_success(out: &Output) {
+    assert!(
+        out.status.success(),
+        "exit {:?}\nstdout:\n{}\nstderr:\n{}",
+        out.status,
+        text_of(&out.stdout),
+        text_of(&out.stderr)
+    );
+}
+
+/// A failed run: non-zero exit, no panic, stderr containing every `needle`.
+fn assert_refused(out: &Output, needles: &[&str]) {
+    let stderr = text_of(&out.stderr);
+    assert!(
+        !out.status.success(),
+        "a bad scenario was accepted\nstdout:\n{}\nstderr:\n{stderr}",
+        text_of(&out.stdout)
+    );
+    assert_ne!(out.status.code(), None, "killed by a signal: {stderr}");
+    assert!(
+        !stderr.contains("panicked"),
+        "the binary panicked:\n{stderr}"
+    );
+    for n in needles {
+        assert!(stderr.contains(n), "stderr lacks `{n}`:\n{stderr}");
+    }
+}
+
+// -------------------------------------------------------- bad scenarios
+
+#[test]
+fn bad_scenario_is_refused_naming_file_and_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = write(
+        dir.path(),
+        "negative-limit.toml",
+        &edit(
+            &static_text(),
+            "air = { q_max = 0.1,",
+            "air = { q_max = -0.1,",
+        ),
+    );
+    let out_dir = dir.path().join("out");
+    let out = tiny_run(&bad, &out_dir, &[]);
+    assert_refused(
+        &out,
+        &[&bad.display().to_string(), "uaav.air.q_max", "positive"],
+    );
+    assert!(!out_dir.join("summary.md").exists());
+    assert!(!out_dir.join(TWO_PHASE_CSV).exists());
+}
+
+#[test]
+fn unknown_field_is_refused_naming_file_and_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = write(
+        dir.path(),
+        "typo.toml",
+        &edit(&static_text(), "dt_s = 1.0", "dt_sec = 1.0"),
+    );
+    let out = tiny_run(&bad, &dir.path().join("out"), &[]);
+    assert_refused(
+        &out,
+        &[
+            &bad.display().to_string(),
+            "mission.dt_sec",
+            "unknown field",
+        ],
+    );
+}
+
+#[test]
+fn malformed_toml_is_refused_naming_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = write(
+        dir.path(),
+        "syntax.toml",
+        &edit(&static_text(), "d_com_m = 50.0", "d_com_m = = 50.0"),
+    );
+    let out = tiny_run(&bad, &dir.path().join("out"), &[]);
+    assert_refused(&out, &[&bad.display().to_string()]);
+}
+
+#[test]
+fn missing_scenario_file_is_refused_naming_the_path() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("no-such-scenario.toml");
+    let out = tiny_run(&missing, &dir.path().join("out"), &[]);
+    assert_refused(&out, &[&missing.display().to_string()]);
+}
+
+#[test]
+fn one_bad_scenario_among_good_ones_stops_the_run_before_any_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = write(dir.path(), "good.toml", &static_text());
+    let bad = write(
+        dir.path(),
+        "bad.toml",
+        &edit(&static_text(), "radius_m = 25.0", "radius_m = 0.0"),
+    );
+    let out_dir = dir.path().join("out");
+    let out = run(&[
+        "--scenario".as_ref(),
+        good.as_os_str(),
+        "--scenario".as_ref(),
+        bad.as_os_str(),
+        "--iterations".as_ref(),
+        "3".as_ref(),
+        "--swarm-size".as_ref(),
+        "8".as_ref(),
+        "--out-dir".as_ref(),
+        out_dir.as_os_str(),
+    ]);
+    assert_refused(&out, &[&bad.display().to_string(), "debris[0].radius_m"]);
+    assert!(!out_dir.join(TWO_PHASE_CSV).exists());
+    assert!(!out_dir.join("summary.md").exists());
+}
+
+#[test]
+fn existing_summary_survives_a_failed_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("out");
+    std::fs::create_dir_all(out_dir.join("trajectories")).unwrap();
+    let sentinel = "# sentinel: an earlier run's summary\n";
+    std::fs::write(out_dir.join("summary.md"), sentinel).unwrap();
+    std::fs::write(out_dir.join(TWO_PHASE_CSV), "sentinel csv\n").unwrap();
+    let bad = write(
+        dir.path(),
+        "bad.toml",
+        &edit(
+            &static_text(),
+            "constraint_handling = \"graded\"",
+            "constraint_handling = \"gentle\"",
+        ),
+    );
+    let out = tiny_run(&bad, &out_dir, &[]);
+    assert_refused(&out, &["pso.constraint_handling"]);
+    assert_eq!(
+        std::fs::read_to_string(out_dir.join("summary.md")).unwrap(),
+        sentinel
+    );
+    assert_eq!(
+        std::fs::read_to_string(out_dir.join(TWO_PHASE_CSV)).unwrap(),
+        "sentinel csv\n"
+    );
+    // No temporary files left behind either.
+    let names: Vec<_> = std::fs::read_dir(&out_dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    let mut names = names;
+    names.sort();
+    assert_eq!(names, ["summary.md", "trajectories"]);
+}
+
+// ----------------------------------------------------------- a tiny run
+
+/// One row of the trajectory CSV.
+struct Row {
+    phase: String,
+    vehicle: String,
+    t: f64,
+}
+
+/// Checks the trajectory CSV's shape and returns its rows.
+fn parse_csv(text: &str, phases: &[&str]) -> Vec<Row> {
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some(HEADER), "header");
+    let mut rows = Vec::new();
+    for (k, line) in lines.enumerate() {
+        let fields: Vec<&str> = line.split(',').collect();
+        assert_eq!(fields.len(), 12, "row {k}: `{line}`");
+        assert!(
+            phases.contains(&fields[0]),
+            "row {k}: phase `{}`",
+            fields[0]
+        );
+        assert!(
+            fields[1] == "UAAV" || fields[1] == "AUV",
+            "row {k}: vehicle `{}`",
+            fields[1]
+        );
+        let values: Vec<f64> = fields[2..]
+            .iter()
+            .map(|v| {
+                v.parse::<f64>()
+                    .unwrap_or_else(|_| panic!("row {k}: `{v}` is not a number"))
+            })
+            .collect();
+        assert!(
+            values.iter().all(|v| v.is_finite()),
+            "row {k}: non-finite value in `{line}`"
+        );
+        rows.push(Row {
+            phase: fields[0].to_string(),
+            vehicle: fields[1].to_string(),
+            t: values[0],
+        });
+    }
+    assert!(!rows.is_empty(), "no rows");
+    rows
+}
+
+/// Times per (phase, vehicle), in file order.
+fn times(rows: &[Row]) -> BTreeMap<(String, String), Vec<f64>> {
+    let mut map: BTreeMap<(String, String), Vec<f64>> = BTreeMap::new();
+    for r in rows {
+        map.entry((r.phase.clone(), r.vehicle.clone()))
+            .or_default()
+            .push(r.t);
+    }
+    map
+}
+
+#[test]
+fn tiny_run_writes_summary_and_trajectories() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = write(dir.path(), "copy-of-static.toml", &static_text());
+    let out_dir = dir.path().join("out");
+    let out = tiny_run(&scenario, &out_dir, &[]);
+    assert_success(&out);
+    assert!(!text_of(&out.stderr).contains("panicked"));
+
+    let summary = std::fs::read_to_string(out_dir.join("summary.md")).expect("summary.md");
+    assert!(!summary.trim().is_empty());
+    assert!(summary.contains("static"), "summary names the scenario");
+
+    let csv = std::fs::read_to_string(out_dir.join(TWO_PHASE_CSV)).expect("two-phase CSV");
+    let rows = parse_csv(&csv, &["1", "2"]);
+    // The phases come in order: every phase-1 row before every phase-2 row.
+    let first_p2 = rows.iter().position(|r| r.phase == "2");
+    if let Some(p) = first_p2 {
+        assert!(
+            rows[p..].iter().all(|r| r.phase == "2"),
+            "phases interleave"
+        );
+    }
+    assert_eq!(rows[0].phase, "1");
+
+    let by = times(&rows);
+    for ((phase, vehicle), ts) in &by {
+        assert!(
+            ts.windows(2).all(|w| w[0] <= w[1]),
+            "phase {phase} {vehicle}: times decrease: {ts:?}"
+        );
+    }
+    for phase in ["1", "2"] {
+        let u = by.get(&(phase.into(), "UAAV".into()));
+        let a = by.get(&(phase.into(), "AUV".into()));
+        assert_eq!(u, a, "phase {phase}: the vehicles' times differ");
+    }
+    let p1 = &by[&("1".to_string(), "UAAV".to_string())];
+    assert_eq!(p1[0], 0.0, "phase 1 starts at t0 = 0");
+    // Phase 2 starts where phase 1 ended.
+    if let Some(p2) = by.get(&("2".to_string(), "UAAV".to_string())) {
+        let end1 = *p1.last().unwrap();
+        let start2 = p2[0];
+        assert!(
+            (start2 - end1).abs() <= 1e-9 * end1.abs().max(1.0),
+            "phase 2 starts at {start2}, phase 1 ends at {end1}"
+        );
+    } else {
+        // With a tiny swarm phase 1 may make no contact; then there is no
+        // phase 2, and the summary must say so.
+        assert!(summary.contains("phase 1"), "{summary}");
+    }
+
+    // The whole method's trajectory, with its own phase label.
+    let whole = std::fs::read_to_string(out_dir.join(WHOLE_CSV)).expect("whole CSV");
+    let rows = parse_csv(&whole, &["whole"]);
+    for ((_, vehicle), ts) in times(&rows) {
+        assert!(
+            ts.windows(2).all(|w| w[0] <= w[1]),
+            "whole {vehicle}: {ts:?}"
+        );
+    }
+}
+
+#[test]
+fn run_subcommand_is_the_default() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = write(dir.path(), "s.toml", &static_text());
+    let a = dir.path().join("a");
+    let b = dir.path().join("b");
+    assert_success(&tiny_run(&scenario, &a, &["--seed", "3"]));
+    let out = run(&[
+        "run".as_ref(),
+        "--scenario".as_ref(),
+        scenario.as_os_str(),
+        "--iterations".as_ref(),
+        "3".as_ref(),
+        "--swarm-size".as_ref(),
+        "8".as_ref(),
+        "--seed".as_ref(),
+        "3".as_ref(),
+        "--out-dir".as_ref(),
+        b.as_os_str(),
+    ]);
+    assert_success(&out);
+    assert_eq!(
+        std::fs::read(a.join(TWO_PHASE_CSV)).unwrap(),
+        std::fs::read(b.join(TWO_PHASE_CSV)).unwrap()
+    );
+}
+
+// ---------------------------------------------------------- determinism
+
+/// Both trajectory CSVs of a tiny run with `extra` options.
+fn csvs(scenario: &Path, out: &Path, extra: &[&str]) -> (Vec<u8>, Vec<u8>) {
+    let o = tiny_run(scenario, out, extra);
+    assert_success(&o);
+    (
+        std::fs::read(out.join(TWO_PHASE_CSV)).unwrap(),
+        std::fs::read(out.join(WHOLE_CSV)).unwrap(),
+    )
+}
+
+#[test]
+fn same_seed_gives_identical_csvs() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = write(dir.path(), "s.toml", &static_text());
+    let first = csvs(&scenario, &dir.path().join("a"), &["--seed", "5"]);
+    let second = csvs(&scenario, &dir.path().join("b"), &["--seed", "5"]);
+    assert!(first.0 == second.0, "two-phase CSVs differ between runs");
+    assert!(first.1 == second.1, "whole CSVs differ between runs");
+}
+
+#[test]
+fn thread_count_does_not_change_the_csvs() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = write(dir.path(), "s.toml", &static_text());
+    let one = csvs(
+        &scenario,
+        &dir.path().join("t1"),
+        &["--seed", "5", "--threads", "1"],
+    );
+    let two = csvs(
+        &scenario,
+        &dir.path().join("t2"),
+        &["--seed", "5", "--threads", "2"],
+    );
+    assert!(
+        one.0 == two.0,
+        "two-phase CSVs differ between 1 and 2 threads"
+    );
+    assert!(one.1 == two.1, "whole CSVs differ between 1 and 2 threads");
+    let default = csvs(&scenario, &dir.path().join("td"), &["--seed", "5"]);
+    assert!(one.0 == default.0, "two-phase CSV differs on all cores");
+}
+
+#[test]
+fn seed_changes_the_swarm() {
+    // Guards the determinism tests: the seed reaches the solver, so equal
+    // CSVs above are not equal merely because nothing is random.
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = write(dir.path(), "s.toml", &static_text());
+    let five = csvs(&scenario, &dir.path().join("s5"), &["--seed", "5"]);
+    let six = csvs(&scenario, &dir.path().join("s6"), &["--seed", "6"]);
+    assert!(
+        five.0 != six.0 || five.1 != six.1,
+        "seeds 5 and 6 gave the same CSVs"
+    );
+}
+
+// ------------------------------------------------------------ overrides
+
+#[test]
+fn zero_swarm_or_iterations_override_is_refused_without_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = write(dir.path(), "s.toml", &static_text());
+    for (flag, setting) in [
+        ("--swarm-size", "swarm_size"),
+        ("--iterations", "iterations"),
+    ] {
+        let out_dir = dir.path().join(setting);
+        let mut args: Vec<&std::ffi::OsStr> = vec![
+            "--scenario".as_ref(),
+            scenario.as_os_str(),
+            "--out-dir".as_ref(),
+            out_dir.as_os_str(),
+            flag.as_ref(),
+            "0".as_ref(),
+        ];
+        let other = if flag == "--swarm-size" {
+            "--iterations"
+        } else {
+            "--swarm-size"
+        };
+        args.push(other.as_ref());
+        args.push("3".as_ref());
+        let out = run(&args);
+        assert_refused(&out, &[setting]);
+        assert!(!out_dir.join("summary.md").exists());
+    }
+}
+
+/// `--points` below 2 is refused like a bad scenario value: a clean error
+/// naming the setting, no panic.
+#[test]
+fn points_override_below_two_is_refused_without_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = write(dir.path(), "s.toml", &static_text());
+    for n in ["0", "1"] {
+        let out = tiny_run(&scenario, &dir.path().join(n), &["--points", n]);
+        assert_refused(&out, &["points"]);
+    }
+}
