@@ -244,8 +244,11 @@ pub fn speed<T: Real>(v: T, v_max: f64) -> T {
 /// V ≤ V_cri. Returns one value per end.
 ///
 /// Outside the band the value is `min(V − V_cri, −d)`, `d > 0` being the
-/// segment's distance from the band, so that it changes sign exactly where
-/// the rule starts to apply and stays continuous in the states.
+/// segment's distance from the band, so that its sign changes exactly where
+/// the rule starts to apply. It is continuous there only when V ≤ V_cri;
+/// above V_cri it jumps by V − V_cri at the band's edge (no signed value
+/// can be negative outside and V − V_cri inside without that jump), which
+/// a linearisation across the edge must expect.
 pub fn surface_speed<T: Real>(from: &State<T>, to: &State<T>, v_cri: f64, z_cri: f64) -> (T, T) {
     let (z0, z1) = (from.z(), to.z());
     let (lo, hi) = (z0.min(z1), z0.max(z1));
@@ -298,11 +301,19 @@ pub fn strike_angles<T: Real>(uaav: &State<T>, auv: &State<T>, theta_min: f64, p
     (-d_theta + theta_min).min(-d_phi + phi_min)
 }
 
-/// Wraps an angle to (−π, π] (the shift is decided on the real part).
+/// Wraps an angle to (−π, π] (the shift is decided on the real part; a
+/// final correction keeps the range exact where the division rounds).
 pub fn wrap_angle<T: Real>(angle: T) -> T {
     use std::f64::consts::PI;
     let turns = ((PI - angle.re()) / (2.0 * PI)).floor();
-    angle + 2.0 * PI * turns
+    let wrapped = angle + 2.0 * PI * turns;
+    if wrapped.re() > PI {
+        wrapped - 2.0 * PI
+    } else if wrapped.re() <= -PI {
+        wrapped + 2.0 * PI
+    } else {
+        wrapped
+    }
 }
 
 #[cfg(test)]

@@ -940,11 +940,9 @@ mod wrap_angle_range {
         }
     }
 
-    /// Known defect (reported, not fixed): one ulp above −π is inside
-    /// (−π, π] and must stay put, but `(π − a)/(2π)` rounds to 1 and the
-    /// result is −π + ulp + 2π > π. Likewise 13π maps a few ulps above π.
+    /// One ulp above −π is inside (−π, π], but `(π − a)/(2π)` rounds to 1;
+    /// 13π lands a few ulps above π before the final correction.
     #[test]
-    #[ignore = "wrap_angle rounding defect at the ends of (−π, π]; see report"]
     fn range_is_exact_at_the_ends() {
         // One ulp toward zero from −π (MSRV 1.85 has no f64::next_up).
         let just_above = f64::from_bits((-PI).to_bits() - 1);
