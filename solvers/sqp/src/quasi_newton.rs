@@ -11,7 +11,9 @@
 //! `s'Ds = s'y`. A diagonal keeps the subproblem's sparsity pattern fixed.
 //! Damping: entries are clipped to `[0, max]`, so negative curvature (a
 //! nonconvex Lagrangian) is left to the trust region rather than making
-//! the subproblem nonconvex.
+//! the subproblem nonconvex. Pairs from elastic steps (a linearised
+//! constraint left violated) are not used: their multipliers sit at the
+//! penalty and measure it, not the Lagrange multipliers.
 
 /// Diagonal curvature in scaled variables, objective units.
 #[derive(Clone, Debug, PartialEq)]
@@ -32,6 +34,16 @@ impl DiagonalHessian {
     /// Current diagonal.
     pub fn diagonal(&self) -> &[f64] {
         &self.diagonal
+    }
+
+    /// Every entry is zero (no curvature learnt yet, or just reset).
+    pub fn is_zero(&self) -> bool {
+        self.diagonal.iter().all(|&d| d == 0.0)
+    }
+
+    /// Forgets all curvature.
+    pub fn reset(&mut self) {
+        self.diagonal.fill(0.0);
     }
 
     /// Applies one secant pair; pairs that carry no information (zero or

@@ -27,13 +27,22 @@ pub struct Settings {
     /// most `optimality_tolerance · (1 + |J(x)|)` (objective units, so the
     /// test is relative for large objectives). Default `1e-9`.
     pub optimality_tolerance: f64,
+    /// Sanity check of a stationarity claim made with quasi-Newton
+    /// curvature `D`: `‖D z‖∞` is the Lagrangian gradient the curvature,
+    /// not the constraints, holds back. If it exceeds
+    /// `stationarity_tolerance · (1 + |J(x)|)` (objective units per scaled
+    /// unit) the curvature is presumed wrong and reset instead. A loose
+    /// check: accuracy comes from `optimality_tolerance`. Default `1e-4`.
+    pub stationarity_tolerance: f64,
     /// Stationarity test: converged when the step's ∞-norm in scaled
     /// variables is at most this. Default `1e-9`.
     pub step_tolerance: f64,
     /// Initial exact-penalty weight μ of the merit `J + μ Σ max(c_i, 0)`, in
-    /// objective units per constraint unit. Default `1e3`.
+    /// objective units per constraint unit. The merit is exact once μ exceeds
+    /// the largest Lagrange multiplier; a smaller value grows automatically
+    /// (see the crate docs). Default `1e3`.
     pub penalty: f64,
-    /// Upper limit of μ. Default `1e8`.
+    /// Upper limit of μ. Default `1e9`.
     pub penalty_max: f64,
     /// Factor applied to μ when the subproblem keeps a constraint violated
     /// although the trust region does not bind (dimensionless, `≥ 1`).
@@ -44,7 +53,7 @@ pub struct Settings {
     /// dimensionless. It keeps the subproblem strictly convex. Default `1e-4`.
     pub proximal_weight: f64,
     /// Add a damped diagonal quasi-Newton estimate of the Lagrangian's
-    /// curvature to the subproblem (see [`crate`] docs). Default `true`.
+    /// curvature to the subproblem (see the crate docs). Default `true`.
     pub quasi_newton: bool,
     /// When a step is rejected, try one second-order correction (a second
     /// subproblem with values shifted to the trial point) before shrinking
@@ -88,8 +97,9 @@ impl Default for Settings {
             feasibility_tolerance: 1e-6,
             optimality_tolerance: 1e-9,
             step_tolerance: 1e-9,
-            penalty: 1.0,
-            penalty_max: 1e8,
+            stationarity_tolerance: 1e-4,
+            penalty: 1e3,
+            penalty_max: 1e9,
             penalty_growth: 10.0,
             proximal_weight: 1e-4,
             quasi_newton: true,
@@ -132,6 +142,7 @@ impl Settings {
         positive("feasibility_tolerance", self.feasibility_tolerance)?;
         positive("optimality_tolerance", self.optimality_tolerance)?;
         positive("step_tolerance", self.step_tolerance)?;
+        positive("stationarity_tolerance", self.stationarity_tolerance)?;
         self.validate_penalty()?;
         if !(self.proximal_weight.is_finite() && self.proximal_weight >= 0.0) {
             return Err(invalid("proximal_weight", "must be finite and >= 0"));

@@ -1,6 +1,7 @@
 //! The trust-region loop: solve the convex model, test the step on the
 //! true problem, keep the best point.
 
+use crate::frame::{variable_scales, Frame};
 use crate::model::{
     corrected_linearization, lagrangian_gradient, model_max_violation, model_merit, Shape, Values,
 };
@@ -12,9 +13,7 @@ use std::cmp::Ordering;
 use std::time::Instant;
 
 /// Largest curvature the quasi-Newton diagonal may hold, relative to `J₀`.
-const MAX_CURVATURE: f64 = 1e8;
-/// A step component this close to the trust radius counts as binding.
-const BINDING: f64 = 0.999;
+const MAX_CURVATURE: f64 = 1e6;
 
 /// Refines `x0` by sequential convex programming; see the crate docs.
 ///
@@ -64,24 +63,6 @@ fn check_start<P: Smooth + ?Sized>(problem: &P, x0: &[f64]) -> Result<(), Error>
     Ok(())
 }
 
-/// Scale of each variable: its bound range, or `max(1, |x0_j|)` when the
-/// range is infinite or empty.
-fn variable_scales(lower: &[f64], upper: &[f64], x0: &[f64]) -> Vec<f64> {
-    lower
-        .iter()
-        .zip(upper)
-        .zip(x0)
-        .map(|((l, u), x)| {
-            let range = u - l;
-            if range.is_finite() && range > 0.0 {
-                range
-            } else {
-                x.abs().max(1.0)
-            }
-        })
-        .collect()
-}
-
 /// A point with its linearisation.
 struct Point {
     x: Vec<f64>,
@@ -100,6 +81,10 @@ struct Step {
     binding: bool,
     /// Largest linearised constraint value after the step (clipped at 0).
     model_violation: f64,
+    /// `‖D z‖∞`: the part of the Lagrangian gradient balanced by the
+    /// quasi-Newton curvature rather than by the constraints (objective
+    /// units).
+    curvature_residual: f64,
 }
 
 /// How a step test ended.
@@ -118,61 +103,6 @@ impl Decision {
             ratio: f64::NAN,
             correction: None,
         }
-    }
-}
-
-/// Step limits and model curvature of the current subproblem.
-struct Frame {
-    region_lower: Vec<f64>,
-    region_upper: Vec<f64>,
-    /// Scaled step limits, `[−Δ, Δ]` cut by the bounds and smooth region.
-    step_lower: Vec<f64>,
-    step_upper: Vec<f64>,
-    /// Quasi-Newton diagonal plus the proximal weight.
-    curvature: Vec<f64>,
-}
-
-impl Frame {
-    fn new(n: usize) -> Self {
-        Frame {
-            region_lower: vec![0.0; n],
-            region_upper: vec![0.0; n],
-            step_lower: vec![0.0; n],
-            step_upper: vec![0.0; n],
-            curvature: vec![0.0; n],
-        }
-    }
-
-    /// Fills the limits for a subproblem at `x` with trust radius `radius`.
-    fn prepare<P: Smooth + ?Sized>(&mut self, problem: &P, x: &[f64], scale: &[f64], radius: f64) {
-        problem.smooth_region(x, &mut self.region_lower, &mut self.region_upper);
-        let bounds = problem.lower().iter().zip(problem.upper());
-        let region = self
-            .region_lower
-            .iter_mut()
-            .zip(self.region_upper.iter_mut());
-        for (j, ((lo, hi), (l, u))) in region.zip(bounds).enumerate() {
-            *lo = lo.max(*l).min(x[j]);
-            *hi = hi.min(*u).max(x[j]);
-            self.step_lower[j] = ((*lo - x[j]) / scale[j]).max(-radius);
-            self.step_upper[j] = ((*hi - x[j]) / scale[j]).min(radius);
-        }
-    }
-
-    fn set_curvature(&mut self, hessian: &DiagonalHessian, proximal: f64) {
-        for (c, h) in self.curvature.iter_mut().zip(hessian.diagonal()) {
-            *c = h + proximal;
-        }
-    }
-
-    /// A step component sits on the trust-region boundary (not merely on a
-    /// bound).
-    fn binding(&self, z: &[f64], radius: f64) -> bool {
-        z.iter()
-            .zip(self.step_lower.iter().zip(&self.step_upper))
-            .any(|(&v, (&lo, &hi))| {
-                (v >= BINDING * radius && hi >= radius) || (v <= -BINDING * radius && lo <= -radius)
-            })
     }
 }
 
@@ -309,7 +239,7 @@ impl<'a, P: Smooth + ?Sized> Run<'a, P> {
             && (step.predicted <= tolerance
                 || inf_norm(&step.solution.step) <= settings.step_tolerance);
         let (decision, status) = if stationary {
-            (Decision::untried(), self.on_stationary())
+            (Decision::untried(), self.on_model_stationary(&step))
         } else {
             let decision = self.try_step(&step)?;
             self.adapt_penalty(&step);
@@ -358,12 +288,18 @@ impl<'a, P: Smooth + ?Sized> Run<'a, P> {
         let predicted = self.current.values.merit(self.penalty) - model - curvature;
         let binding = self.frame.binding(&solution.step, self.radius);
         let model_violation = model_max_violation(&self.current.lin, self.ctx.shape, &d);
+        let curvature_residual = solution
+            .step
+            .iter()
+            .zip(self.hessian.diagonal())
+            .fold(0.0_f64, |m, (z, h)| m.max((h * z).abs()));
         Step {
             solution,
             d,
             predicted,
             binding,
             model_violation,
+            curvature_residual,
         }
     }
 
@@ -376,6 +312,23 @@ impl<'a, P: Smooth + ?Sized> Run<'a, P> {
             Some(Status::SubproblemFailed)
         } else {
             (self.radius < self.ctx.settings.trust_radius_min).then_some(Status::Stalled)
+        }
+    }
+
+    /// The model predicts no progress. That proves stationarity only if its
+    /// curvature is not what holds the step back: the residual `‖D z‖∞` is
+    /// the Lagrangian gradient the step leaves unexplained. If it is large
+    /// the quasi-Newton diagonal is stale (large entries freeze their
+    /// variables, and a frozen variable never yields the secant pair that
+    /// would correct it), so it is forgotten and the model tried again.
+    fn on_model_stationary(&mut self, step: &Step) -> Option<Status> {
+        let tolerance =
+            self.ctx.settings.stationarity_tolerance * (1.0 + self.current.values.objective.abs());
+        if step.curvature_residual > tolerance && !self.hessian.is_zero() {
+            self.hessian.reset();
+            None
+        } else {
+            self.on_stationary()
         }
     }
 
@@ -402,7 +355,8 @@ impl<'a, P: Smooth + ?Sized> Run<'a, P> {
         let trial = self.linearize_trial(&step.d)?;
         self.consider_best(&trial);
         let mut ratio = self.ratio(&trial, step.predicted);
-        if settings.quasi_newton && trial.values.is_finite() {
+        let elastic = step.model_violation > settings.feasibility_tolerance;
+        if settings.quasi_newton && trial.values.is_finite() && !elastic {
             self.update_curvature(&trial, &step.solution);
         }
         let mut chosen = trial;

@@ -22,7 +22,13 @@
 //! larger of the row's value and its gradient norm), so Clarabel sees
 //! entries of order one even as Δ shrinks; the cost is divided by `J₀`,
 //! the start objective. The dense Jacobian blocks keep every entry, zeros
-//! included, so the sparsity pattern never changes.
+//! included, so the sparsity pattern never changes, and presolve is off, as
+//! Clarabel's in-place updates require.
+//!
+//! Clarabel's own equilibration is off too: computed once at setup it would
+//! go stale as the data change, and its cost scaling, driven by the large
+//! penalty entries of `q`, would loosen the accuracy of `ŝ`. The
+//! per-iteration normalisation replaces it.
 
 use crate::model::{norm, term_ranges, Shape};
 use clarabel::algebra::CscMatrix;
@@ -113,7 +119,7 @@ impl Layout {
     }
 
     /// Sparsity pattern of `A`, column by column; the value fill in
-    /// [`Subproblem::fill_a`] walks the same order.
+    /// `Buffers::fill_a` walks the same order.
     fn a_pattern(&self) -> (Vec<usize>, Vec<usize>) {
         let (n, m) = (self.shape.n, self.shape.m);
         let starts = self.cone_starts();
@@ -165,6 +171,7 @@ fn clarabel_settings(settings: &crate::Settings) -> Result<DefaultSettings<f64>,
     DefaultSettingsBuilder::default()
         .verbose(false)
         .presolve_enable(false)
+        .equilibrate_enable(false)
         .input_sparse_dropzeros(false)
         .direct_solve_method("faer".to_string())
         .max_iter(settings.subproblem_max_iterations)
@@ -384,5 +391,65 @@ fn positive_or_one(r: f64) -> f64 {
         r
     } else {
         1.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `min ‖x‖` over the plane from `x = (1, 0)` with `x1 ≥ 0.3`
+    /// (`c = 0.3 − x1`) and a trust radius of 1: the step is `(−0.7, 0)`,
+    /// the term multiplier the unit vector `(1, 0)` and the constraint
+    /// multiplier 1.
+    #[test]
+    fn solves_a_known_subproblem_and_recovers_its_multipliers() {
+        let shape = Shape {
+            n: 2,
+            m: 1,
+            term_dims: vec![2],
+        };
+        let lin = Linearization {
+            terms: vec![1.0, 0.0],
+            terms_jacobian: vec![1.0, 0.0, 0.0, 1.0],
+            constraints: vec![-0.7],
+            constraints_jacobian: vec![-1.0, 0.0],
+        };
+        let data = ModelData {
+            lin: &lin,
+            scale: &[1.0, 1.0],
+            radius: 1.0,
+            step_lower: &[-1.0, -1.0],
+            step_upper: &[1.0, 1.0],
+            curvature: &[1e-6, 1e-6],
+            penalty: 10.0,
+            objective_scale: 1.0,
+        };
+        let settings = crate::Settings::default();
+        let mut sub = Subproblem::new(&shape, &data, &settings).unwrap();
+        assert_eq!(sub.buffers.a_values.len(), sub.layout.a_pattern().1.len());
+        let solution = sub.solve(&data).unwrap();
+        assert!(solution.usable, "{}", solution.status);
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-5;
+        assert!(
+            close(solution.step[0], -0.7) && close(solution.step[1], 0.0),
+            "{:?}",
+            solution.step
+        );
+        assert!(
+            close(solution.term_multipliers[0], 1.0),
+            "{:?}",
+            solution.term_multipliers
+        );
+        assert!(
+            close(solution.term_multipliers[1], 0.0),
+            "{:?}",
+            solution.term_multipliers
+        );
+        assert!(
+            close(solution.constraint_multipliers[0], 1.0),
+            "{:?}",
+            solution.constraint_multipliers
+        );
     }
 }

@@ -2,7 +2,8 @@ mod problems;
 
 use nlp::{Error, Evaluation, History, Linearization, NoObserver, Problem, Smooth, Status};
 use problems::{
-    jacobian_error, violation_and_objective, Hs71, Minimax, MinimaxConstraint, Rng, Wavy,
+    jacobian_error, violation_and_objective, Cells, Cubic, Hs71, Minimax, MinimaxConstraint, Rng,
+    Wavy,
 };
 use sqp::{solve, IterationRecord, Settings};
 
@@ -48,7 +49,46 @@ fn test_jacobians_match_central_differences() {
         }
         let x = point(-2.0, 2.0, 2);
         assert!(jacobian_error(&Wavy::new(), &x) < 1e-6, "wavy at {x:?}");
+        let x = point(-10.0, 10.0, 1);
+        assert!(jacobian_error(&Cubic::new(), &x) < 1e-6, "cubic at {x:?}");
+        assert!(jacobian_error(&Cells::new(), &x) < 1e-6, "cells at {x:?}");
     }
+}
+
+/// HS71 with one Jacobian entry off by `1e-3`.
+struct WrongJacobian(Hs71);
+
+impl Problem for WrongJacobian {
+    fn dim(&self) -> usize {
+        self.0.dim()
+    }
+    fn lower(&self) -> &[f64] {
+        self.0.lower()
+    }
+    fn upper(&self) -> &[f64] {
+        self.0.upper()
+    }
+    fn evaluate(&self, x: &[f64]) -> Evaluation {
+        self.0.evaluate(x)
+    }
+}
+
+impl Smooth for WrongJacobian {
+    fn term_dims(&self) -> &[usize] {
+        self.0.term_dims()
+    }
+    fn n_constraints(&self) -> usize {
+        self.0.n_constraints()
+    }
+    fn linearize(&self, x: &[f64], out: &mut Linearization) {
+        self.0.linearize(x, out);
+        out.constraints_jacobian[5] += 1e-3;
+    }
+}
+
+#[test]
+fn the_jacobian_check_catches_a_wrong_entry() {
+    assert!(jacobian_error(&WrongJacobian(Hs71::new()), &[2.0, 3.0, 4.0, 1.5]) > 1e-4);
 }
 
 #[test]
@@ -202,24 +242,21 @@ fn count_linearisations(log: &[IterationRecord]) -> usize {
 
 #[test]
 fn a_rejected_step_shrinks_the_trust_region() {
-    // A large penalty without second-order correction: the curvature of
-    // the constraints makes the merit reject full steps (Maratos effect).
-    let p = Hs71::new();
+    let p = Cubic::new();
     let settings = Settings {
-        penalty: 1e3,
+        trust_radius_initial: 1.0,
         second_order_correction: false,
         ..Settings::default()
     };
-    let outcome = solve(&p, &Hs71::START, &settings, &mut NoObserver).unwrap();
-    report("rejection", &outcome, f64::NAN);
+    let outcome = solve(&p, &[0.5], &settings, &mut NoObserver).unwrap();
+    report("cubic", &outcome, (outcome.solution.x[0] - 2.0).abs());
+    assert!(!outcome.log[0].accepted && outcome.log[0].ratio < settings.ratio_reject);
     let rejected: Vec<_> = outcome
         .log
         .windows(2)
         .filter(|w| !w[0].accepted && !w[0].ratio.is_nan())
         .collect();
-    assert!(!rejected.is_empty(), "no step was rejected");
     for w in rejected {
-        assert!(w[0].ratio < settings.ratio_reject);
         assert!(
             w[1].trust_radius < w[0].trust_radius,
             "{:?} then {:?}",
@@ -227,6 +264,78 @@ fn a_rejected_step_shrinks_the_trust_region() {
             w[1]
         );
     }
+    assert_eq!(outcome.solution.status, Status::Converged);
+    assert!(
+        (outcome.solution.x[0] - 2.0).abs() < 1e-6,
+        "x = {:?}",
+        outcome.solution.x
+    );
+}
+
+#[test]
+fn steps_stay_inside_the_smooth_region() {
+    let p = Cells::new();
+    // A trust region as wide as the box: only the smooth region limits steps.
+    let settings = Settings {
+        trust_radius_initial: 1.0,
+        ..Settings::default()
+    };
+    let outcome = solve(&p, &[0.5], &settings, &mut NoObserver).unwrap();
+    let visited = p.visited.lock().unwrap().clone();
+    report("cells", &outcome, (outcome.solution.x[0] - 3.7).abs());
+    assert_eq!(outcome.solution.status, Status::Converged);
+    assert!(
+        (outcome.solution.x[0] - 3.7).abs() < 1e-6,
+        "x = {:?}",
+        outcome.solution.x
+    );
+    // Every iteration here is accepted, so each trial point lies in the cell
+    // of the point linearised before it.
+    assert!(outcome.log.iter().all(|r| r.accepted || r.ratio.is_nan()));
+    for pair in visited.windows(2) {
+        let (lo, hi) = Cells::cell(pair[0]);
+        assert!(
+            lo <= pair[1] && pair[1] <= hi,
+            "{} left the cell of {}",
+            pair[1],
+            pair[0]
+        );
+    }
+    assert!(visited.len() >= 5, "{visited:?}");
+}
+
+#[test]
+fn a_subproblem_that_never_solves_ends_the_run_at_the_start() {
+    let p = Hs71::new();
+    let settings = Settings {
+        subproblem_max_iterations: 1,
+        ..Settings::default()
+    };
+    let outcome = solve(&p, &Hs71::START, &settings, &mut NoObserver).unwrap();
+    assert_eq!(outcome.solution.status, Status::SubproblemFailed);
+    assert_eq!(outcome.log.len(), settings.max_subproblem_failures);
+    assert!(outcome
+        .log
+        .iter()
+        .all(|r| r.subproblem_status == "MaxIterations" && !r.accepted));
+    assert_eq!(outcome.solution.x, Hs71::START.to_vec());
+    let radii: Vec<f64> = outcome.log.iter().map(|r| r.trust_radius).collect();
+    assert!(radii.windows(2).all(|w| w[1] < w[0]), "{radii:?}");
+}
+
+#[test]
+fn a_collapsing_trust_region_stalls_at_the_start() {
+    let p = Cubic::new();
+    let settings = Settings {
+        trust_radius_initial: 1.0,
+        trust_radius_min: 0.3,
+        second_order_correction: false,
+        ..Settings::default()
+    };
+    let outcome = solve(&p, &[0.5], &settings, &mut NoObserver).unwrap();
+    assert_eq!(outcome.solution.status, Status::Stalled);
+    assert_eq!(outcome.log.len(), 1);
+    assert_eq!(outcome.solution.x, vec![0.5]);
 }
 
 /// A problem whose linearisation has one constraint too few.

@@ -277,3 +277,104 @@ impl Rng {
         (z >> 11) as f64 / (1u64 << 53) as f64
     }
 }
+
+/// Minimise `|x − 3.7|` (the norm of one scalar term) on `[0, 10]`,
+/// declaring the linearisation valid only on the unit cell around `x`:
+/// `[⌈x⌉ − 1, ⌊x⌋ + 1]`. Records every linearised point.
+pub struct Cells {
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    pub visited: std::sync::Mutex<Vec<f64>>,
+}
+
+impl Cells {
+    pub fn new() -> Self {
+        Cells {
+            lo: vec![0.0],
+            hi: vec![10.0],
+            visited: Default::default(),
+        }
+    }
+    pub fn cell(x: f64) -> (f64, f64) {
+        (x.ceil() - 1.0, x.floor() + 1.0)
+    }
+}
+
+impl Problem for Cells {
+    fn dim(&self) -> usize {
+        1
+    }
+    fn lower(&self) -> &[f64] {
+        &self.lo
+    }
+    fn upper(&self) -> &[f64] {
+        &self.hi
+    }
+    fn evaluate(&self, x: &[f64]) -> Evaluation {
+        evaluation_from(self, x)
+    }
+}
+
+impl Smooth for Cells {
+    fn term_dims(&self) -> &[usize] {
+        &[1]
+    }
+    fn n_constraints(&self) -> usize {
+        0
+    }
+    fn linearize(&self, x: &[f64], out: &mut Linearization) {
+        self.visited.lock().unwrap().push(x[0]);
+        out.terms[0] = x[0] - 3.7;
+        out.terms_jacobian[0] = 1.0;
+    }
+    fn smooth_region(&self, x: &[f64], lower: &mut [f64], upper: &mut [f64]) {
+        let (lo, hi) = Cells::cell(x[0]);
+        lower[0] = lo.max(self.lo[0]);
+        upper[0] = hi.min(self.hi[0]);
+    }
+}
+
+/// Minimise `|x³ − 8|` on `[−10, 10]` (optimum `x = 2`): from `x = 0.5`
+/// the linear model asks for a step to the far bound, where the cubic
+/// is a hundred times worse, so a wide first step is always rejected.
+pub struct Cubic {
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+}
+
+impl Cubic {
+    pub fn new() -> Self {
+        Cubic {
+            lo: vec![-10.0],
+            hi: vec![10.0],
+        }
+    }
+}
+
+impl Problem for Cubic {
+    fn dim(&self) -> usize {
+        1
+    }
+    fn lower(&self) -> &[f64] {
+        &self.lo
+    }
+    fn upper(&self) -> &[f64] {
+        &self.hi
+    }
+    fn evaluate(&self, x: &[f64]) -> Evaluation {
+        evaluation_from(self, x)
+    }
+}
+
+impl Smooth for Cubic {
+    fn term_dims(&self) -> &[usize] {
+        &[1]
+    }
+    fn n_constraints(&self) -> usize {
+        0
+    }
+    fn linearize(&self, x: &[f64], out: &mut Linearization) {
+        out.terms[0] = x[0].powi(3) - 8.0;
+        out.terms_jacobian[0] = 3.0 * x[0] * x[0];
+    }
+}
