@@ -1,1 +1,181 @@
-fn main() {}
+//! Cost of the fitness evaluation (SPEC §2, §5): one RK4 step of one
+//! vehicle, one evaluation of each transcription on the static scenario,
+//! and one swarm iteration of phase 2 (100 evaluations on one core).
+//!
+//! Decision vectors are drawn uniformly in the bounds with a seeded
+//! ChaCha8Rng. Each timed iteration of `phase1_evaluate` and
+//! `phase2_evaluate` evaluates a handful of distinct vectors in turn, so
+//! that branch prediction does not learn a single path; its throughput is
+//! the exact number of RK4 vehicle-steps those evaluations perform
+//! (phase 1: the UAAV's steps, the AUV being static; phase 2: both
+//! vehicles' steps), so criterion prints vehicle-steps per second. Divide
+//! the time per iteration by the vector count for the time per evaluation.
+//!
+//! Run with `cargo bench --bench evaluation`.
+
+use std::hint::black_box;
+use std::path::Path;
+use std::time::Duration;
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use nlp::Problem;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use uaav_auv_bench::harness::planner_track;
+use uaav_auv_bench::model::{rk4_step, Control, State};
+use uaav_auv_bench::scenario::Scenario;
+use uaav_auv_bench::transcription::{Phase1, Phase2};
+
+/// Distinct decision vectors per timed iteration of the single-evaluation
+/// benches.
+const VECTORS: usize = 8;
+/// Evaluations in one swarm iteration (SPEC §6: N = 100).
+const SWARM: usize = 100;
+/// Seed of the decision vectors.
+const SEED: u64 = 0x5eed;
+/// Draws tried when looking for a phase-1 vector that makes contact.
+const CONTACT_TRIES: usize = 1_000_000;
+
+fn static_scenario() -> Scenario {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/static.toml");
+    Scenario::load(&path).expect("scenarios/static.toml loads")
+}
+
+/// One decision vector drawn uniformly in the bounds of `problem`.
+fn draw(problem: &impl Problem, rng: &mut ChaCha8Rng) -> Vec<f64> {
+    problem
+        .lower()
+        .iter()
+        .zip(problem.upper())
+        .map(|(&lo, &hi)| rng.random_range(lo..=hi))
+        .collect()
+}
+
+fn draws(problem: &impl Problem, rng: &mut ChaCha8Rng, count: usize) -> Vec<Vec<f64>> {
+    (0..count).map(|_| draw(problem, rng)).collect()
+}
+
+/// RK4 vehicle-steps of one phase-1 evaluation: the UAAV's only.
+fn phase1_steps(phase1: &Phase1, x: &[f64]) -> u64 {
+    (phase1.record(x).1.samples.len() - 1) as u64
+}
+
+/// RK4 vehicle-steps of one phase-2 evaluation: both vehicles'.
+fn phase2_steps(phase2: &Phase2, x: &[f64]) -> u64 {
+    2 * (phase2.record(x).1.samples.len() - 1) as u64
+}
+
+/// Phase 2 from the end of a phase 1 that made contact, built as the
+/// two-phase harness builds it (`harness::two_phase`). The phase-1 vector
+/// is the first seeded uniform draw that makes contact (about 1 in 1000).
+fn phase2_from_contact(scenario: &Scenario, phase1: &Phase1) -> Phase2 {
+    let mut rng = ChaCha8Rng::seed_from_u64(SEED ^ 1);
+    for _ in 0..CONTACT_TRIES {
+        let x = draw(phase1, &mut rng);
+        let (end, recorder) = phase1.record(&x);
+        let Some(tf1) = end.contact_time else {
+            continue;
+        };
+        let last = recorder
+            .samples
+            .last()
+            .expect("a simulation records at least its start");
+        let start = (last.uaav, phase1.auv_start());
+        let track = planner_track(scenario, tf1).track;
+        return Phase2::new(scenario, scenario.collocation.points, start, tf1, track);
+    }
+    panic!("no phase-1 contact in {CONTACT_TRIES} seeded draws");
+}
+
+fn bench_rk4(c: &mut Criterion) {
+    let s = State {
+        position: [-2000.0, 500.0, -200.0],
+        speed: 100.0,
+        theta: 0.3,
+        phi: -1.2,
+    };
+    let u = Control {
+        q: 0.07,
+        r: -0.15,
+        a: 4.0,
+    };
+    let mut group = c.benchmark_group("rk4_step");
+    group.throughput(Throughput::Elements(1));
+    group.bench_function("one vehicle", |b| {
+        b.iter(|| rk4_step(black_box(&s), black_box(&u), black_box(1.0)))
+    });
+    group.finish();
+}
+
+fn bench_phase1(c: &mut Criterion) {
+    let scenario = static_scenario();
+    let phase1 = Phase1::new(&scenario, scenario.collocation.points);
+    let mut rng = ChaCha8Rng::seed_from_u64(SEED);
+    let xs = draws(&phase1, &mut rng, VECTORS);
+    let steps: Vec<u64> = xs.iter().map(|x| phase1_steps(&phase1, x)).collect();
+    eprintln!("phase1_evaluate: UAAV RK4 steps per vector {steps:?}");
+    let mut group = c.benchmark_group("phase1_evaluate");
+    group.throughput(Throughput::Elements(steps.iter().sum()));
+    group.bench_function(format!("{VECTORS} vectors"), |b| {
+        b.iter(|| {
+            for x in &xs {
+                black_box(phase1.evaluate(black_box(x)));
+            }
+        })
+    });
+    group.finish();
+}
+
+fn bench_phase2(c: &mut Criterion) {
+    let scenario = static_scenario();
+    let phase1 = Phase1::new(&scenario, scenario.collocation.points);
+    let phase2 = phase2_from_contact(&scenario, &phase1);
+    let mut rng = ChaCha8Rng::seed_from_u64(SEED ^ 2);
+    let xs = draws(&phase2, &mut rng, VECTORS);
+    let steps: Vec<u64> = xs.iter().map(|x| phase2_steps(&phase2, x)).collect();
+    eprintln!(
+        "phase2_evaluate: start time {} s; vehicle RK4 steps per vector {steps:?}",
+        phase2.start_time()
+    );
+    let mut group = c.benchmark_group("phase2_evaluate");
+    group.throughput(Throughput::Elements(steps.iter().sum()));
+    group.bench_function(format!("{VECTORS} vectors"), |b| {
+        b.iter(|| {
+            for x in &xs {
+                black_box(phase2.evaluate(black_box(x)));
+            }
+        })
+    });
+    group.finish();
+
+    let swarm = draws(&phase2, &mut rng, SWARM);
+    let total: u64 = swarm.iter().map(|x| phase2_steps(&phase2, x)).sum();
+    eprintln!(
+        "phase2_evaluate_swarm: {SWARM} vectors, {total} vehicle RK4 steps, {:.1} per evaluation",
+        total as f64 / SWARM as f64
+    );
+    let mut group = c.benchmark_group("phase2_evaluate_swarm");
+    group.throughput(Throughput::Elements(total));
+    group.bench_function(format!("{SWARM} evaluations"), |b| {
+        b.iter(|| {
+            for x in &swarm {
+                black_box(phase2.evaluate(black_box(x)));
+            }
+        })
+    });
+    group.finish();
+}
+
+fn config() -> Criterion {
+    Criterion::default()
+        .sample_size(30)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(3))
+}
+
+criterion_group! {
+    name = benches;
+    config = config();
+    targets = bench_rk4, bench_phase1, bench_phase2
+}
+criterion_main!(benches);
