@@ -5,7 +5,8 @@ use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use uaav_auv_bench::harness::{run_two_phase, run_whole, Overrides, RunRecord, RunSettings};
+use uaav_auv_bench::harness::{refine_two_phase, refine_whole, run_two_phase, run_whole};
+use uaav_auv_bench::harness::{Overrides, RunRecord, RunSettings};
 use uaav_auv_bench::report::{summary_markdown, trajectory_csv, write_atomic};
 use uaav_auv_bench::scenario::Scenario;
 
@@ -54,6 +55,10 @@ struct RunArgs {
     /// `flat` or `graded` (overrides pso.constraint_handling).
     #[arg(long)]
     constraint_handling: Option<pso::ConstraintHandling>,
+    /// Solver(s) to report, `pso` or `pso+sqp` (the PSO result refined by
+    /// SQP on Clarabel); default both.
+    #[arg(long = "solver", value_name = "SOLVER", value_parser = ["pso", "pso+sqp"])]
+    solvers: Vec<String>,
     /// Folder the reports are written to.
     #[arg(long, default_value = "reports")]
     out_dir: PathBuf,
@@ -90,17 +95,32 @@ fn run(args: &RunArgs) -> Result<()> {
         points: args.points,
         constraint_handling: args.constraint_handling,
     };
+    let wants_pso = args.solvers.is_empty() || args.solvers.iter().any(|s| s == "pso");
+    let wants_sqp = args.solvers.is_empty() || args.solvers.iter().any(|s| s == "pso+sqp");
     let mut records = Vec::new();
     for scenario in &scenarios {
         let settings = RunSettings::new(scenario, &overrides);
-        for run in [run_two_phase, run_whole] {
-            let record = run(scenario, &settings)
-                .with_context(|| format!("solving scenario {}", scenario.name))?;
+        let context = || format!("solving scenario {}", scenario.name);
+        let two = run_two_phase(scenario, &settings).with_context(context)?;
+        let two_sqp = wants_sqp
+            .then(|| refine_two_phase(scenario, &settings, &two))
+            .transpose()
+            .with_context(context)?;
+        let whole = run_whole(scenario, &settings).with_context(context)?;
+        let whole_sqp = wants_sqp
+            .then(|| refine_whole(scenario, &settings, &whole))
+            .transpose()
+            .with_context(context)?;
+        let pso = [Some(two), Some(whole)].into_iter().filter(|_| wants_pso);
+        for record in pso.chain([two_sqp, whole_sqp]).flatten() {
             print_line(&record);
             write_trajectory(&args.out_dir, &record)?;
             records.push(record);
         }
     }
+    records.sort_by(|a, b| {
+        (&a.scenario, a.method, &a.solver).cmp(&(&b.scenario, b.method, &b.solver))
+    });
     let command = std::env::args().collect::<Vec<_>>().join(" ");
     let path = args.out_dir.join("summary.md");
     write_atomic(&path, summary_markdown(&records, &command).as_bytes())

@@ -49,6 +49,7 @@ pub struct Scenario {
     pub whole: FinalTimeBounds,
     pub collocation: CollocationSettings,
     pub pso: PsoSettings,
+    pub sqp: SqpSettings,
     pub report: ReportSettings,
 }
 
@@ -221,6 +222,19 @@ pub struct PsoSettings {
     pub c2: f64,
     /// Velocity clamp as a fraction of each variable's range; 1.
     pub velocity_clamp: f64,
+}
+
+/// The SQP refinement (SPEC §6).
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SqpSettings {
+    /// Iteration limit of one refinement.
+    pub max_iterations: usize,
+    /// Constraint rows each convex subproblem sees: the most nearly active
+    /// ones (choice; all rows of a 70 s phase 2 are about a thousand).
+    pub constraint_rows: usize,
+    /// Feasibility tolerance of a refined point, in constraint units.
+    pub feasibility_tolerance: f64,
 }
 
 /// Report settings.

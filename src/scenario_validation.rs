@@ -190,6 +190,13 @@ fn transcription(s: &Scenario) -> Check {
             format!("needs at least 2 points, got {}", s.collocation.points),
         );
     }
+    if s.sqp.max_iterations < 1 {
+        return fail("sqp.max_iterations", "must be at least 1");
+    }
+    if s.sqp.constraint_rows < 1 {
+        return fail("sqp.constraint_rows", "must be at least 1");
+    }
+    positive("sqp.feasibility_tolerance", s.sqp.feasibility_tolerance)?;
     if s.report.subgrid_steps < 1 {
         return fail("report.subgrid_steps", "must be at least 1");
     }

@@ -4,12 +4,14 @@
 
 mod knowledge;
 mod record;
+mod refine;
 mod subgrid;
 mod two_phase;
 mod whole;
 
 pub use knowledge::{planner_track, PlannerTrack};
 pub use record::{MissionOutcome, PhaseRun, RunRecord, SwarmCensus};
+pub use refine::{refine_two_phase, refine_whole, Refinement};
 pub use subgrid::between_samples;
 pub use two_phase::run_two_phase;
 pub use whole::run_whole;
@@ -147,6 +149,27 @@ pub(crate) fn phase_run<P: Transcription + Sync>(
         iterations: outcome.solution.iterations,
         history,
         final_swarm: census(problem, &outcome.final_positions),
+        refinement: None,
+    }
+}
+
+/// A PSO phase with its best point replaced by the refined one.
+pub(crate) fn phase_run_refined(
+    pso: &PhaseRun,
+    x: Vec<f64>,
+    objective: f64,
+    recorder: Recorder,
+    refinement: Refinement,
+) -> PhaseRun {
+    PhaseRun {
+        x,
+        objective,
+        violations: recorder.violations,
+        samples: recorder.samples,
+        wall_time_s: pso.wall_time_s + refinement.wall_time_s,
+        evaluations: pso.evaluations + refinement.evaluations,
+        refinement: Some(refinement),
+        ..pso.clone()
     }
 }
 

@@ -28,6 +28,8 @@ pub struct PhaseRun {
     pub history: Vec<pso::IterationRecord>,
     /// Constraint census of the solver's final population.
     pub final_swarm: SwarmCensus,
+    /// The SQP refinement of the PSO's best point, for `pso+sqp`.
+    pub refinement: Option<super::Refinement>,
 }
 
 /// How many particles of a final swarm violate each family (the paper's

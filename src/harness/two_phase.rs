@@ -2,7 +2,7 @@
 //! 1's end, each with its own swarm of the same size and budget.
 
 use super::{between_samples, combine, last_sample, phase_run, planner_track, solve_with_pso};
-use super::{Method, MissionOutcome, RunRecord, RunSettings};
+use super::{Method, MissionOutcome, PhaseRun, PlannerTrack, RunRecord, RunSettings};
 use crate::scenario::Scenario;
 use crate::target::Track;
 use crate::transcription::phase2::Strike;
@@ -32,9 +32,7 @@ pub fn run_two_phase(scenario: &Scenario, settings: &RunSettings) -> Result<RunR
         record.phases.push(run1);
         return Ok(record);
     };
-    let start = (last_sample(&run1.samples).uaav, phase1.auv_start());
-    let planned = planner_track(scenario, tf1);
-    let phase2 = Phase2::new(scenario, settings.points, start, tf1, planned.track);
+    let (phase2, planned) = phase2_problem(scenario, settings, &run1, tf1);
     let (outcome, history, wall) = solve_with_pso(&phase2, &settings.pso_for_stage(2))?;
     let (strike, recorder2) = phase2.record(&outcome.solution.x);
     let run2 = phase_run("2", &phase2, &outcome, history, wall, recorder2);
@@ -60,6 +58,20 @@ pub fn run_two_phase(scenario: &Scenario, settings: &RunSettings) -> Result<RunR
     between_samples(&c, &run2.samples, steps, Some(tf1), between);
     record.phases.extend([run1, run2]);
     Ok(record)
+}
+
+/// Phase 2 from the end of phase 1's trajectory, planned against what the
+/// planner knows of the target at tf1.
+pub(crate) fn phase2_problem(
+    scenario: &Scenario,
+    settings: &RunSettings,
+    run1: &PhaseRun,
+    tf1: f64,
+) -> (Phase2, PlannerTrack) {
+    let start = (last_sample(&run1.samples).uaav, scenario.auv.start.state());
+    let planned = planner_track(scenario, tf1);
+    let phase2 = Phase2::new(scenario, settings.points, start, tf1, planned.track);
+    (phase2, planned)
 }
 
 /// The outcome of a mission that never reached its strike.

@@ -9,6 +9,7 @@
 //! can read them as constraint rows.
 
 pub mod collocation;
+pub mod derivatives;
 pub mod phase1;
 pub mod phase2;
 pub mod violations;
@@ -63,16 +64,32 @@ fn envelope(a: &Limits, b: &Limits) -> Limits {
     }
 }
 
-/// Splits a final time into whole sampling intervals and the fractional
-/// last one (SPEC §2): `(whole, remainder)`, the remainder being counted
-/// only when longer than a nanosecond-scale tolerance.
-fn split_final_time<T: Real>(tf: T, dt: f64) -> (usize, Option<T>) {
-    let whole = (tf.re() / dt).floor().max(0.0);
-    let remainder = tf - whole * dt;
-    let whole = whole as usize;
-    if remainder.re() > 1e-9 * dt {
-        (whole, Some(remainder))
-    } else {
-        (whole, None)
-    }
+/// Splits a final time into whole sampling intervals and the last one
+/// (SPEC §2): `(whole, last)` with `tf = whole·Δt + last` and
+/// `0 < last ≤ Δt`, so that a final time on a multiple of Δt ends with a
+/// full last step whose length still carries the derivative in tf.
+fn split_final_time<T: Real>(tf: T, dt: f64) -> (usize, T) {
+    let whole = ((tf.re() / dt).ceil() - 1.0).max(0.0);
+    (whole as usize, tf - whole * dt)
+}
+
+/// Constraint slots for a trajectory of at most `samples` sampling
+/// moments: per moment each vehicle's own rows (control, speed, one per
+/// debris sphere, seabed) and the pair's three, per interval the two of
+/// Eq. 6, and two more for Eqs. 7 and 14.
+fn row_slots(samples: usize, debris: usize) -> usize {
+    samples * (2 * (3 + debris) + 3) + 2 * samples + 2
+}
+
+/// The box of final times inside which the number of sampling intervals
+/// stays fixed, so the transcription is smooth in tf: `((k−1)Δt, kΔt]`,
+/// widened to `kΔt + Δt` when tf sits on its upper edge so that a
+/// gradient method can move on to the next interval (SPEC §5).
+pub fn final_time_cell(tf: f64, dt: f64) -> (f64, f64) {
+    let k = (tf / dt - 1e-9).ceil().max(1.0);
+    let on_edge = (tf - k * dt).abs() <= 1e-9 * dt;
+    (
+        (k - 1.0) * dt,
+        if on_edge { (k + 1.0) * dt } else { k * dt },
+    )
 }

@@ -4,7 +4,9 @@
 //! time over [0, tf2], then tf2 itself (6D + 1 values).
 //! J2 = max(‖p_U − p_T‖, ‖p_A − p_T‖) at tf2 (Eq. 16, choice).
 
-use super::{control_at, control_bounds, split_final_time, Collocation, Recorder, Violations};
+use super::derivatives::linearize_with;
+use super::{control_at, control_bounds, final_time_cell, row_slots, split_final_time};
+use super::{Collocation, Recorder, Violations};
 use crate::model::real::{norm3, sub3};
 use crate::model::{rk4_step, ConstraintSet, Real, Sink, State};
 use crate::scenario::Scenario;
@@ -22,6 +24,8 @@ pub struct Phase2 {
     dt: f64,
     lower: Vec<f64>,
     upper: Vec<f64>,
+    slots: usize,
+    backoff: f64,
 }
 
 /// Both vehicles at the strike.
@@ -36,6 +40,14 @@ pub struct Strike<T> {
 }
 
 impl<T: Real> Strike<T> {
+    /// The objective terms `p_U − p_T` and `p_A − p_T` at the strike, whose
+    /// larger norm is J2 (Eq. 16).
+    pub fn terms(&self) -> Vec<T> {
+        let mut t = sub3(self.uaav.position, self.target).to_vec();
+        t.extend(sub3(self.auv.position, self.target));
+        t
+    }
+
     /// J2 against the planned target (Eq. 16).
     pub fn j2(&self) -> T {
         let u = norm3(sub3(self.uaav.position, self.target));
@@ -77,6 +89,12 @@ impl Phase2 {
             target,
             collocation: Collocation::new(points),
             dt: scenario.mission.dt_s,
+            slots: row_slots(
+                (scenario.phase2.tf_max_s / scenario.mission.dt_s).ceil() as usize + 1,
+                scenario.debris.len(),
+            )
+            .min(scenario.sqp.constraint_rows),
+            backoff: 2.0 * scenario.sqp.feasibility_tolerance,
             lower,
             upper,
         }
@@ -97,8 +115,7 @@ impl Phase2 {
         let mut uaav = self.uaav0.lift::<T>();
         let mut auv = self.auv0.lift::<T>();
         let c = &self.constraints;
-        let steps = whole + usize::from(remainder.is_some());
-        for k in 0..steps {
+        for k in 0..=whole {
             let t = k as f64 * self.dt;
             let segment = self.collocation.locate(T::cst(t) / tf);
             let (uu, ua) = (control_at(&segment, x, d, 0), control_at(&segment, x, d, 3));
@@ -106,9 +123,10 @@ impl Phase2 {
             c.uaav_sample(sink, &uaav, Some(&uu));
             c.auv_sample(sink, &auv, Some(&ua));
             c.pair_sample(sink, &uaav, &auv);
-            let h = match remainder {
-                Some(r) if k == whole => r,
-                _ => T::cst(self.dt),
+            let h = if k == whole {
+                remainder
+            } else {
+                T::cst(self.dt)
             };
             let next = rk4_step(&uaav, &uu, h);
             c.surface_interval(sink, &uaav, &next);
@@ -169,5 +187,30 @@ impl nlp::Problem for Phase2 {
             objective: strike.j2(),
             violation: violations.graded_measure(),
         }
+    }
+}
+
+/// The first-order model the refinement linearises: J2 as the larger of
+/// two 3-vector norms, every constraint row of [`Phase2::simulate`], tf2
+/// boxed to its sampling interval.
+impl nlp::Smooth for Phase2 {
+    fn term_dims(&self) -> &[usize] {
+        &[3, 3]
+    }
+    fn n_constraints(&self) -> usize {
+        self.slots
+    }
+    fn linearize(&self, x: &[f64], out: &mut nlp::Linearization) {
+        linearize_with(x, self.backoff, out, |xd, sink| {
+            self.simulate(xd, sink).terms()
+        });
+    }
+    fn smooth_region(&self, x: &[f64], lower: &mut [f64], upper: &mut [f64]) {
+        lower.copy_from_slice(&self.lower);
+        upper.copy_from_slice(&self.upper);
+        let last = x.len() - 1;
+        let (lo, hi) = final_time_cell(x[last], self.dt);
+        lower[last] = lower[last].max(lo);
+        upper[last] = upper[last].min(hi);
     }
 }

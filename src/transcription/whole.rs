@@ -5,10 +5,12 @@
 //! Decision vector: `D` values each of q_U, r_U, a_U, q_A, r_A, a_A, then
 //! tf (6D + 1 values, the same layout as phase 2). J2 at tf (Eq. 16).
 
+use super::derivatives::linearize_with;
 use super::phase2::Strike;
 use super::{
     control_at, control_bounds, envelope, split_final_time, Collocation, Recorder, Violations,
 };
+use super::{final_time_cell, row_slots};
 use crate::model::{rk4_step, ConstraintSet, Control, Family, Real, Sink, State};
 use crate::scenario::Scenario;
 use crate::target::Track;
@@ -24,6 +26,8 @@ pub struct Whole {
     dt: f64,
     lower: Vec<f64>,
     upper: Vec<f64>,
+    slots: usize,
+    backoff: f64,
 }
 
 /// How a whole-mission simulation ended.
@@ -52,6 +56,12 @@ impl Whole {
             target,
             collocation: Collocation::new(points),
             dt: scenario.mission.dt_s,
+            slots: row_slots(
+                (scenario.whole.tf_max_s / scenario.mission.dt_s).ceil() as usize + 1,
+                scenario.debris.len(),
+            )
+            .min(scenario.sqp.constraint_rows),
+            backoff: 2.0 * scenario.sqp.feasibility_tolerance,
             lower,
             upper,
         }
@@ -65,7 +75,7 @@ impl Whole {
         let d = self.collocation.points();
         let tf = x[6 * d];
         let (whole, remainder) = split_final_time(tf, self.dt);
-        let steps = whole + usize::from(remainder.is_some());
+        let steps = whole + 1;
         let c = &self.constraints;
         let (mut uaav, mut auv) = (self.uaav0.lift::<T>(), self.auv0.lift::<T>());
         let mut contact: Option<f64> = None;
@@ -94,7 +104,7 @@ impl Whole {
                 break;
             }
             let h = if k == whole {
-                remainder.unwrap_or(T::cst(self.dt))
+                remainder
             } else {
                 T::cst(self.dt)
             };
@@ -172,5 +182,30 @@ impl nlp::Problem for Whole {
             objective: end.strike.j2(),
             violation: violations.graded_measure(),
         }
+    }
+}
+
+/// The refinement's model of the whole mission. The contact moment t_c is
+/// decided on the real part, so the linearisation holds t_c fixed; a step
+/// that moves it is judged on the re-simulated transcription.
+impl nlp::Smooth for Whole {
+    fn term_dims(&self) -> &[usize] {
+        &[3, 3]
+    }
+    fn n_constraints(&self) -> usize {
+        self.slots
+    }
+    fn linearize(&self, x: &[f64], out: &mut nlp::Linearization) {
+        linearize_with(x, self.backoff, out, |xd, sink| {
+            self.simulate(xd, sink).strike.terms()
+        });
+    }
+    fn smooth_region(&self, x: &[f64], lower: &mut [f64], upper: &mut [f64]) {
+        lower.copy_from_slice(&self.lower);
+        upper.copy_from_slice(&self.upper);
+        let last = x.len() - 1;
+        let (lo, hi) = final_time_cell(x[last], self.dt);
+        lower[last] = lower[last].max(lo);
+        upper[last] = upper[last].min(hi);
     }
 }

@@ -1,0 +1,144 @@
+//! The `pso+sqp` solver (SPEC §6): the PSO's best decision vector refined
+//! on the same transcription by sequential convex programming on Clarabel.
+
+use super::two_phase::{phase2_problem, strike_outcome};
+use super::{between_samples, combine, phase_run_refined, RunRecord, RunSettings};
+use crate::scenario::Scenario;
+use crate::transcription::{Transcription, Whole};
+use std::time::Instant;
+
+/// What the refinement of one phase did.
+#[derive(Clone, Debug)]
+pub struct Refinement {
+    /// Objective and largest constraint row at the PSO's point.
+    pub start_objective: f64,
+    pub start_max_violation: f64,
+    /// The same at the returned point.
+    pub objective: f64,
+    pub max_violation: f64,
+    pub status: nlp::Status,
+    pub iterations: usize,
+    /// Linearisations and evaluations the refinement made.
+    pub evaluations: usize,
+    /// Wall time of the whole refinement, and Clarabel set-up apart (s).
+    pub wall_time_s: f64,
+    pub setup_time_s: f64,
+    /// Objective, violation, trust radius and Clarabel figures per iteration.
+    pub log: Vec<sqp::IterationRecord>,
+}
+
+/// Refines `x0` on `problem` with the scenario's SQP settings.
+pub(crate) fn refine<P: nlp::Smooth + Transcription>(
+    problem: &P,
+    x0: &[f64],
+    scenario: &Scenario,
+) -> Result<(Vec<f64>, Refinement), nlp::Error> {
+    let settings = sqp::Settings {
+        max_iterations: scenario.sqp.max_iterations,
+        feasibility_tolerance: scenario.sqp.feasibility_tolerance,
+        ..sqp::Settings::default()
+    };
+    let start = Instant::now();
+    let out = sqp::solve(problem, x0, &settings, &mut nlp::NoObserver)?;
+    let refinement = Refinement {
+        start_objective: out.start_objective,
+        start_max_violation: out.start_max_violation,
+        objective: out.objective,
+        max_violation: out.max_violation,
+        status: out.solution.status,
+        iterations: out.solution.iterations,
+        evaluations: out.solution.evaluations,
+        wall_time_s: start.elapsed().as_secs_f64(),
+        setup_time_s: out.setup_time_s,
+        log: out.log,
+    };
+    Ok((out.solution.x, refinement))
+}
+
+/// The two-phase `pso+sqp` run: the PSO run's phase 2 refined. (Phase 1
+/// keeps the PSO's integer tf1.)
+pub fn refine_two_phase(
+    scenario: &Scenario,
+    settings: &RunSettings,
+    pso: &RunRecord,
+) -> Result<RunRecord, nlp::Error> {
+    let mut record = pso.clone();
+    record.solver = "pso+sqp".into();
+    let (Some(tf1), [run1, run2]) = (pso.outcome.tf1, &pso.phases[..]) else {
+        return Ok(record);
+    };
+    let (phase2, planned) = phase2_problem(scenario, settings, run1, tf1);
+    let (x, refinement) = refine(&phase2, &run2.x, scenario)?;
+    let (strike, recorder) = phase2.record(&x);
+    let refined = phase_run_refined(run2, x, strike.j2(), recorder, refinement);
+    let violations = combine(&[&run1.violations, &refined.violations]);
+    let note = (!violations.feasible()).then_some("the refined mission is infeasible");
+    record.outcome = strike_outcome(
+        scenario,
+        tf1,
+        &strike,
+        tf1 + strike.duration,
+        violations,
+        planned.track,
+        note,
+    );
+    let (c, steps) = (scenario.constraints(), scenario.report.subgrid_steps);
+    between_samples(
+        &c,
+        &run1.samples,
+        steps,
+        None,
+        &mut record.outcome.between_samples,
+    );
+    between_samples(
+        &c,
+        &refined.samples,
+        steps,
+        Some(tf1),
+        &mut record.outcome.between_samples,
+    );
+    record.phases = vec![run1.clone(), refined];
+    Ok(record)
+}
+
+/// The whole-method `pso+sqp` run: the PSO run's best particle refined.
+pub fn refine_whole(
+    scenario: &Scenario,
+    settings: &RunSettings,
+    pso: &RunRecord,
+) -> Result<RunRecord, nlp::Error> {
+    let mut record = pso.clone();
+    record.solver = "pso+sqp".into();
+    let planned = super::planner_track(scenario, 0.0);
+    let problem = Whole::new(scenario, settings.points, planned.track);
+    let run = &pso.phases[0];
+    let (x, refinement) = refine(&problem, &run.x, scenario)?;
+    let (end, recorder) = problem.record(&x);
+    let refined = phase_run_refined(run, x, end.strike.j2(), recorder, refinement);
+    let violations = refined.violations;
+    record.outcome =
+        super::two_phase::no_strike(&violations, "the UAAV made no contact with the AUV by tf");
+    if let Some(tc) = end.contact_time {
+        let note = (!violations.feasible()).then_some("the refined mission is infeasible");
+        let strike = &end.strike;
+        record.outcome = strike_outcome(
+            scenario,
+            tc,
+            strike,
+            strike.duration,
+            violations,
+            planned.track,
+            note,
+        );
+        let (c, steps) = (scenario.constraints(), scenario.report.subgrid_steps);
+        between_samples(
+            &c,
+            &refined.samples,
+            steps,
+            Some(tc),
+            &mut record.outcome.between_samples,
+        );
+    }
+    record.phases = vec![refined];
+    Ok(record)
+}
