@@ -235,6 +235,11 @@ pub struct SqpSettings {
     pub constraint_rows: usize,
     /// Feasibility tolerance of a refined point, in constraint units.
     pub feasibility_tolerance: f64,
+    /// Continue the mission from the refined (earlier, continuous) contact
+    /// time: phase 2 is solved again from there before its refinement.
+    /// Off, the refined tf1 is reported beside a mission that keeps the
+    /// PSO's phase 1.
+    pub chain_phase1: bool,
 }
 
 /// Report settings.

@@ -105,6 +105,9 @@ pub struct RunRecord {
     pub lower_bound_m: f64,
     pub phases: Vec<PhaseRun>,
     pub outcome: MissionOutcome,
+    /// Phase 1 refined to a continuous tf1 but not chained into the
+    /// mission (`sqp.chain_phase1 = false`): reported beside it.
+    pub phase1_refinement: Option<super::Refinement>,
 }
 
 impl RunRecord {

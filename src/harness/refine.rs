@@ -2,9 +2,10 @@
 //! on the same transcription by sequential convex programming on Clarabel.
 
 use super::two_phase::{phase2_problem, strike_outcome};
-use super::{between_samples, combine, phase_run_refined, RunRecord, RunSettings};
+use super::{between_samples, combine, phase_run, phase_run_refined, solve_with_pso};
+use super::{PhaseRun, RunRecord, RunSettings};
 use crate::scenario::Scenario;
-use crate::transcription::{Transcription, Whole};
+use crate::transcription::{Phase1FreeTime, Transcription, Whole};
 use std::time::Instant;
 
 /// What the refinement of one phase did.
@@ -55,8 +56,13 @@ pub(crate) fn refine<P: nlp::Smooth + Transcription>(
     Ok((out.solution.x, refinement))
 }
 
-/// The two-phase `pso+sqp` run: the PSO run's phase 2 refined. (Phase 1
-/// keeps the PSO's integer tf1.)
+/// The two-phase `pso+sqp` run. Phase 1 is always refined to a continuous
+/// contact time (from the PSO's integer tf1). With `sqp.chain_phase1` the
+/// mission continues from that earlier contact: phase 2 is solved again by
+/// the PSO from there, then refined. Otherwise (the default) the refined
+/// tf1 is reported beside the mission, which keeps the PSO's phase 1 and
+/// refines the PSO run's phase 2: measured, the earlier contact leaves a
+/// phase 2 the refinement often cannot bring to the bound.
 pub fn refine_two_phase(
     scenario: &Scenario,
     settings: &RunSettings,
@@ -64,13 +70,25 @@ pub fn refine_two_phase(
 ) -> Result<RunRecord, nlp::Error> {
     let mut record = pso.clone();
     record.solver = "pso+sqp".into();
-    let (Some(tf1), [run1, run2]) = (pso.outcome.tf1, &pso.phases[..]) else {
+    let (Some(pso_tf1), [pso_run1, pso_run2]) = (pso.outcome.tf1, &pso.phases[..]) else {
         return Ok(record);
     };
-    let (phase2, planned) = phase2_problem(scenario, settings, run1, tf1);
+    let (refined1, refined_tf1) = refine_phase1(scenario, settings, pso_run1, pso_tf1)?;
+    let (run1, tf1, run2) = if scenario.sqp.chain_phase1 {
+        let (run1, tf1) = (refined1, refined_tf1);
+        let (phase2, _) = phase2_problem(scenario, settings, &run1, tf1);
+        let (outcome, history, wall) = solve_with_pso(&phase2, &settings.pso_for_stage(2))?;
+        let (_, recorder) = phase2.record(&outcome.solution.x);
+        let run2 = phase_run("2", &phase2, &outcome, history, wall, recorder);
+        (run1, tf1, run2)
+    } else {
+        record.phase1_refinement = refined1.refinement;
+        (pso_run1.clone(), pso_tf1, pso_run2.clone())
+    };
+    let (phase2, planned) = phase2_problem(scenario, settings, &run1, tf1);
     let (x, refinement) = refine(&phase2, &run2.x, scenario)?;
     let (strike, recorder) = phase2.record(&x);
-    let refined = phase_run_refined(run2, x, strike.j2(), recorder, refinement);
+    let refined = phase_run_refined(&run2, x, strike.j2(), recorder, refinement);
     let violations = combine(&[&run1.violations, &refined.violations]);
     let note = (!violations.feasible()).then_some("the refined mission is infeasible");
     record.outcome = strike_outcome(
@@ -97,8 +115,31 @@ pub fn refine_two_phase(
         Some(tf1),
         &mut record.outcome.between_samples,
     );
-    record.phases = vec![run1.clone(), refined];
+    record.phases = vec![run1, refined];
     Ok(record)
+}
+
+/// Phase 1 refined to a continuous contact time; the PSO's phase when the
+/// refinement cannot keep it feasible (it never returns a worse point, so
+/// that happens only if the PSO's point was infeasible to begin with).
+fn refine_phase1(
+    scenario: &Scenario,
+    settings: &RunSettings,
+    pso_run1: &PhaseRun,
+    pso_tf1: f64,
+) -> Result<(PhaseRun, f64), nlp::Error> {
+    let free = Phase1FreeTime::new(scenario, settings.points);
+    let x0 = Phase1FreeTime::extend(&pso_run1.x, pso_tf1);
+    let (x, refinement) = refine(&free, &x0, scenario)?;
+    let tf1 = x[x.len() - 1];
+    let (_, recorder) = free.record(&x);
+    if !recorder.violations.feasible() {
+        return Ok((pso_run1.clone(), pso_tf1));
+    }
+    Ok((
+        phase_run_refined(pso_run1, x, tf1, recorder, refinement),
+        tf1,
+    ))
 }
 
 /// The whole-method `pso+sqp` run: the PSO run's best particle refined.

@@ -23,6 +23,7 @@ pub fn run_two_phase(scenario: &Scenario, settings: &RunSettings) -> Result<RunR
         constraint_handling: settings.pso.constraint_handling,
         lower_bound_m: scenario.lower_bound_m(),
         phases: Vec::new(),
+        phase1_refinement: None,
         outcome: no_strike(
             &run1.violations,
             "phase 1 made no contact by phase1.max_time_s",

@@ -26,6 +26,7 @@ pub fn run_whole(scenario: &Scenario, settings: &RunSettings) -> Result<RunRecor
         constraint_handling: settings.pso.constraint_handling,
         lower_bound_m: scenario.lower_bound_m(),
         phases: Vec::new(),
+        phase1_refinement: None,
         outcome: no_strike(&violations, "the UAAV made no contact with the AUV by tf"),
     };
     if let Some(tc) = end.contact_time {

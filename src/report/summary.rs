@@ -2,7 +2,7 @@
 
 use super::paper::{paper_figure, INDEPENDENT_STATIC};
 use super::{fmt_opt, fmt_violation};
-use crate::harness::{Method, RunRecord};
+use crate::harness::{Method, Refinement, RunRecord};
 use crate::model::constraints::wrap_angle;
 use crate::model::real::{norm3, sub3};
 use crate::model::Family;
@@ -21,6 +21,7 @@ pub fn summary_markdown(records: &[RunRecord], command: &str) -> String {
     );
     results_table(&mut md, records);
     verdict_section(&mut md, records);
+    refinement_section(&mut md, records);
     feasibility_table(&mut md, records);
     between_section(&mut md, records);
     terminal_section(&mut md, records);
@@ -89,7 +90,7 @@ fn feasibility_table(md: &mut String, records: &[RunRecord]) {
     let mut header = "| family | equation | unit |".to_string();
     let mut rule = "|---|---|---|".to_string();
     for r in records {
-        let _ = write!(header, " {} {} |", r.scenario, r.method.name());
+        let _ = write!(header, " {} |", run_label(r));
         rule.push_str("---|");
     }
     let _ = writeln!(md, "{header}\n{rule}");
@@ -118,8 +119,8 @@ fn prediction_section(md: &mut String, records: &[RunRecord]) {
         "Where the planner only estimates the target (Kalman filter), the strike is planned \
          against the predicted centre and scored against the true one.\n"
     );
-    let _ = writeln!(md, "| scenario | method | predicted strike point (m) | true strike point (m) | prediction error (m) | J2 planned (m) | J2 true (m) |");
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "| run | predicted strike point (m) | true strike point (m) | prediction error (m) | J2 planned (m) | J2 true (m) |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|");
     for r in rows {
         let (p, t) = (
             r.outcome.target_planned.unwrap_or_default(),
@@ -128,9 +129,8 @@ fn prediction_section(md: &mut String, records: &[RunRecord]) {
         let err = ((p[0] - t[0]).powi(2) + (p[1] - t[1]).powi(2) + (p[2] - t[2]).powi(2)).sqrt();
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {:.3} | {} | {} |",
-            r.scenario,
-            r.method.name(),
+            "| {} | {} | {} | {:.3} | {} | {} |",
+            run_label(r),
             point(p),
             point(t),
             err,
@@ -198,6 +198,61 @@ fn describe(r: &RunRecord) -> String {
     format!("{state}, J2 = {} m", fmt_opt(o.j2, 4))
 }
 
+/// What the SQP refinement did to each phase of the `pso+sqp` runs.
+fn refinement_section(md: &mut String, records: &[RunRecord]) {
+    let rows: Vec<(&RunRecord, String, f64, &Refinement)> = records
+        .iter()
+        .flat_map(|r| {
+            let side = r
+                .phase1_refinement
+                .iter()
+                .map(move |f| (r, "1 (beside)".to_string(), 0.0, f));
+            let chained = r.phases.iter().filter_map(move |p| {
+                let f = p.refinement.as_ref()?;
+                Some((r, p.label.to_string(), p.wall_time_s - f.wall_time_s, f))
+            });
+            side.chain(chained)
+        })
+        .collect();
+    if rows.is_empty() {
+        return;
+    }
+    let _ = writeln!(md, "\n## SQP refinement\n");
+    let _ = writeln!(
+        md,
+        "Each refined phase starts from the PSO's best point of that phase (phase 1: the PSO's \
+         integer tf1 as a continuous free final time). Objective: tf1 (s) for phase 1, J2 against \
+         the planned target (m) otherwise. Violation: the largest constraint row the subproblems \
+         see. The solver never returns a point worse or less feasible than its start. \
+         `1 (beside)`: phase 1 refined to a continuous tf1 and reported beside a mission that keeps \
+         the PSO's phase 1 (`sqp.chain_phase1 = false`).\n"
+    );
+    let _ = writeln!(
+        md,
+        "| scenario | method | phase | PSO objective | refined objective | PSO violation | refined violation | \
+         status | iterations | PSO time (s) | SQP time (s) | SQP set-up (s) |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for (r, label, pso_time, f) in rows {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {:.6} | {:.6} | {:.2e} | {:.2e} | {} | {} | {:.3} | {:.3} | {:.3} |",
+            r.scenario,
+            r.method.name(),
+            label,
+            f.start_objective,
+            f.objective,
+            f.start_max_violation,
+            f.max_violation,
+            f.status,
+            f.iterations,
+            pso_time,
+            f.wall_time_s,
+            f.setup_time_s
+        );
+    }
+}
+
 /// SPEC §3: Eqs. 9, 11, 12, 13 between sampling moments, as information.
 fn between_section(md: &mut String, records: &[RunRecord]) {
     let _ = writeln!(md, "\n## Between sampling moments\n");
@@ -209,9 +264,9 @@ fn between_section(md: &mut String, records: &[RunRecord]) {
     );
     let _ = writeln!(
         md,
-        "| scenario | method | submerged (m) | debris (m) | seabed (m) | separation (m) |"
+        "| run | submerged (m) | debris (m) | seabed (m) | separation (m) |"
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|");
+    let _ = writeln!(md, "|---|---|---|---|---|");
     for r in records {
         let b = &r.outcome.between_samples;
         let cells: Vec<String> = [
@@ -223,13 +278,7 @@ fn between_section(md: &mut String, records: &[RunRecord]) {
         .iter()
         .map(|&f| fmt_violation(b, f))
         .collect();
-        let _ = writeln!(
-            md,
-            "| {} | {} | {} |",
-            r.scenario,
-            r.method.name(),
-            cells.join(" | ")
-        );
+        let _ = writeln!(md, "| {} | {} |", run_label(r), cells.join(" | "));
     }
 }
 
@@ -241,26 +290,23 @@ fn terminal_section(md: &mut String, records: &[RunRecord]) {
         "Both vehicles at the strike (the paper's Tables 2-3); range is the distance to the true \
          target centre, Δθ and Δφ the wrapped differences of Eq. 14.\n"
     );
-    let _ = writeln!(md, "| scenario | method | vehicle | x (m) | y (m) | z (m) | θ (deg) | φ (deg) | V (m/s) | range (m) |");
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(
+        md,
+        "| run | vehicle | x (m) | y (m) | z (m) | θ (deg) | φ (deg) | V (m/s) | range (m) |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
     let mut differences = Vec::new();
     for r in records {
         let (Some((u, a)), Some(t)) = (r.outcome.terminal, r.outcome.target_true) else {
-            let _ = writeln!(
-                md,
-                "| {} | {} | — | no strike |  |  |  |  |  |  |",
-                r.scenario,
-                r.method.name()
-            );
+            let _ = writeln!(md, "| {} | — | no strike |  |  |  |  |  |  |", run_label(r));
             continue;
         };
         for (name, s) in [("UAAV", &u), ("AUV", &a)] {
             let range = norm3(sub3(s.position, t));
             let _ = writeln!(
                 md,
-                "| {} | {} | {name} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.3} |",
-                r.scenario,
-                r.method.name(),
+                "| {} | {name} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.3} |",
+                run_label(r),
                 s.position[0],
                 s.position[1],
                 s.position[2],
@@ -273,9 +319,8 @@ fn terminal_section(md: &mut String, records: &[RunRecord]) {
         let d_theta = wrap_angle(u.theta - a.theta).to_degrees();
         let d_phi = wrap_angle(u.phi - a.phi).to_degrees();
         differences.push(format!(
-            "{} {}: Δθ = {d_theta:.2}°, Δφ = {d_phi:.2}°",
-            r.scenario,
-            r.method.name()
+            "{}: Δθ = {d_theta:.2}°, Δφ = {d_phi:.2}°",
+            run_label(r)
         ));
     }
     for d in differences {
@@ -288,7 +333,7 @@ fn terminal_section(md: &mut String, records: &[RunRecord]) {
 fn census_section(md: &mut String, records: &[RunRecord]) {
     let whole: Vec<&RunRecord> = records
         .iter()
-        .filter(|r| r.method == Method::Whole)
+        .filter(|r| r.method == Method::Whole && r.phases.iter().all(|p| p.refinement.is_none()))
         .collect();
     if whole.is_empty() {
         return;
@@ -301,7 +346,7 @@ fn census_section(md: &mut String, records: &[RunRecord]) {
     let mut header = "| family | equation |".to_string();
     let mut rule = "|---|---|".to_string();
     for r in &whole {
-        let _ = write!(header, " {} |", r.scenario);
+        let _ = write!(header, " {} |", run_label(r));
         rule.push_str("---|");
     }
     let _ = writeln!(md, "{header}\n{rule}");
@@ -322,6 +367,11 @@ fn census_section(md: &mut String, records: &[RunRecord]) {
 
 fn point(p: [f64; 3]) -> String {
     format!("({:.2}, {:.2}, {:.2})", p[0], p[1], p[2])
+}
+
+/// "scenario / method / solver", the name of one run in secondary tables.
+fn run_label(r: &RunRecord) -> String {
+    format!("{} / {} / {}", r.scenario, r.method.name(), r.solver)
 }
 
 fn yes_no(b: bool) -> &'static str {

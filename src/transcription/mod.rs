@@ -11,12 +11,14 @@
 pub mod collocation;
 pub mod derivatives;
 pub mod phase1;
+pub mod phase1_free;
 pub mod phase2;
 pub mod violations;
 pub mod whole;
 
 pub use collocation::Collocation;
 pub use phase1::Phase1;
+pub use phase1_free::Phase1FreeTime;
 pub use phase2::Phase2;
 pub use violations::{Recorder, Sample, Violations};
 pub use whole::Whole;

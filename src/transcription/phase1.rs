@@ -3,7 +3,9 @@
 //! over [z_U(t0), z_end] (Eqs. 17–19); J1 = tf1 (Eq. 15), the first
 //! sampling moment at which Eq. 7 holds.
 
-use super::{control_at, control_bounds, envelope, Collocation, Recorder, Violations};
+use super::{
+    control_at, control_bounds, envelope, split_final_time, Collocation, Recorder, Violations,
+};
 use crate::model::{rk4_step, ConstraintSet, Control, Family, Real, Sink, State};
 use crate::scenario::Scenario;
 
@@ -110,9 +112,44 @@ impl Phase1 {
         (end, recorder)
     }
 
+    /// Simulates phase 1 to the fixed final time `tf` (the last interval
+    /// may be fractional), streaming every constraint into `sink`, Eq. 7
+    /// at `tf` included; returns the UAAV at `tf`.
+    pub fn simulate_to<T: Real, S: Sink<T>>(&self, x: &[T], tf: T, sink: &mut S) -> State<T> {
+        let auv = self.auv0.lift::<T>();
+        let still = Control::zero();
+        self.constraints.auv_sample(sink, &auv, Some(&still));
+        let (whole, last) = split_final_time(tf, self.dt);
+        let mut s = self.uaav0.lift::<T>();
+        for k in 0..=whole {
+            let u = self.control(x, s.z());
+            sink.sample(T::cst(k as f64 * self.dt), (&s, &u), (&auv, &still));
+            self.constraints.uaav_sample(sink, &s, Some(&u));
+            let h = if k == whole { last } else { T::cst(self.dt) };
+            let next = rk4_step(&s, &u, h);
+            self.constraints.surface_interval(sink, &s, &next);
+            s = next;
+        }
+        let u = self.control(x, s.z());
+        sink.sample(tf, (&s, &u), (&auv, &still));
+        self.constraints.uaav_sample(sink, &s, None);
+        sink.constraint(Family::Contact, self.constraints.contact(&s, &auv));
+        s
+    }
+
     /// The AUV's state during phase 1.
     pub fn auv_start(&self) -> State<f64> {
         self.auv0
+    }
+
+    /// Phase-1 time limit (s).
+    pub fn max_time(&self) -> f64 {
+        self.max_time
+    }
+
+    /// Sampling interval (s).
+    pub fn dt(&self) -> f64 {
+        self.dt
     }
 }
 

@@ -1,0 +1,105 @@
+//! The `pso+sqp` solver on the mission: it reaches the triangle bound
+//! where the PSO stops far from it, and never returns a worse point.
+
+mod common;
+
+use common::bundled;
+use nlp::Problem;
+use rand::{Rng, SeedableRng};
+use uaav_auv_bench::harness::{refine_two_phase, run_two_phase, Overrides, RunSettings};
+use uaav_auv_bench::transcription::{Phase2, Transcription};
+
+/// Issue target: the refined static two-phase strike, default seed, is
+/// feasible and within 1 mm of the 5 m bound (the PSO stops hundreds of
+/// metres away).
+#[test]
+fn refined_static_strike_reaches_the_bound() {
+    let s = bundled("static");
+    let settings = RunSettings::new(&s, &Overrides::default());
+    let pso = run_two_phase(&s, &settings).unwrap();
+    let refined = refine_two_phase(&s, &settings, &pso).unwrap();
+    let gap = refined.gap().expect("the refined strike is feasible");
+    assert!(gap <= 1e-3, "gap {gap} m");
+    assert!(
+        gap >= -1e-9,
+        "J2 below the bound: the verdict is wrong ({gap})"
+    );
+    assert!(refined.outcome.hit);
+    assert!(
+        pso.gap().unwrap() > 100.0,
+        "the PSO alone is far from the bound"
+    );
+    // Phase 1 was refined to an earlier, continuous contact time beside it.
+    let p1 = refined.phase1_refinement.as_ref().expect("phase 1 refined");
+    assert!(p1.objective <= p1.start_objective);
+    assert_eq!(p1.start_objective, pso.outcome.tf1.unwrap());
+}
+
+/// Issue target: on moving-kalman the planned J2 (against the filter's
+/// prediction) reaches the bound; the realised J2 differs by at most the
+/// prediction error of the strike point.
+#[test]
+fn refined_kalman_strike_reaches_the_bound_it_planned_for() {
+    let s = bundled("moving-kalman");
+    let settings = RunSettings::new(&s, &Overrides::default());
+    let pso = run_two_phase(&s, &settings).unwrap();
+    let refined = refine_two_phase(&s, &settings, &pso).unwrap();
+    let o = &refined.outcome;
+    assert!(o.feasible);
+    let planned = o.j2_planned.unwrap();
+    assert!(planned - s.lower_bound_m() <= 1e-3, "planned J2 {planned}");
+    let (p, t) = (o.target_planned.unwrap(), o.target_true.unwrap());
+    let error = ((p[0] - t[0]).powi(2) + (p[1] - t[1]).powi(2) + (p[2] - t[2]).powi(2)).sqrt();
+    assert!((o.j2.unwrap() - planned).abs() <= error + 1e-9);
+}
+
+/// From random points of the static phase 2, a short refinement never
+/// returns a point that the true transcription finds less feasible or,
+/// equally feasible, worse.
+#[test]
+fn refinement_is_never_worse_than_its_start() {
+    let s = bundled("static");
+    let settings = RunSettings::new(&s, &Overrides::default());
+    let pso = run_two_phase(&s, &settings).unwrap();
+    let tf1 = pso.outcome.tf1.unwrap();
+    let start = (
+        pso.phases[0].samples.last().unwrap().uaav,
+        s.auv.start.state(),
+    );
+    let p2 = Phase2::new(&s, settings.points, start, tf1, s.true_track());
+    let sqp_settings = sqp::Settings {
+        max_iterations: 8,
+        ..sqp::Settings::default()
+    };
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let mut improved = 0;
+    for _ in 0..8 {
+        let x0: Vec<f64> = p2
+            .lower()
+            .iter()
+            .zip(p2.upper())
+            .map(|(l, u)| rng.random_range(*l..=*u))
+            .collect();
+        let out = sqp::solve(&p2, &x0, &sqp_settings, &mut nlp::NoObserver).unwrap();
+        let (v0, v1) = (
+            p2.violations(&x0).max_violation(),
+            p2.violations(&out.solution.x).max_violation(),
+        );
+        let (j0, j1) = (
+            p2.evaluate(&x0).objective,
+            p2.evaluate(&out.solution.x).objective,
+        );
+        // The refinement's own tolerance on the rows it sees is 1e-6.
+        assert!(v1 <= v0.max(2e-6) + 1e-9, "less feasible: {v0} -> {v1}");
+        if v0 <= 2e-6 && v1 <= 2e-6 {
+            assert!(j1 <= j0 + 1e-9, "worse: {j0} -> {j1}");
+        }
+        if v1 < v0 || j1 < j0 {
+            improved += 1;
+        }
+    }
+    assert!(
+        improved >= 4,
+        "the refinement should usually improve a random start ({improved}/8)"
+    );
+}
