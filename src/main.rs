@@ -1,6 +1,8 @@
 //! The command line: `cargo run --release` runs the two-phase and the whole
 //! method with the PSO on the bundled scenarios and writes the reports.
 
+mod bench_cli;
+
 use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
 use std::path::{Path, PathBuf};
@@ -33,6 +35,14 @@ struct Cli {
 enum Command {
     /// Solve the scenarios and write trajectories and reports/summary.md (the default).
     Run(RunArgs),
+    /// Run the benchmark matrix (scenarios × methods × solvers × seeds) into reports/runs.csv.
+    BenchRun(bench_cli::BenchRunArgs),
+    /// Regenerate reports/README.md from reports/runs.csv.
+    Report(bench_cli::ReportArgs),
+    /// Join shard files of bench-run into one runs CSV.
+    Merge(bench_cli::MergeArgs),
+    /// The CI gate: fail when the optimality gap exceeds the committed thresholds.
+    Gate(bench_cli::GateArgs),
 }
 
 #[derive(Args, Debug, Clone)]
@@ -71,6 +81,13 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Some(Command::Run(args)) => run(&args),
+        Some(Command::BenchRun(args)) => configure_threads(args.solve.threads)
+            .and_then(|_| bench_cli::bench_run(&args, load_scenarios)),
+        Some(Command::Report(args)) => bench_cli::report(&args),
+        Some(Command::Merge(args)) => bench_cli::merge_files(&args),
+        Some(Command::Gate(args)) => {
+            configure_threads(args.threads).and_then(|_| bench_cli::gate(&args, load_scenarios))
+        }
         None => run(&cli.run),
     };
     match result {
@@ -97,24 +114,17 @@ fn run(args: &RunArgs) -> Result<()> {
     };
     let wants_pso = args.solvers.is_empty() || args.solvers.iter().any(|s| s == "pso");
     let wants_sqp = args.solvers.is_empty() || args.solvers.iter().any(|s| s == "pso+sqp");
+    use rayon::prelude::*;
+    let solved: Vec<Result<Vec<RunRecord>>> = scenarios
+        .par_iter()
+        .map(|scenario| solve_scenario(scenario, &overrides, wants_pso, wants_sqp))
+        .collect();
     let mut records = Vec::new();
-    for scenario in &scenarios {
-        let settings = RunSettings::new(scenario, &overrides);
-        let context = || format!("solving scenario {}", scenario.name);
-        let two = run_two_phase(scenario, &settings).with_context(context)?;
-        let two_sqp = wants_sqp
-            .then(|| refine_two_phase(scenario, &settings, &two))
-            .transpose()
-            .with_context(context)?;
-        let whole = run_whole(scenario, &settings).with_context(context)?;
-        let whole_sqp = wants_sqp
-            .then(|| refine_whole(scenario, &settings, &whole))
-            .transpose()
-            .with_context(context)?;
-        let pso = [Some(two), Some(whole)].into_iter().filter(|_| wants_pso);
-        for record in pso.chain([two_sqp, whole_sqp]).flatten() {
+    for (result, scenario) in solved.into_iter().zip(&scenarios) {
+        for record in result? {
             print_line(&record);
             write_trajectory(&args.out_dir, &record)?;
+            write_plots(&args.out_dir, &record, scenario)?;
             records.push(record);
         }
     }
@@ -127,6 +137,42 @@ fn run(args: &RunArgs) -> Result<()> {
         .with_context(|| format!("writing {}", path.display()))?;
     say(&format!("wrote {}", path.display()));
     Ok(())
+}
+
+/// Both methods on one scenario, the PSO then (when asked for) its
+/// refinement; the two methods run side by side.
+fn solve_scenario(
+    scenario: &Scenario,
+    overrides: &Overrides,
+    wants_pso: bool,
+    wants_sqp: bool,
+) -> Result<Vec<RunRecord>> {
+    let settings = RunSettings::new(scenario, overrides);
+    let context = || format!("solving scenario {}", scenario.name);
+    let keep = |pso: RunRecord, refined: Option<RunRecord>| -> Vec<RunRecord> {
+        [wants_pso.then_some(pso), refined]
+            .into_iter()
+            .flatten()
+            .collect()
+    };
+    let two_phase = || -> Result<Vec<RunRecord>> {
+        let pso = run_two_phase(scenario, &settings).with_context(context)?;
+        let refined = wants_sqp
+            .then(|| refine_two_phase(scenario, &settings, &pso))
+            .transpose()
+            .with_context(context)?;
+        Ok(keep(pso, refined))
+    };
+    let whole = || -> Result<Vec<RunRecord>> {
+        let pso = run_whole(scenario, &settings).with_context(context)?;
+        let refined = wants_sqp
+            .then(|| refine_whole(scenario, &settings, &pso))
+            .transpose()
+            .with_context(context)?;
+        Ok(keep(pso, refined))
+    };
+    let (two, whole) = rayon::join(two_phase, whole);
+    Ok(two?.into_iter().chain(whole?).collect())
 }
 
 fn configure_threads(threads: Option<usize>) -> Result<()> {
@@ -164,6 +210,30 @@ fn write_trajectory(out_dir: &Path, record: &RunRecord) -> Result<()> {
     Ok(())
 }
 
+/// The SVG plots of one run under `<out>/plots/`.
+fn write_plots(out_dir: &Path, record: &RunRecord, scenario: &Scenario) -> Result<()> {
+    use uaav_auv_bench::report::plots;
+    let stem = format!(
+        "{}-{}-{}",
+        record.scenario,
+        record.method.name(),
+        record.solver
+    );
+    let figures = [
+        ("paths", plots::paths_svg(record, scenario)),
+        ("states", plots::states_svg(record)),
+        ("distance", plots::distance_svg(record, scenario)),
+        ("convergence", plots::convergence_svg(record)),
+    ];
+    for (kind, svg) in figures {
+        let svg = svg.with_context(|| format!("plotting {stem} {kind}"))?;
+        let path = out_dir.join("plots").join(format!("{stem}-{kind}.svg"));
+        write_atomic(&path, svg.as_bytes())
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    Ok(())
+}
+
 fn print_line(r: &RunRecord) {
     let o = &r.outcome;
     let fmt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.4}"));
@@ -183,7 +253,7 @@ fn print_line(r: &RunRecord) {
 }
 
 /// Prints a progress line; a closed stdout (a pipe into `head`) is not an error.
-fn say(line: &str) {
+pub(crate) fn say(line: &str) {
     use std::io::Write;
     let _ = writeln!(std::io::stdout().lock(), "{line}");
 }

@@ -235,6 +235,9 @@ pub struct SqpSettings {
     pub constraint_rows: usize,
     /// Feasibility tolerance of a refined point, in constraint units.
     pub feasibility_tolerance: f64,
+    /// Refinement starts at most: the PSO's best, then the runners-up of
+    /// its final swarm while the result is infeasible or off the bound.
+    pub starts: usize,
     /// Continue the mission from the refined (earlier, continuous) contact
     /// time: phase 2 is solved again from there before its refinement.
     /// Off, the refined tf1 is reported beside a mission that keeps the

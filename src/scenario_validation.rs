@@ -193,6 +193,9 @@ fn transcription(s: &Scenario) -> Check {
     if s.sqp.max_iterations < 1 {
         return fail("sqp.max_iterations", "must be at least 1");
     }
+    if s.sqp.starts < 1 {
+        return fail("sqp.starts", "must be at least 1");
+    }
     if s.sqp.constraint_rows < 1 {
         return fail("sqp.constraint_rows", "must be at least 1");
     }

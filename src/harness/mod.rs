@@ -2,7 +2,9 @@
 //! reports need: per-phase results, trajectories, timings, evaluations,
 //! and the verdict (feasibility per family, J2, gap to the bound, hit).
 
+pub mod gate;
 mod knowledge;
+pub mod matrix;
 mod record;
 mod refine;
 mod subgrid;
@@ -142,6 +144,7 @@ pub(crate) fn phase_run<P: Transcription + Sync>(
         label,
         x: outcome.solution.x.clone(),
         objective: outcome.solution.evaluation.objective,
+        claimed_violation: outcome.solution.evaluation.violation,
         violations: recorder.violations,
         samples: recorder.samples,
         wall_time_s,
@@ -149,8 +152,34 @@ pub(crate) fn phase_run<P: Transcription + Sync>(
         iterations: outcome.solution.iterations,
         history,
         final_swarm: census(problem, &outcome.final_positions),
+        runners_up: runners_up(outcome, RUNNERS_UP),
         refinement: None,
     }
+}
+
+/// Final-swarm particles kept per phase as further refinement starts.
+const RUNNERS_UP: usize = 8;
+
+/// The `count` fittest particles of the final swarm, fittest first, each
+/// different from the global best (ties keep the lower index).
+fn runners_up(outcome: &pso::Outcome, count: usize) -> Vec<Vec<f64>> {
+    let score = |e: &nlp::Evaluation| (e.violation.max(0.0), e.objective);
+    let mut order: Vec<usize> = (0..outcome.final_positions.len()).collect();
+    order.sort_by(|&a, &b| {
+        let (ea, eb) = (
+            score(&outcome.final_evaluations[a]),
+            score(&outcome.final_evaluations[b]),
+        );
+        ea.0.total_cmp(&eb.0)
+            .then(ea.1.total_cmp(&eb.1))
+            .then(a.cmp(&b))
+    });
+    order
+        .into_iter()
+        .map(|i| outcome.final_positions[i].clone())
+        .filter(|x| *x != outcome.solution.x)
+        .take(count)
+        .collect()
 }
 
 /// A PSO phase with its best point replaced by the refined one.

@@ -14,6 +14,8 @@ pub struct PhaseRun {
     pub x: Vec<f64>,
     /// Its objective as the solver saw it (tf1, or J2 against the planned target).
     pub objective: f64,
+    /// The PSO's own measure of the point's infeasibility (0: it claims feasible).
+    pub claimed_violation: f64,
     /// Worst value per family of the re-simulated best point.
     pub violations: Violations,
     /// Every sampling moment of the re-simulated best point.
@@ -28,6 +30,9 @@ pub struct PhaseRun {
     pub history: Vec<pso::IterationRecord>,
     /// Constraint census of the solver's final population.
     pub final_swarm: SwarmCensus,
+    /// The fittest other particles of the final swarm, fittest first:
+    /// further starts for the refinement.
+    pub runners_up: Vec<Vec<f64>>,
     /// The SQP refinement of the PSO's best point, for `pso+sqp`.
     pub refinement: Option<super::Refinement>,
 }

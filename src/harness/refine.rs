@@ -24,8 +24,12 @@ pub struct Refinement {
     /// Wall time of the whole refinement, and Clarabel set-up apart (s).
     pub wall_time_s: f64,
     pub setup_time_s: f64,
-    /// Objective, violation, trust radius and Clarabel figures per iteration.
+    /// Objective, violation, trust radius and Clarabel figures per iteration
+    /// of the start that was kept.
     pub log: Vec<sqp::IterationRecord>,
+    /// Starts refined (the PSO's best, then runners-up of its final swarm);
+    /// times, evaluations and iterations count them all.
+    pub starts: usize,
 }
 
 /// Refines `x0` on `problem` with the scenario's SQP settings.
@@ -52,9 +56,62 @@ pub(crate) fn refine<P: nlp::Smooth + Transcription>(
         wall_time_s: start.elapsed().as_secs_f64(),
         setup_time_s: out.setup_time_s,
         log: out.log,
+        starts: 1,
     };
     Ok((out.solution.x, refinement))
 }
+
+/// Refines the PSO's best point and, while the result is infeasible or
+/// more than `tolerance` above `bound`, the next runners-up of its final
+/// swarm, up to `sqp.starts` starts in all: a local method stalls in the
+/// local minima of a nonconvex problem, and a few starts get past most of
+/// them. Keeps the best result by feasibility on the re-simulated
+/// transcription, then objective.
+pub(crate) fn refine_starts<P: nlp::Smooth + Transcription>(
+    problem: &P,
+    run: &PhaseRun,
+    scenario: &Scenario,
+    bound: f64,
+) -> Result<(Vec<f64>, Refinement), nlp::Error> {
+    let starts = std::iter::once(&run.x)
+        .chain(&run.runners_up)
+        .take(scenario.sqp.starts.max(1));
+    let mut best: Option<(bool, Vec<f64>, Refinement)> = None;
+    let (mut wall, mut setup, mut evaluations, mut iterations, mut count) = (0.0, 0.0, 0, 0, 0);
+    for x0 in starts {
+        let (x, r) = refine(problem, x0, scenario)?;
+        (wall, setup, evaluations, iterations, count) = (
+            wall + r.wall_time_s,
+            setup + r.setup_time_s,
+            evaluations + r.evaluations,
+            iterations + r.iterations,
+            count + 1,
+        );
+        let feasible = problem.violations(&x).feasible();
+        let done = feasible && r.objective - bound <= START_TOLERANCE_M;
+        let better = best
+            .as_ref()
+            .is_none_or(|(f, _, b)| (!feasible, r.objective) < (!*f, b.objective));
+        if better {
+            best = Some((feasible, x, r));
+        }
+        if done {
+            break;
+        }
+    }
+    let (_, x, mut r) = best.expect("at least one start");
+    (
+        r.wall_time_s,
+        r.setup_time_s,
+        r.evaluations,
+        r.iterations,
+        r.starts,
+    ) = (wall, setup, evaluations, iterations, count);
+    Ok((x, r))
+}
+
+/// A refined objective this close to its bound ends the search for starts (m).
+const START_TOLERANCE_M: f64 = 1e-4;
 
 /// The two-phase `pso+sqp` run. Phase 1 is always refined to a continuous
 /// contact time (from the PSO's integer tf1). With `sqp.chain_phase1` the
@@ -86,7 +143,7 @@ pub fn refine_two_phase(
         (pso_run1.clone(), pso_tf1, pso_run2.clone())
     };
     let (phase2, planned) = phase2_problem(scenario, settings, &run1, tf1);
-    let (x, refinement) = refine(&phase2, &run2.x, scenario)?;
+    let (x, refinement) = refine_starts(&phase2, &run2, scenario, scenario.lower_bound_m())?;
     let (strike, recorder) = phase2.record(&x);
     let refined = phase_run_refined(&run2, x, strike.j2(), recorder, refinement);
     let violations = combine(&[&run1.violations, &refined.violations]);
@@ -142,7 +199,9 @@ fn refine_phase1(
     ))
 }
 
-/// The whole-method `pso+sqp` run: the PSO run's best particle refined.
+/// The whole-method `pso+sqp` run: the PSO run's best particle refined
+/// (one start: measured, no start of the whole method comes near the
+/// bound, so further starts would only multiply its cost).
 pub fn refine_whole(
     scenario: &Scenario,
     settings: &RunSettings,

@@ -1,7 +1,12 @@
 //! Report writers: trajectory CSVs and Markdown summaries under `reports/`.
 
 pub mod files;
+pub mod lockfile;
 pub mod paper;
+pub mod plots;
+pub mod readme;
+pub mod runs_csv;
+pub mod stats;
 pub mod summary;
 pub mod trajectory;
 

@@ -63,7 +63,7 @@ impl Sink<Dual> for RowSink {
 /// always among them. The choice depends on values only, so every chunk of
 /// a pass picks the same rows.
 ///
-/// Every row is tightened by `backoff` (`c + backoff ≤ 0`), so that a point
+/// Every row that depends on `x` is tightened by `backoff` (`c + backoff ≤ 0`), so that a point
 /// the refinement accepts within its feasibility tolerance (≤ backoff)
 /// satisfies the true constraints strictly, as the verdict requires.
 pub fn linearize_with<F>(x: &[f64], backoff: f64, out: &mut nlp::Linearization, mut simulate: F)
@@ -98,9 +98,6 @@ where
             n,
             first..last,
         );
-        out.constraints[..rows.len()]
-            .iter_mut()
-            .for_each(|c| *c += backoff);
         scatter(
             &terms,
             &mut out.terms,
@@ -108,6 +105,22 @@ where
             n,
             first..last,
         );
+    }
+    back_off(out, n, backoff);
+}
+
+/// Tightens every row that depends on the decision vector by `backoff`;
+/// a constant row (an initial state at its limit, say) cannot move and is
+/// left as it is.
+fn back_off(out: &mut nlp::Linearization, n: usize, backoff: f64) {
+    for (value, gradient) in out
+        .constraints
+        .iter_mut()
+        .zip(out.constraints_jacobian.chunks(n))
+    {
+        if gradient.iter().any(|&g| g != 0.0) {
+            *value += backoff;
+        }
     }
 }
 

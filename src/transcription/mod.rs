@@ -95,3 +95,48 @@ pub fn final_time_cell(tf: f64, dt: f64) -> (f64, f64) {
         if on_edge { (k + 1.0) * dt } else { k * dt },
     )
 }
+
+/// Narrows a final-time cell `(lo, hi)` to the stretch between two
+/// consecutive final times at which a sampling moment crosses a
+/// collocation point. Controls are interpolated linearly, so the segment
+/// a sampling moment falls in switches there: the transcription has a kink
+/// in tf. `start` is when the collocation begins (0, or t_c for the AUV of
+/// the whole method): a moment `t` sits at unit coordinate
+/// `(t − start) / (tf − start)`. When tf sits on a crossing, the cell
+/// spans both neighbours so that a gradient method can move on.
+pub fn smooth_cell(
+    tf: f64,
+    dt: f64,
+    start: f64,
+    nodes: &[f64],
+    (lo, hi): (f64, f64),
+) -> (f64, f64) {
+    let eps = 1e-9 * dt.max(tf.abs());
+    let mut crossings: Vec<f64> = Vec::new();
+    let last_moment = (hi / dt).ceil() as usize;
+    for k in 1..=last_moment {
+        let t = k as f64 * dt;
+        if t <= start {
+            continue;
+        }
+        for &u in &nodes[1..nodes.len() - 1] {
+            let c = start + (t - start) / u;
+            if c > lo && c < hi {
+                crossings.push(c);
+            }
+        }
+    }
+    crossings.sort_by(f64::total_cmp);
+    let below = crossings
+        .iter()
+        .rev()
+        .find(|&&c| c < tf - eps)
+        .copied()
+        .unwrap_or(lo);
+    let above = crossings
+        .iter()
+        .find(|&&c| c > tf + eps)
+        .copied()
+        .unwrap_or(hi);
+    (below, above)
+}

@@ -5,7 +5,9 @@
 //! J2 = max(‖p_U − p_T‖, ‖p_A − p_T‖) at tf2 (Eq. 16, choice).
 
 use super::derivatives::linearize_with;
-use super::{control_at, control_bounds, final_time_cell, row_slots, split_final_time};
+use super::{
+    control_at, control_bounds, final_time_cell, row_slots, smooth_cell, split_final_time,
+};
 use super::{Collocation, Recorder, Violations};
 use crate::model::real::{norm3, sub3};
 use crate::model::{rk4_step, ConstraintSet, Real, Sink, State};
@@ -209,7 +211,8 @@ impl nlp::Smooth for Phase2 {
         lower.copy_from_slice(&self.lower);
         upper.copy_from_slice(&self.upper);
         let last = x.len() - 1;
-        let (lo, hi) = final_time_cell(x[last], self.dt);
+        let cell = final_time_cell(x[last], self.dt);
+        let (lo, hi) = smooth_cell(x[last], self.dt, 0.0, self.collocation.nodes(), cell);
         lower[last] = lower[last].max(lo);
         upper[last] = upper[last].min(hi);
     }

@@ -10,7 +10,7 @@ use super::phase2::Strike;
 use super::{
     control_at, control_bounds, envelope, split_final_time, Collocation, Recorder, Violations,
 };
-use super::{final_time_cell, row_slots};
+use super::{final_time_cell, row_slots, smooth_cell};
 use crate::model::{rk4_step, ConstraintSet, Control, Family, Real, Sink, State};
 use crate::scenario::Scenario;
 use crate::target::Track;
@@ -79,7 +79,7 @@ impl Whole {
         let c = &self.constraints;
         let (mut uaav, mut auv) = (self.uaav0.lift::<T>(), self.auv0.lift::<T>());
         let mut contact: Option<f64> = None;
-        let mut miss = f64::INFINITY;
+        let mut miss: Option<T> = None;
         for k in 0..=steps {
             let last = k == steps;
             let t = if last { tf } else { T::cst(k as f64 * self.dt) };
@@ -89,7 +89,10 @@ impl Whole {
                     sink.constraint(Family::Contact, value);
                     contact = Some(t.re());
                 } else {
-                    miss = miss.min(value.re());
+                    miss = Some(match miss {
+                        Some(m) if m.re() <= value.re() => m,
+                        _ => value,
+                    });
                 }
             }
             let uu = control_at(&self.collocation.locate(t / tf), x, d, 0);
@@ -116,7 +119,7 @@ impl Whole {
             }
         }
         if contact.is_none() {
-            sink.constraint(Family::Contact, T::cst(miss));
+            sink.constraint(Family::Contact, miss.unwrap_or(T::cst(f64::INFINITY)));
         }
         c.strike(sink, &uaav, &auv);
         WholeEnd {
@@ -204,7 +207,13 @@ impl nlp::Smooth for Whole {
         lower.copy_from_slice(&self.lower);
         upper.copy_from_slice(&self.upper);
         let last = x.len() - 1;
-        let (lo, hi) = final_time_cell(x[last], self.dt);
+        let tf = x[last];
+        let nodes = self.collocation.nodes();
+        let mut cell = smooth_cell(tf, self.dt, 0.0, nodes, final_time_cell(tf, self.dt));
+        if let Some(tc) = self.simulate(x, &mut Violations::default()).contact_time {
+            cell = smooth_cell(tf, self.dt, tc, nodes, cell);
+        }
+        let (lo, hi) = cell;
         lower[last] = lower[last].max(lo);
         upper[last] = upper[last].min(hi);
     }

@@ -1,0 +1,323 @@
+//! Cost of the solvers (SPEC §6) on the static scenario: whole PSO solves,
+//! one SQP refinement, and how a phase-2 PSO solve grows with the number
+//! of collocation points D and with the swarm size N.
+//!
+//! - `pso_solve`: one PSO solve at the paper's budget (N = 100, 100
+//!   iterations, D = 20) of phase 1, of phase 2 and of the whole method.
+//!   Phase 2 starts from the end of a fixed phase 1, solved once in set-up
+//!   as `harness::run_two_phase` solves it (same seed stream, stage 1).
+//! - `sqp_refine`: one `sqp::solve` of phase 2 from the PSO's best point
+//!   (solved once in set-up), with the scenario's SQP settings built as
+//!   the `pso+sqp` harness builds them.
+//! - `pso_phase2_points` and `pso_phase2_swarm`: scaling groups, see
+//!   [`bench_points`] and [`bench_swarm`].
+//!
+//! Settings and seeds are the scenario's (`RunSettings::new`, per-stage
+//! seeds of `RunSettings::pso_for_stage`), so each solve is the harness's
+//! solve without its bookkeeping (counting, history, census). The PSO
+//! evaluates its swarm in parallel (rayon), so times are for all cores of
+//! the machine. Throughput of the PSO groups is the exact number of
+//! evaluations, `N × iterations`, so criterion prints evaluations per
+//! second. Every solve takes milliseconds or more: the groups use flat
+//! sampling and few samples to keep the whole run short.
+//!
+//! Run with `cargo bench --bench solvers`.
+
+use std::hint::black_box;
+use std::path::Path;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Duration;
+
+use criterion::{
+    criterion_group, criterion_main, BenchmarkId, Criterion, SamplingMode, Throughput,
+};
+use nlp::Problem;
+use uaav_auv_bench::harness::{planner_track, Overrides, RunSettings};
+use uaav_auv_bench::model::State;
+use uaav_auv_bench::scenario::Scenario;
+use uaav_auv_bench::transcription::{Phase1, Phase2, Whole};
+
+/// Seed stages of `RunSettings::pso_for_stage`, as the harness numbers
+/// them: phase 1, phase 2, whole.
+const STAGE_PHASE1: u64 = 1;
+const STAGE_PHASE2: u64 = 2;
+const STAGE_WHOLE: u64 = 3;
+/// Collocation points of the `pso_phase2_points` group.
+const POINTS: [usize; 4] = [10, 20, 40, 80];
+/// Swarm sizes of the `pso_phase2_swarm` group.
+const SWARMS: [usize; 3] = [50, 100, 200];
+/// Reduced budget of the scaling groups (the paper's is N = 100 and 100
+/// iterations).
+const SCALING_SWARM: usize = 50;
+const SCALING_ITERATIONS: usize = 20;
+
+fn static_scenario() -> Scenario {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/static.toml");
+    Scenario::load(&path).expect("scenarios/static.toml loads")
+}
+
+/// The scenario's run settings with `overrides` applied.
+fn settings(scenario: &Scenario, overrides: Overrides) -> RunSettings {
+    let settings = RunSettings::new(scenario, &overrides);
+    settings.validate().expect("valid run settings");
+    settings
+}
+
+/// The end of the scenario's phase 1 at its own settings (the paper's
+/// budget): tf1 and the UAAV's state at contact.
+struct Contact {
+    tf1: f64,
+    uaav: State<f64>,
+}
+
+fn phase1_contact(scenario: &Scenario) -> Contact {
+    let run = settings(scenario, Overrides::default());
+    let phase1 = Phase1::new(scenario, run.points);
+    let outcome = pso::solve(
+        &phase1,
+        &run.pso_for_stage(STAGE_PHASE1),
+        &mut nlp::NoObserver,
+    )
+    .expect("phase 1 solves");
+    let (end, recorder) = phase1.record(&outcome.solution.x);
+    let tf1 = end
+        .contact_time
+        .expect("the default seed's phase 1 makes contact");
+    let last = recorder
+        .samples
+        .last()
+        .expect("a simulation records at least its start");
+    Contact {
+        tf1,
+        uaav: last.uaav,
+    }
+}
+
+/// Phase 2 with `points` collocation points from `contact`, built as the
+/// two-phase harness builds it.
+fn phase2(scenario: &Scenario, contact: &Contact, points: usize) -> Phase2 {
+    let start = (contact.uaav, scenario.auv.start.state());
+    let track = planner_track(scenario, contact.tf1).track;
+    Phase2::new(scenario, points, start, contact.tf1, track)
+}
+
+/// Evaluations of one PSO solve.
+fn evaluations(pso: &pso::Settings) -> u64 {
+    (pso.swarm_size * pso.iterations) as u64
+}
+
+/// Phase 2 counting the RK4 vehicle-steps (both vehicles') of its
+/// evaluations, by re-simulating each point: for one untimed solve in
+/// set-up. The PSO being deterministic, the timed solves evaluate the same
+/// points, so the count is theirs exactly.
+struct Stepped<'a> {
+    inner: &'a Phase2,
+    steps: AtomicU64,
+}
+
+impl Problem for Stepped<'_> {
+    fn dim(&self) -> usize {
+        self.inner.dim()
+    }
+    fn lower(&self) -> &[f64] {
+        self.inner.lower()
+    }
+    fn upper(&self) -> &[f64] {
+        self.inner.upper()
+    }
+    fn evaluate(&self, x: &[f64]) -> nlp::Evaluation {
+        let steps = 2 * (self.inner.record(x).1.samples.len() - 1) as u64;
+        self.steps.fetch_add(steps, Ordering::Relaxed);
+        self.inner.evaluate(x)
+    }
+}
+
+/// RK4 vehicle-steps of one PSO solve of `problem` with `pso`.
+fn phase2_steps(problem: &Phase2, pso: &pso::Settings) -> u64 {
+    let stepped = Stepped {
+        inner: problem,
+        steps: AtomicU64::new(0),
+    };
+    pso::solve(&stepped, pso, &mut nlp::NoObserver).expect("phase 2 solves");
+    stepped.steps.into_inner()
+}
+
+/// Prints what one phase-2 solve of a scaling group simulates.
+fn describe(label: &str, problem: &Phase2, pso: &pso::Settings) {
+    let steps = phase2_steps(problem, pso);
+    eprintln!(
+        "{label}: dim {}, {} evaluations, {steps} vehicle RK4 steps \
+         ({:.1} per evaluation)",
+        problem.dim(),
+        evaluations(pso),
+        steps as f64 / evaluations(pso) as f64
+    );
+}
+
+fn bench_pso_solves(c: &mut Criterion) {
+    let scenario = static_scenario();
+    let run = settings(&scenario, Overrides::default());
+    let contact = phase1_contact(&scenario);
+    eprintln!(
+        "pso_solve: N = {}, {} iterations, D = {}; phase 2 from tf1 = {} s",
+        run.pso.swarm_size, run.pso.iterations, run.points, contact.tf1
+    );
+    let phase1 = Phase1::new(&scenario, run.points);
+    let phase2 = phase2(&scenario, &contact, run.points);
+    describe(
+        "pso_solve/phase2",
+        &phase2,
+        &run.pso_for_stage(STAGE_PHASE2),
+    );
+    let whole = Whole::new(&scenario, run.points, planner_track(&scenario, 0.0).track);
+
+    let mut group = c.benchmark_group("pso_solve");
+    group.sampling_mode(SamplingMode::Flat);
+    group.throughput(Throughput::Elements(evaluations(&run.pso)));
+    let s1 = run.pso_for_stage(STAGE_PHASE1);
+    group.bench_function("phase1", |b| {
+        b.iter(|| pso::solve(black_box(&phase1), &s1, &mut nlp::NoObserver).unwrap())
+    });
+    let s2 = run.pso_for_stage(STAGE_PHASE2);
+    group.bench_function("phase2", |b| {
+        b.iter(|| pso::solve(black_box(&phase2), &s2, &mut nlp::NoObserver).unwrap())
+    });
+    let s3 = run.pso_for_stage(STAGE_WHOLE);
+    group.bench_function("whole", |b| {
+        b.iter(|| pso::solve(black_box(&whole), &s3, &mut nlp::NoObserver).unwrap())
+    });
+    group.finish();
+}
+
+fn bench_sqp(c: &mut Criterion) {
+    let scenario = static_scenario();
+    let run = settings(&scenario, Overrides::default());
+    let contact = phase1_contact(&scenario);
+    let phase2 = phase2(&scenario, &contact, run.points);
+    let x0 = pso::solve(
+        &phase2,
+        &run.pso_for_stage(STAGE_PHASE2),
+        &mut nlp::NoObserver,
+    )
+    .expect("phase 2 solves")
+    .solution
+    .x;
+    // As `harness::refine` builds them.
+    let sqp_settings = sqp::Settings {
+        max_iterations: scenario.sqp.max_iterations,
+        feasibility_tolerance: scenario.sqp.feasibility_tolerance,
+        ..sqp::Settings::default()
+    };
+    let out = sqp::solve(&phase2, &x0, &sqp_settings, &mut nlp::NoObserver).expect("sqp solves");
+    eprintln!(
+        "sqp_refine: {:?} after {} iterations, {} problem calls; J {:.3} -> {:.3} m, \
+         violation {:.2e} -> {:.2e}; set-up {:.1} ms, solve {:.1} ms",
+        out.solution.status,
+        out.solution.iterations,
+        out.solution.evaluations,
+        out.start_objective,
+        out.objective,
+        out.start_max_violation,
+        out.max_violation,
+        1e3 * out.setup_time_s,
+        1e3 * out.solve_time_s,
+    );
+
+    // A refinement takes seconds: the short target leaves criterion at its
+    // minimum, 10 samples of one solve each (it warns that the target time
+    // is too short, which is the point).
+    let mut group = c.benchmark_group("sqp_refine");
+    group.sampling_mode(SamplingMode::Flat);
+    group.sample_size(10);
+    group.warm_up_time(Duration::from_millis(500));
+    group.measurement_time(Duration::from_secs(2));
+    group.bench_function("phase2", |b| {
+        b.iter(|| {
+            sqp::solve(
+                black_box(&phase2),
+                black_box(&x0),
+                &sqp_settings,
+                &mut nlp::NoObserver,
+            )
+            .unwrap()
+        })
+    });
+    group.finish();
+}
+
+/// A phase-2 PSO solve against the number of collocation points D, at a
+/// reduced budget (N = 50, 20 iterations, 1000 evaluations) so that the
+/// group stays short; phase 2 starts from the same phase-1 contact (solved
+/// at D = 20) for every D. What grows with D is the dimension (3 controls
+/// per vehicle per point, plus tf2) and the interpolation of the controls;
+/// the RK4 steps of an evaluation follow the particle's own tf2, so they
+/// differ between the D (the swarms take different paths). Set-up prints
+/// each solve's exact step count so that the time can also be read per
+/// vehicle-step.
+fn bench_points(c: &mut Criterion) {
+    let scenario = static_scenario();
+    let contact = phase1_contact(&scenario);
+    let mut group = c.benchmark_group("pso_phase2_points");
+    group.sampling_mode(SamplingMode::Flat);
+    for points in POINTS {
+        let run = settings(
+            &scenario,
+            Overrides {
+                swarm_size: Some(SCALING_SWARM),
+                iterations: Some(SCALING_ITERATIONS),
+                points: Some(points),
+                ..Overrides::default()
+            },
+        );
+        let problem = phase2(&scenario, &contact, points);
+        let pso = run.pso_for_stage(STAGE_PHASE2);
+        describe(&format!("pso_phase2_points/{points}"), &problem, &pso);
+        group.throughput(Throughput::Elements(evaluations(&pso)));
+        group.bench_with_input(BenchmarkId::from_parameter(points), &problem, |b, p| {
+            b.iter(|| pso::solve(black_box(p), &pso, &mut nlp::NoObserver).unwrap())
+        });
+    }
+    group.finish();
+}
+
+/// A phase-2 PSO solve (D = 20) against the swarm size N, at a fixed 20
+/// iterations, from the same phase-1 contact for every N. Set-up prints
+/// each solve's exact RK4 step count, as for [`bench_points`].
+fn bench_swarm(c: &mut Criterion) {
+    let scenario = static_scenario();
+    let contact = phase1_contact(&scenario);
+    let problem = phase2(&scenario, &contact, scenario.collocation.points);
+    let mut group = c.benchmark_group("pso_phase2_swarm");
+    group.sampling_mode(SamplingMode::Flat);
+    for swarm in SWARMS {
+        let run = settings(
+            &scenario,
+            Overrides {
+                swarm_size: Some(swarm),
+                iterations: Some(SCALING_ITERATIONS),
+                ..Overrides::default()
+            },
+        );
+        let pso = run.pso_for_stage(STAGE_PHASE2);
+        describe(&format!("pso_phase2_swarm/{swarm}"), &problem, &pso);
+        group.throughput(Throughput::Elements(evaluations(&pso)));
+        group.bench_with_input(BenchmarkId::from_parameter(swarm), &problem, |b, p| {
+            b.iter(|| pso::solve(black_box(p), &pso, &mut nlp::NoObserver).unwrap())
+        });
+    }
+    group.finish();
+}
+
+fn config() -> Criterion {
+    Criterion::default()
+        .sample_size(10)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(3))
+}
+
+criterion_group! {
+    name = benches;
+    config = config();
+    targets = bench_pso_solves, bench_sqp, bench_points, bench_swarm
+}
+criterion_main!(benches);

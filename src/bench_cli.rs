@@ -1,0 +1,312 @@
+//! The benchmark commands of the CLI: `bench-run`, `report`, `merge`,
+//! `gate`. Part of the binary (anyhow lives here), not of the library.
+
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::{Path, PathBuf};
+use uaav_auv_bench::harness::gate::{judge, GateConfig};
+use uaav_auv_bench::harness::matrix::{merge, Matrix, Shard, Unit};
+use uaav_auv_bench::harness::{Method, Overrides};
+use uaav_auv_bench::report::lockfile::crate_versions;
+use uaav_auv_bench::report::readme::{readme_markdown, ReadmeInputs};
+use uaav_auv_bench::report::runs_csv::{read_csv, to_csv, RunRow};
+use uaav_auv_bench::report::write_atomic;
+use uaav_auv_bench::scenario::Scenario;
+
+/// Settings shared by the solving commands.
+#[derive(Args, Debug, Clone)]
+pub struct SolveArgs {
+    /// Scenario file(s); default: the three bundled scenarios.
+    #[arg(long = "scenario", value_name = "FILE")]
+    pub scenarios: Vec<PathBuf>,
+    /// Particles per swarm (overrides pso.swarm_size).
+    #[arg(long)]
+    pub swarm_size: Option<usize>,
+    /// Swarm iterations (overrides pso.iterations).
+    #[arg(long)]
+    pub iterations: Option<usize>,
+    /// Collocation points per control channel (overrides collocation.points).
+    #[arg(long)]
+    pub points: Option<usize>,
+    /// `flat` or `graded` (overrides pso.constraint_handling).
+    #[arg(long)]
+    pub constraint_handling: Option<pso::ConstraintHandling>,
+    /// Worker threads (default: all cores); results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
+impl SolveArgs {
+    fn overrides(&self) -> Overrides {
+        Overrides {
+            seed: None,
+            swarm_size: self.swarm_size,
+            iterations: self.iterations,
+            points: self.points,
+            constraint_handling: self.constraint_handling,
+        }
+    }
+}
+
+/// `bench-run`: the run matrix into `reports/runs.csv`.
+#[derive(Args, Debug, Clone)]
+pub struct BenchRunArgs {
+    #[command(flatten)]
+    pub solve: SolveArgs,
+    /// Number of seeds, from --first-seed on.
+    #[arg(long, default_value_t = 30)]
+    pub seeds: u64,
+    /// First seed.
+    #[arg(long, default_value_t = 0)]
+    pub first_seed: u64,
+    /// Method(s): `two-phase`, `whole`; default both.
+    #[arg(long = "method", value_parser = ["two-phase", "whole"])]
+    pub methods: Vec<String>,
+    /// Solver(s): `pso`, `pso+sqp`; default both.
+    #[arg(long = "solver", value_parser = ["pso", "pso+sqp"])]
+    pub solvers: Vec<String>,
+    /// Run only the K-th of N slices of the matrix (e.g. 3/8), for a batch scheduler.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<Shard>,
+    /// Where the rows go.
+    #[arg(long, default_value = "reports/runs.csv")]
+    pub out: PathBuf,
+    /// Also regenerate reports/README.md from the rows (not for shards).
+    #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
+    pub report: bool,
+}
+
+/// `report`: reports/README.md from reports/runs.csv.
+#[derive(Args, Debug, Clone)]
+pub struct ReportArgs {
+    /// The rows.
+    #[arg(long, default_value = "reports/runs.csv")]
+    pub runs: PathBuf,
+    /// The README written.
+    #[arg(long, default_value = "reports/README.md")]
+    pub out: PathBuf,
+    /// Wall time charged to an unsuccessful run in the time statistics (s).
+    #[arg(long, default_value_t = 60.0)]
+    pub time_limit_s: f64,
+}
+
+/// `merge`: shards' rows joined in the order of a single run.
+#[derive(Args, Debug, Clone)]
+pub struct MergeArgs {
+    /// Shard files (runs CSVs).
+    #[arg(required = true)]
+    pub inputs: Vec<PathBuf>,
+    /// The merged file.
+    #[arg(long, default_value = "reports/runs.csv")]
+    pub out: PathBuf,
+}
+
+/// `gate`: the CI gate on the optimality gap.
+#[derive(Args, Debug, Clone)]
+pub struct GateArgs {
+    /// The committed thresholds and seeds.
+    #[arg(long, default_value = "gate.toml")]
+    pub config: PathBuf,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
+/// Runs the matrix (or one shard of it) and writes its rows.
+pub fn bench_run(
+    args: &BenchRunArgs,
+    load: impl Fn(&[PathBuf]) -> Result<Vec<Scenario>>,
+) -> Result<()> {
+    let methods: Vec<Method> = if args.methods.is_empty() {
+        vec![Method::TwoPhase, Method::Whole]
+    } else {
+        args.methods
+            .iter()
+            .map(|m| {
+                if m == "whole" {
+                    Method::Whole
+                } else {
+                    Method::TwoPhase
+                }
+            })
+            .collect()
+    };
+    let solvers = if args.solvers.is_empty() {
+        vec!["pso".into(), "pso+sqp".into()]
+    } else {
+        args.solvers.clone()
+    };
+    let matrix = Matrix {
+        scenarios: load(&args.solve.scenarios)?,
+        methods,
+        solvers,
+        seeds: (args.first_seed..args.first_seed + args.seeds).collect(),
+        overrides: args.solve.overrides(),
+    };
+    let units = match args.shard {
+        Some(shard) => matrix.shard(shard),
+        None => matrix.units(),
+    };
+    let rows = run_with_progress(&matrix, &units);
+    write_rows(&args.out, &rows)?;
+    let failed = rows.iter().filter(|r| r.status != "ok").count();
+    super::say(&format!(
+        "wrote {} rows ({failed} failed) to {}",
+        rows.len(),
+        args.out.display()
+    ));
+    if args.report && args.shard.is_none() {
+        report(&ReportArgs {
+            runs: args.out.clone(),
+            out: args.out.with_file_name("README.md"),
+            time_limit_s: 60.0,
+        })?;
+    }
+    Ok(())
+}
+
+fn run_with_progress(matrix: &Matrix, units: &[Unit]) -> Vec<RunRow> {
+    let bar = ProgressBar::new(units.len() as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {elapsed} elapsed, ~{eta} left")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let rows = matrix.run(units, &|| bar.inc(1));
+    bar.finish_and_clear();
+    rows
+}
+
+fn write_rows(path: &Path, rows: &[RunRow]) -> Result<()> {
+    let bytes = to_csv(rows).context("formatting the rows")?;
+    write_atomic(path, &bytes).with_context(|| format!("writing {}", path.display()))
+}
+
+/// Regenerates the README from the rows.
+pub fn report(args: &ReportArgs) -> Result<()> {
+    let rows = read_csv(&args.runs)?;
+    if rows.is_empty() {
+        bail!("{}: no runs", args.runs.display());
+    }
+    let dir = args.out.parent().unwrap_or(Path::new("."));
+    write_gap_plots(dir, &rows)?;
+    let lock = std::fs::read_to_string("Cargo.lock").unwrap_or_default();
+    let inputs = ReadmeInputs {
+        crate_versions: crate_versions(&lock),
+        plots: plot_files(dir),
+        time_limit_s: args.time_limit_s,
+        mask_timings: false,
+    };
+    let md = readme_markdown(&rows, &inputs);
+    write_atomic(&args.out, md.as_bytes())
+        .with_context(|| format!("writing {}", args.out.display()))?;
+    super::say(&format!("wrote {}", args.out.display()));
+    Ok(())
+}
+
+/// One gap-across-seeds plot per scenario and method, a series per solver.
+fn write_gap_plots(dir: &Path, rows: &[RunRow]) -> Result<()> {
+    let mut groups: Vec<(String, String)> = rows
+        .iter()
+        .map(|r| (r.scenario.clone(), r.method.clone()))
+        .collect();
+    groups.sort();
+    groups.dedup();
+    for (scenario, method) in groups {
+        let mut solvers: Vec<String> = rows.iter().map(|r| r.solver.clone()).collect();
+        solvers.sort();
+        solvers.dedup();
+        let series: Vec<(String, Vec<f64>)> = solvers
+            .into_iter()
+            .map(|solver| {
+                let gaps = rows
+                    .iter()
+                    .filter(|r| r.scenario == scenario && r.method == method && r.solver == solver)
+                    .map(|r| {
+                        if r.feasible {
+                            r.gap.unwrap_or(f64::NAN)
+                        } else {
+                            f64::NAN
+                        }
+                    })
+                    .collect();
+                (solver, gaps)
+            })
+            .collect();
+        let svg = uaav_auv_bench::report::plots::gap_across_seeds_svg(&series)
+            .context("plotting the gaps")?;
+        let path = dir
+            .join("plots")
+            .join(format!("gap-{scenario}-{method}.svg"));
+        write_atomic(&path, svg.as_bytes())
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    Ok(())
+}
+
+/// The SVG plots the README embeds, sorted, relative to it: the gaps
+/// across seeds, every run's paths, and every figure of the refined static
+/// two-phase run (the default seed's, written by the default command).
+fn plot_files(dir: &Path) -> Vec<String> {
+    let mut files: Vec<String> = std::fs::read_dir(dir.join("plots"))
+        .map(|entries| {
+            entries
+                .filter_map(|e| e.ok())
+                .filter_map(|e| e.file_name().into_string().ok())
+                .filter(|n| {
+                    n.ends_with(".svg")
+                        && (n.starts_with("gap-")
+                            || n.contains("-paths")
+                            || n.starts_with("static-two-phase-pso+sqp"))
+                })
+                .map(|n| format!("plots/{n}"))
+                .collect()
+        })
+        .unwrap_or_default();
+    files.sort();
+    files
+}
+
+/// Joins shard files.
+pub fn merge_files(args: &MergeArgs) -> Result<()> {
+    let mut rows = Vec::new();
+    for path in &args.inputs {
+        rows.extend(read_csv(path)?);
+    }
+    let rows = merge(rows);
+    write_rows(&args.out, &rows)?;
+    super::say(&format!(
+        "merged {} rows into {}",
+        rows.len(),
+        args.out.display()
+    ));
+    Ok(())
+}
+
+/// Runs the gate's seeds and judges them; an error when it fails.
+pub fn gate(args: &GateArgs, load: impl Fn(&[PathBuf]) -> Result<Vec<Scenario>>) -> Result<()> {
+    let cfg = GateConfig::load(&args.config).map_err(anyhow::Error::msg)?;
+    let mut rows = Vec::new();
+    for runs in &cfg.runs {
+        let matrix = Matrix {
+            scenarios: load(std::slice::from_ref(&runs.scenario))?,
+            methods: vec![Method::TwoPhase],
+            solvers: vec!["pso".into(), "pso+sqp".into()],
+            seeds: runs.seeds.clone(),
+            overrides: Overrides::default(),
+        };
+        rows.extend(run_with_progress(&matrix, &matrix.units()));
+    }
+    let verdict = judge(&rows, &cfg);
+    for line in &verdict.lines {
+        super::say(&format!("gate: {line}"));
+    }
+    if !verdict.passed {
+        bail!(
+            "the optimality gate failed (thresholds in {})",
+            args.config.display()
+        );
+    }
+    super::say("gate: passed");
+    Ok(())
+}

@@ -1,0 +1,184 @@
+//! The benchmark matrix: scenarios × methods × seeds, each unit solved by
+//! the PSO and refined by the SQP, one row per solver. Units run spread
+//! over the cores; each is isolated, so a unit that fails or panics is
+//! recorded as failed and the others go on. A unit's result depends on
+//! its seed only, never on the thread count or on the other units.
+
+use super::{
+    refine_two_phase, refine_whole, run_two_phase, run_whole, Method, Overrides, RunRecord,
+    RunSettings,
+};
+use crate::report::runs_csv::{Provenance, RowSettings, RunRow};
+use crate::scenario::Scenario;
+use rayon::prelude::*;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+/// The solvers of the matrix.
+pub const SOLVERS: [&str; 2] = ["pso", "pso+sqp"];
+
+/// One unit of work: a scenario, a method and a seed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Unit {
+    pub scenario: usize,
+    pub method: Method,
+    pub seed: u64,
+}
+
+/// What to run.
+#[derive(Clone, Debug)]
+pub struct Matrix {
+    pub scenarios: Vec<Scenario>,
+    pub methods: Vec<Method>,
+    pub solvers: Vec<String>,
+    pub seeds: Vec<u64>,
+    pub overrides: Overrides,
+}
+
+/// The `k`-th (1-based) of `n` slices: every unit whose index is `k − 1`
+/// modulo `n`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    pub k: usize,
+    pub n: usize,
+}
+
+impl std::str::FromStr for Shard {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Shard, String> {
+        let (k, n) = s.split_once('/').ok_or("expected K/N, e.g. 2/8")?;
+        let k: usize = k
+            .trim()
+            .parse()
+            .map_err(|_| format!("K in {s:?} is not a whole number"))?;
+        let n: usize = n
+            .trim()
+            .parse()
+            .map_err(|_| format!("N in {s:?} is not a whole number"))?;
+        if n == 0 || k == 0 || k > n {
+            return Err(format!("shard {s:?} needs 1 ≤ K ≤ N"));
+        }
+        Ok(Shard { k, n })
+    }
+}
+
+impl Matrix {
+    /// Every unit, in a fixed order: scenario, method, seed.
+    pub fn units(&self) -> Vec<Unit> {
+        let mut units = Vec::new();
+        for scenario in 0..self.scenarios.len() {
+            for &method in &self.methods {
+                for &seed in &self.seeds {
+                    units.push(Unit {
+                        scenario,
+                        method,
+                        seed,
+                    });
+                }
+            }
+        }
+        units
+    }
+
+    /// The units of one shard.
+    pub fn shard(&self, shard: Shard) -> Vec<Unit> {
+        self.units()
+            .into_iter()
+            .enumerate()
+            .filter(|(i, _)| i % shard.n == shard.k - 1)
+            .map(|(_, u)| u)
+            .collect()
+    }
+
+    /// Runs `units` in parallel; `progress` is called once per finished
+    /// unit. Rows come back sorted by scenario, method, seed and solver.
+    pub fn run(&self, units: &[Unit], progress: &(dyn Fn() + Sync)) -> Vec<RunRow> {
+        let provenance = Provenance::here();
+        let mut rows: Vec<RunRow> = units
+            .par_iter()
+            .flat_map_iter(|unit| {
+                let rows = self.run_unit(unit, &provenance);
+                progress();
+                rows
+            })
+            .collect();
+        rows.sort_by_key(RunRow::sort_key);
+        rows
+    }
+
+    fn run_unit(&self, unit: &Unit, provenance: &Provenance) -> Vec<RunRow> {
+        let scenario = &self.scenarios[unit.scenario];
+        let overrides = Overrides {
+            seed: Some(unit.seed),
+            ..self.overrides.clone()
+        };
+        let settings = RunSettings::new(scenario, &overrides);
+        let row_settings = RowSettings {
+            swarm_size: settings.pso.swarm_size,
+            pso_iterations: settings.pso.iterations,
+            points: settings.points,
+        };
+        let result = catch_unwind(AssertUnwindSafe(|| {
+            solve_unit(scenario, unit.method, &settings, &self.solvers)
+        }));
+        let reason = match result {
+            Ok(Ok(records)) => {
+                return records
+                    .iter()
+                    .map(|r| RunRow::from_record(r, &row_settings, provenance))
+                    .collect();
+            }
+            Ok(Err(e)) => e.to_string(),
+            Err(panic) => panic_message(&panic),
+        };
+        self.solvers
+            .iter()
+            .map(|s| {
+                RunRow::failed(
+                    (&scenario.name, unit.method, s, unit.seed),
+                    &reason,
+                    &row_settings,
+                    provenance,
+                )
+            })
+            .collect()
+    }
+}
+
+/// The PSO run of a unit and, when asked for, its refinement.
+fn solve_unit(
+    scenario: &Scenario,
+    method: Method,
+    settings: &RunSettings,
+    solvers: &[String],
+) -> Result<Vec<RunRecord>, nlp::Error> {
+    let pso = match method {
+        Method::TwoPhase => run_two_phase(scenario, settings)?,
+        Method::Whole => run_whole(scenario, settings)?,
+    };
+    let mut records = Vec::new();
+    if solvers.iter().any(|s| s == "pso+sqp") {
+        records.push(match method {
+            Method::TwoPhase => refine_two_phase(scenario, settings, &pso)?,
+            Method::Whole => refine_whole(scenario, settings, &pso)?,
+        });
+    }
+    if solvers.iter().any(|s| s == "pso") {
+        records.insert(0, pso);
+    }
+    Ok(records)
+}
+
+fn panic_message(panic: &Box<dyn std::any::Any + Send>) -> String {
+    let text = panic
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| panic.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".into());
+    format!("panicked: {text}")
+}
+
+/// Joins shards' rows into the order of a single run.
+pub fn merge(mut rows: Vec<RunRow>) -> Vec<RunRow> {
+    rows.sort_by_key(RunRow::sort_key);
+    rows
+}
