@@ -1,5 +1,6 @@
 //! Cost of the fitness evaluation (SPEC §2, §5): one RK4 step of one
-//! vehicle, one evaluation of each transcription on the static scenario,
+//! vehicle, one evaluation of each transcription (phase 1, phase 2, the
+//! whole method) on the static scenario,
 //! and one swarm iteration of phase 2 (100 evaluations on one core).
 //!
 //! Decision vectors are drawn uniformly in the bounds with a seeded
@@ -24,7 +25,7 @@ use rand_chacha::ChaCha8Rng;
 use uaav_auv_bench::harness::planner_track;
 use uaav_auv_bench::model::{rk4_step, Control, State};
 use uaav_auv_bench::scenario::Scenario;
-use uaav_auv_bench::transcription::{Phase1, Phase2};
+use uaav_auv_bench::transcription::{Phase1, Phase2, Whole};
 
 /// Distinct decision vectors per timed iteration of the single-evaluation
 /// benches.
@@ -166,6 +167,41 @@ fn bench_phase2(c: &mut Criterion) {
     group.finish();
 }
 
+/// RK4 vehicle-steps of one whole-method evaluation: the UAAV's every
+/// step, the AUV's from the contact moment on.
+fn whole_steps(whole: &Whole, x: &[f64]) -> u64 {
+    let (end, recorder) = whole.record(x);
+    let samples = &recorder.samples;
+    let uaav = samples.len() - 1;
+    let auv = end
+        .contact_time
+        .map_or(0, |tc| samples.iter().filter(|s| s.t >= tc).count() - 1);
+    (uaav + auv) as u64
+}
+
+fn bench_whole(c: &mut Criterion) {
+    let scenario = static_scenario();
+    let whole = Whole::new(
+        &scenario,
+        scenario.collocation.points,
+        planner_track(&scenario, 0.0).track,
+    );
+    let mut rng = ChaCha8Rng::seed_from_u64(SEED ^ 3);
+    let xs = draws(&whole, &mut rng, VECTORS);
+    let steps: Vec<u64> = xs.iter().map(|x| whole_steps(&whole, x)).collect();
+    eprintln!("whole_evaluate: vehicle RK4 steps per vector {steps:?}");
+    let mut group = c.benchmark_group("whole_evaluate");
+    group.throughput(Throughput::Elements(steps.iter().sum()));
+    group.bench_function(format!("{VECTORS} vectors"), |b| {
+        b.iter(|| {
+            for x in &xs {
+                black_box(whole.evaluate(black_box(x)));
+            }
+        })
+    });
+    group.finish();
+}
+
 fn config() -> Criterion {
     Criterion::default()
         .sample_size(30)
@@ -176,6 +212,6 @@ fn config() -> Criterion {
 criterion_group! {
     name = benches;
     config = config();
-    targets = bench_rk4, bench_phase1, bench_phase2
+    targets = bench_rk4, bench_phase1, bench_phase2, bench_whole
 }
 criterion_main!(benches);

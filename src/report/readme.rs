@@ -37,6 +37,7 @@ pub fn readme_markdown(rows: &[RunRow], inputs: &ReadmeInputs) -> String {
     provenance(&mut md, rows, inputs);
     comparison(&mut md, &stats, inputs);
     methods_verdict(&mut md, &stats);
+    planned_against_realised(&mut md, rows);
     ecdf(&mut md, &stats);
     families(&mut md, rows);
     terminal_states(&mut md, rows);
@@ -195,6 +196,64 @@ fn methods_verdict(md: &mut String, stats: &[GroupStats]) {
             two.feasible,
             100.0 * whole.success_rate(),
             whole.feasible
+        );
+    }
+}
+
+/// Where the planner only estimates the target, how much of the gap is the
+/// planner's (against the prediction) and how much the filter's.
+fn planned_against_realised(md: &mut String, rows: &[RunRow]) {
+    let bound = |r: &RunRow| r.j2.zip(r.gap).map(|(j2, gap)| j2 - gap);
+    let estimated: Vec<&RunRow> = rows
+        .iter()
+        .filter(|r| {
+            r.feasible
+                && r.j2_planned
+                    .zip(r.j2)
+                    .is_some_and(|(p, t)| (p - t).abs() > 1e-9)
+        })
+        .collect();
+    if estimated.is_empty() {
+        return;
+    }
+    let _ = writeln!(md, "\n## Planned against realised (estimated target)\n");
+    let _ = writeln!(
+        md,
+        "Feasible runs whose planner saw only the Kalman filter's prediction: the gap against the \
+         predicted target (the planner's part) and against the true one (m), medians.\n"
+    );
+    let _ = writeln!(
+        md,
+        "| scenario | method | solver | runs | planned gap | realised gap |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|");
+    let mut keys: Vec<(&str, &str, &str)> = estimated
+        .iter()
+        .map(|r| (r.scenario.as_str(), r.method.as_str(), r.solver.as_str()))
+        .collect();
+    keys.sort_unstable();
+    keys.dedup();
+    for key in keys {
+        let group: Vec<&&RunRow> = estimated
+            .iter()
+            .filter(|r| (r.scenario.as_str(), r.method.as_str(), r.solver.as_str()) == key)
+            .collect();
+        let median = |f: &dyn Fn(&RunRow) -> Option<f64>| {
+            let mut v: Vec<f64> = group.iter().filter_map(|r| f(r)).collect();
+            v.sort_by(f64::total_cmp);
+            super::stats::quantile(&v, 0.5)
+        };
+        let planned = median(&|r| Some(r.j2_planned? - bound(r)?));
+        let realised = median(&|r| r.gap);
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} |",
+            key.0,
+            key.1,
+            key.2,
+            group.len(),
+            opt(planned, 3),
+            opt(realised, 3)
         );
     }
 }
