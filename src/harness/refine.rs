@@ -215,30 +215,13 @@ pub fn refine_whole(
     let (x, refinement) = refine(&problem, &run.x, scenario)?;
     let (end, recorder) = problem.record(&x);
     let refined = phase_run_refined(run, x, end.strike.j2(), recorder, refinement);
-    let violations = refined.violations;
-    record.outcome =
-        super::two_phase::no_strike(&violations, "the UAAV made no contact with the AUV by tf");
-    if let Some(tc) = end.contact_time {
-        let note = (!violations.feasible()).then_some("the refined mission is infeasible");
-        let strike = &end.strike;
-        record.outcome = strike_outcome(
-            scenario,
-            tc,
-            strike,
-            strike.duration,
-            violations,
-            planned.track,
-            note,
-        );
-        let (c, steps) = (scenario.constraints(), scenario.report.subgrid_steps);
-        between_samples(
-            &c,
-            &refined.samples,
-            steps,
-            Some(tc),
-            &mut record.outcome.between_samples,
-        );
-    }
+    record.outcome = super::whole::whole_outcome(
+        scenario,
+        &end,
+        &refined,
+        planned.track,
+        "the refined mission is infeasible",
+    );
     record.phases = vec![refined];
     Ok(record)
 }

@@ -5,7 +5,10 @@ use super::two_phase::{no_strike, strike_outcome};
 use super::{
     between_samples, phase_run, planner_track, solve_with_pso, Method, RunRecord, RunSettings,
 };
+use super::{MissionOutcome, PhaseRun};
 use crate::scenario::Scenario;
+use crate::target::Track;
+use crate::transcription::whole::WholeEnd;
 use crate::transcription::Whole;
 
 /// Runs the whole method with the PSO. A Kalman scenario plans with the
@@ -17,7 +20,6 @@ pub fn run_whole(scenario: &Scenario, settings: &RunSettings) -> Result<RunRecor
     let (outcome, history, wall) = solve_with_pso(&problem, &settings.pso_for_stage(3))?;
     let (end, recorder) = problem.record(&outcome.solution.x);
     let run = phase_run("whole", &problem, &outcome, history, wall, recorder);
-    let violations = run.violations;
     let mut record = RunRecord {
         scenario: scenario.name.clone(),
         method: Method::Whole,
@@ -27,29 +29,52 @@ pub fn run_whole(scenario: &Scenario, settings: &RunSettings) -> Result<RunRecor
         lower_bound_m: scenario.lower_bound_m(),
         phases: Vec::new(),
         phase1_refinement: None,
-        outcome: no_strike(&violations, "the UAAV made no contact with the AUV by tf"),
+        outcome: no_strike(&run.violations, NO_CONTACT),
     };
-    if let Some(tc) = end.contact_time {
-        let note = (!violations.feasible()).then_some("the best particle is infeasible");
-        let strike = &end.strike;
-        record.outcome = strike_outcome(
-            scenario,
-            tc,
-            strike,
-            strike.duration,
-            violations,
-            planned.track,
-            note,
-        );
-        let (c, steps) = (scenario.constraints(), scenario.report.subgrid_steps);
-        between_samples(
-            &c,
-            &run.samples,
-            steps,
-            Some(tc),
-            &mut record.outcome.between_samples,
-        );
-    }
+    record.outcome = whole_outcome(
+        scenario,
+        &end,
+        &run,
+        planned.track,
+        "the best particle is infeasible",
+    );
     record.phases.push(run);
     Ok(record)
+}
+
+const NO_CONTACT: &str = "the UAAV made no contact with the AUV by tf";
+
+/// The verdict on a whole-method trajectory `run` that ended as `end`,
+/// with the between-samples check.
+pub(crate) fn whole_outcome(
+    scenario: &Scenario,
+    end: &WholeEnd<f64>,
+    run: &PhaseRun,
+    planned: Track,
+    infeasible_note: &str,
+) -> MissionOutcome {
+    let violations = run.violations;
+    let Some(tc) = end.contact_time else {
+        return no_strike(&violations, NO_CONTACT);
+    };
+    let note = (!violations.feasible()).then_some(infeasible_note);
+    let strike = &end.strike;
+    let mut outcome = strike_outcome(
+        scenario,
+        tc,
+        strike,
+        strike.duration,
+        violations,
+        planned,
+        note,
+    );
+    let (c, steps) = (scenario.constraints(), scenario.report.subgrid_steps);
+    between_samples(
+        &c,
+        &run.samples,
+        steps,
+        Some(tc),
+        &mut outcome.between_samples,
+    );
+    outcome
 }

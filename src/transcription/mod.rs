@@ -140,3 +140,18 @@ pub fn smooth_cell(
         .unwrap_or(hi);
     (below, above)
 }
+
+/// Writes the box of a smooth region: the global bounds, with the final
+/// time (the last variable) cut to `cell`.
+fn final_time_region(
+    global: (&[f64], &[f64]),
+    cell: (f64, f64),
+    lower: &mut [f64],
+    upper: &mut [f64],
+) {
+    lower.copy_from_slice(global.0);
+    upper.copy_from_slice(global.1);
+    let last = lower.len() - 1;
+    lower[last] = lower[last].max(cell.0);
+    upper[last] = upper[last].min(cell.1);
+}

@@ -5,7 +5,9 @@
 //! positive objective term.
 
 use super::derivatives::linearize_with;
-use super::{final_time_cell, row_slots, Phase1, Recorder, Transcription, Violations};
+use super::{
+    final_time_cell, final_time_region, row_slots, Phase1, Recorder, Transcription, Violations,
+};
 use crate::model::{Real, Sink, State};
 use crate::scenario::Scenario;
 
@@ -101,11 +103,7 @@ impl nlp::Smooth for Phase1FreeTime {
         });
     }
     fn smooth_region(&self, x: &[f64], lower: &mut [f64], upper: &mut [f64]) {
-        lower.copy_from_slice(&self.lower);
-        upper.copy_from_slice(&self.upper);
-        let last = x.len() - 1;
-        let (lo, hi) = final_time_cell(x[last], self.phase1.dt());
-        lower[last] = lower[last].max(lo);
-        upper[last] = upper[last].min(hi);
+        let cell = final_time_cell(x[x.len() - 1], self.phase1.dt());
+        final_time_region((&self.lower, &self.upper), cell, lower, upper);
     }
 }

@@ -6,7 +6,8 @@
 
 use super::derivatives::linearize_with;
 use super::{
-    control_at, control_bounds, final_time_cell, row_slots, smooth_cell, split_final_time,
+    control_at, control_bounds, final_time_cell, final_time_region, row_slots, smooth_cell,
+    split_final_time,
 };
 use super::{Collocation, Recorder, Violations};
 use crate::model::real::{norm3, sub3};
@@ -208,12 +209,14 @@ impl nlp::Smooth for Phase2 {
         });
     }
     fn smooth_region(&self, x: &[f64], lower: &mut [f64], upper: &mut [f64]) {
-        lower.copy_from_slice(&self.lower);
-        upper.copy_from_slice(&self.upper);
-        let last = x.len() - 1;
-        let cell = final_time_cell(x[last], self.dt);
-        let (lo, hi) = smooth_cell(x[last], self.dt, 0.0, self.collocation.nodes(), cell);
-        lower[last] = lower[last].max(lo);
-        upper[last] = upper[last].min(hi);
+        let tf = x[x.len() - 1];
+        let cell = smooth_cell(
+            tf,
+            self.dt,
+            0.0,
+            self.collocation.nodes(),
+            final_time_cell(tf, self.dt),
+        );
+        final_time_region((&self.lower, &self.upper), cell, lower, upper);
     }
 }

@@ -10,7 +10,7 @@ use super::phase2::Strike;
 use super::{
     control_at, control_bounds, envelope, split_final_time, Collocation, Recorder, Violations,
 };
-use super::{final_time_cell, row_slots, smooth_cell};
+use super::{final_time_cell, final_time_region, row_slots, smooth_cell};
 use crate::model::{rk4_step, ConstraintSet, Control, Family, Real, Sink, State};
 use crate::scenario::Scenario;
 use crate::target::Track;
@@ -204,17 +204,12 @@ impl nlp::Smooth for Whole {
         });
     }
     fn smooth_region(&self, x: &[f64], lower: &mut [f64], upper: &mut [f64]) {
-        lower.copy_from_slice(&self.lower);
-        upper.copy_from_slice(&self.upper);
-        let last = x.len() - 1;
-        let tf = x[last];
+        let tf = x[x.len() - 1];
         let nodes = self.collocation.nodes();
         let mut cell = smooth_cell(tf, self.dt, 0.0, nodes, final_time_cell(tf, self.dt));
         if let Some(tc) = self.simulate(x, &mut Violations::default()).contact_time {
             cell = smooth_cell(tf, self.dt, tc, nodes, cell);
         }
-        let (lo, hi) = cell;
-        lower[last] = lower[last].max(lo);
-        upper[last] = upper[last].min(hi);
+        final_time_region((&self.lower, &self.upper), cell, lower, upper);
     }
 }
