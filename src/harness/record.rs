@@ -116,6 +116,25 @@ pub struct RunRecord {
 }
 
 impl RunRecord {
+    /// A `pso` run of `method` on `scenario`, with no phase solved yet.
+    pub(crate) fn pso(
+        scenario: &crate::scenario::Scenario,
+        method: Method,
+        settings: &super::RunSettings,
+    ) -> RunRecord {
+        RunRecord {
+            scenario: scenario.name.clone(),
+            method,
+            solver: "pso".into(),
+            seed: settings.seed,
+            constraint_handling: settings.pso.constraint_handling,
+            lower_bound_m: scenario.lower_bound_m(),
+            phases: Vec::new(),
+            outcome: super::two_phase::no_strike(&Violations::default(), "not solved"),
+            phase1_refinement: None,
+        }
+    }
+
     /// J2 − bound for a feasible result (m).
     pub fn gap(&self) -> Option<f64> {
         match (self.outcome.feasible, self.outcome.j2) {

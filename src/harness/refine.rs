@@ -1,8 +1,8 @@
 //! The `pso+sqp` solver (SPEC §6): the PSO's best decision vector refined
 //! on the same transcription by sequential convex programming on Clarabel.
 
-use super::two_phase::{phase2_problem, strike_outcome};
-use super::{between_samples, combine, phase_run, phase_run_refined, solve_with_pso};
+use super::phase_run_refined;
+use super::two_phase::{phase2_problem, solve_phase2, two_phase_outcome};
 use super::{PhaseRun, RunRecord, RunSettings};
 use crate::scenario::Scenario;
 use crate::transcription::{Phase1FreeTime, Transcription, Whole};
@@ -118,8 +118,8 @@ const START_TOLERANCE_M: f64 = 1e-4;
 /// mission continues from that earlier contact: phase 2 is solved again by
 /// the PSO from there, then refined. Otherwise (the default) the refined
 /// tf1 is reported beside the mission, which keeps the PSO's phase 1 and
-/// refines the PSO run's phase 2: measured, the earlier contact leaves a
-/// phase 2 the refinement often cannot bring to the bound.
+/// refines the PSO run's phase 2 (the README gives the measurements of
+/// both).
 pub fn refine_two_phase(
     scenario: &Scenario,
     settings: &RunSettings,
@@ -132,11 +132,8 @@ pub fn refine_two_phase(
     };
     let (refined1, refined_tf1) = refine_phase1(scenario, settings, pso_run1, pso_tf1)?;
     let (run1, tf1, run2) = if scenario.sqp.chain_phase1 {
+        let (run2, _, _) = solve_phase2(scenario, settings, &refined1, refined_tf1)?;
         let (run1, tf1) = (refined1, refined_tf1);
-        let (phase2, _) = phase2_problem(scenario, settings, &run1, tf1);
-        let (outcome, history, wall) = solve_with_pso(&phase2, &settings.pso_for_stage(2))?;
-        let (_, recorder) = phase2.record(&outcome.solution.x);
-        let run2 = phase_run("2", &phase2, &outcome, history, wall, recorder);
         (run1, tf1, run2)
     } else {
         record.phase1_refinement = refined1.refinement;
@@ -146,31 +143,14 @@ pub fn refine_two_phase(
     let (x, refinement) = refine_starts(&phase2, &run2, scenario, scenario.lower_bound_m())?;
     let (strike, recorder) = phase2.record(&x);
     let refined = phase_run_refined(&run2, x, strike.j2(), recorder, refinement);
-    let violations = combine(&[&run1.violations, &refined.violations]);
-    let note = (!violations.feasible()).then_some("the refined mission is infeasible");
-    record.outcome = strike_outcome(
+    let feasible = run1.violations.feasible() && refined.violations.feasible();
+    let note = (!feasible).then_some("the refined mission is infeasible");
+    record.outcome = two_phase_outcome(
         scenario,
-        tf1,
-        &strike,
-        tf1 + strike.duration,
-        violations,
+        (&run1, tf1),
+        (&refined, &strike),
         planned.track,
         note,
-    );
-    let (c, steps) = (scenario.constraints(), scenario.report.subgrid_steps);
-    between_samples(
-        &c,
-        &run1.samples,
-        steps,
-        None,
-        &mut record.outcome.between_samples,
-    );
-    between_samples(
-        &c,
-        &refined.samples,
-        steps,
-        Some(tf1),
-        &mut record.outcome.between_samples,
     );
     record.phases = vec![run1, refined];
     Ok(record)

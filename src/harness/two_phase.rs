@@ -15,50 +15,78 @@ pub fn run_two_phase(scenario: &Scenario, settings: &RunSettings) -> Result<RunR
     let (outcome, history, wall) = solve_with_pso(&phase1, &settings.pso_for_stage(1))?;
     let (end1, recorder1) = phase1.record(&outcome.solution.x);
     let run1 = phase_run("1", &phase1, &outcome, history, wall, recorder1);
-    let mut record = RunRecord {
-        scenario: scenario.name.clone(),
-        method: Method::TwoPhase,
-        solver: "pso".into(),
-        seed: settings.seed,
-        constraint_handling: settings.pso.constraint_handling,
-        lower_bound_m: scenario.lower_bound_m(),
-        phases: Vec::new(),
-        phase1_refinement: None,
-        outcome: no_strike(
-            &run1.violations,
-            "phase 1 made no contact by phase1.max_time_s",
-        ),
-    };
+    let mut record = RunRecord::pso(scenario, Method::TwoPhase, settings);
+    record.outcome = no_strike(
+        &run1.violations,
+        "phase 1 made no contact by phase1.max_time_s",
+    );
     let Some(tf1) = end1.contact_time else {
         record.phases.push(run1);
         return Ok(record);
     };
-    let (phase2, planned) = phase2_problem(scenario, settings, &run1, tf1);
-    let (outcome, history, wall) = solve_with_pso(&phase2, &settings.pso_for_stage(2))?;
-    let (strike, recorder2) = phase2.record(&outcome.solution.x);
-    let run2 = phase_run("2", &phase2, &outcome, history, wall, recorder2);
-    let violations = combine(&[&run1.violations, &run2.violations]);
+    let (run2, strike, planned) = solve_phase2(scenario, settings, &run1, tf1)?;
     let note = match (run1.violations.feasible(), run2.violations.feasible()) {
         (true, true) => None,
         (true, false) => Some("phase 2 found no feasible strike"),
         (false, _) => Some("phase 1 is infeasible"),
     };
-    record.outcome = strike_outcome(
+    record.outcome = two_phase_outcome(
         scenario,
-        tf1,
-        &strike,
-        tf1 + strike.duration,
-        violations,
+        (&run1, tf1),
+        (&run2, &strike),
         planned.track,
         note,
     );
-    let c = scenario.constraints();
-    let steps = scenario.report.subgrid_steps;
-    let between = &mut record.outcome.between_samples;
-    between_samples(&c, &run1.samples, steps, None, between);
-    between_samples(&c, &run2.samples, steps, Some(tf1), between);
     record.phases.extend([run1, run2]);
     Ok(record)
+}
+
+/// Phase 2 from `run1`'s end at tf1, solved by the PSO on its own stream.
+pub(crate) fn solve_phase2(
+    scenario: &Scenario,
+    settings: &RunSettings,
+    run1: &PhaseRun,
+    tf1: f64,
+) -> Result<(PhaseRun, Strike<f64>, PlannerTrack), nlp::Error> {
+    let (phase2, planned) = phase2_problem(scenario, settings, run1, tf1);
+    let (outcome, history, wall) = solve_with_pso(&phase2, &settings.pso_for_stage(2))?;
+    let (strike, recorder) = phase2.record(&outcome.solution.x);
+    Ok((
+        phase_run("2", &phase2, &outcome, history, wall, recorder),
+        strike,
+        planned,
+    ))
+}
+
+/// The verdict on a two-phase mission: both phases' violations, the strike
+/// against the true target, and the between-samples check of both phases.
+pub(crate) fn two_phase_outcome(
+    scenario: &Scenario,
+    (run1, tf1): (&PhaseRun, f64),
+    (run2, strike): (&PhaseRun, &Strike<f64>),
+    planned: Track,
+    note: Option<&str>,
+) -> MissionOutcome {
+    let violations = combine(&[&run1.violations, &run2.violations]);
+    let mut outcome = strike_outcome(
+        scenario,
+        tf1,
+        strike,
+        tf1 + strike.duration,
+        violations,
+        planned,
+        note,
+    );
+    let (c, steps) = (scenario.constraints(), scenario.report.subgrid_steps);
+    between_samples(&c, &run1.samples, steps, None, &mut outcome.between_samples);
+    between_samples(
+        &c,
+        &run2.samples,
+        steps,
+        Some(tf1),
+        &mut outcome.between_samples,
+    );
+    outcome
 }
 
 /// Phase 2 from the end of phase 1's trajectory, planned against what the

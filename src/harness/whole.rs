@@ -20,17 +20,7 @@ pub fn run_whole(scenario: &Scenario, settings: &RunSettings) -> Result<RunRecor
     let (outcome, history, wall) = solve_with_pso(&problem, &settings.pso_for_stage(3))?;
     let (end, recorder) = problem.record(&outcome.solution.x);
     let run = phase_run("whole", &problem, &outcome, history, wall, recorder);
-    let mut record = RunRecord {
-        scenario: scenario.name.clone(),
-        method: Method::Whole,
-        solver: "pso".into(),
-        seed: settings.seed,
-        constraint_handling: settings.pso.constraint_handling,
-        lower_bound_m: scenario.lower_bound_m(),
-        phases: Vec::new(),
-        phase1_refinement: None,
-        outcome: no_strike(&run.violations, NO_CONTACT),
-    };
+    let mut record = RunRecord::pso(scenario, Method::Whole, settings);
     record.outcome = whole_outcome(
         scenario,
         &end,

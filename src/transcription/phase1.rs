@@ -54,11 +54,6 @@ impl Phase1 {
         }
     }
 
-    /// The collocation heights (m), from z_U(t0) down to z_end (Eq. 18).
-    pub fn heights(&self) -> Vec<f64> {
-        self.collocation.mapped(self.z_start, self.z_end)
-    }
-
     /// The UAAV's control at depth `z`: interpolated by height, end values
     /// held above z_U(t0) and below z_end (Eq. 19).
     fn control<T: Real>(&self, x: &[T], z: T) -> Control<T> {
@@ -140,11 +135,6 @@ impl Phase1 {
     /// The AUV's state during phase 1.
     pub fn auv_start(&self) -> State<f64> {
         self.auv0
-    }
-
-    /// Phase-1 time limit (s).
-    pub fn max_time(&self) -> f64 {
-        self.max_time
     }
 
     /// Sampling interval (s).

@@ -43,11 +43,6 @@ impl Violations {
         self.worst[family.index()] > f64::NEG_INFINITY
     }
 
-    /// Overwrites one family's worst value.
-    pub fn set(&mut self, family: Family, value: f64) {
-        self.worst[family.index()] = value;
-    }
-
     /// Folds one value into its family.
     #[inline]
     pub fn record(&mut self, family: Family, value: f64) {
