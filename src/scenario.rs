@@ -243,6 +243,23 @@ pub struct SqpSettings {
     /// Off, the refined tf1 is reported beside a mission that keeps the
     /// PSO's phase 1.
     pub chain_phase1: bool,
+    /// Which SQP refines phases 1 and 2 (the whole method always uses the
+    /// first-order one, having no lifted form yet). Default `second-order`.
+    #[serde(default)]
+    pub method: RefinementMethod,
+}
+
+/// The SQP variants of the refinement (SPEC §6).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RefinementMethod {
+    /// Lifted states, all rows sparse, exact block Hessian
+    /// ([`sqp::solve_lifted`]).
+    #[default]
+    SecondOrder,
+    /// Single shooting, the most nearly active rows, a diagonal
+    /// quasi-Newton curvature ([`sqp::solve`]).
+    FirstOrder,
 }
 
 /// Report settings.

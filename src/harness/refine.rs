@@ -4,7 +4,7 @@
 use super::phase_run_refined;
 use super::two_phase::{phase2_problem, solve_phase2, two_phase_outcome};
 use super::{PhaseRun, RunRecord, RunSettings};
-use crate::scenario::Scenario;
+use crate::scenario::{RefinementMethod, Scenario};
 use crate::transcription::{Phase1FreeTime, Transcription, Whole};
 use std::time::Instant;
 
@@ -24,6 +24,9 @@ pub struct Refinement {
     /// Wall time of the whole refinement, and Clarabel set-up apart (s).
     pub wall_time_s: f64,
     pub setup_time_s: f64,
+    /// The split of the time (linearisation, Clarabel set-up and solve),
+    /// summed over the starts.
+    pub timing: sqp::Timing,
     /// Objective, violation, trust radius and Clarabel figures per iteration
     /// of the start that was kept.
     pub log: Vec<sqp::IterationRecord>,
@@ -32,19 +35,49 @@ pub struct Refinement {
     pub starts: usize,
 }
 
-/// Refines `x0` on `problem` with the scenario's SQP settings.
-pub(crate) fn refine<P: nlp::Smooth + Transcription>(
+/// The refinement's solver settings from the scenario.
+fn solver_settings(scenario: &Scenario) -> sqp::Settings {
+    sqp::Settings {
+        max_iterations: scenario.sqp.max_iterations,
+        feasibility_tolerance: scenario.sqp.feasibility_tolerance,
+        ..sqp::Settings::default()
+    }
+}
+
+/// Refines `x0` on `problem` with the scenario's SQP (`sqp.method`).
+pub(crate) fn refine<P: nlp::Smooth + nlp::Lifted + Transcription>(
     problem: &P,
     x0: &[f64],
     scenario: &Scenario,
 ) -> Result<(Vec<f64>, Refinement), nlp::Error> {
-    let settings = sqp::Settings {
-        max_iterations: scenario.sqp.max_iterations,
-        feasibility_tolerance: scenario.sqp.feasibility_tolerance,
-        ..sqp::Settings::default()
-    };
+    let settings = solver_settings(scenario);
     let start = Instant::now();
-    let out = sqp::solve(problem, x0, &settings, &mut nlp::NoObserver)?;
+    let out = match scenario.sqp.method {
+        RefinementMethod::SecondOrder => {
+            sqp::solve_lifted(problem, x0, &settings, &mut nlp::NoObserver)?
+        }
+        RefinementMethod::FirstOrder => sqp::solve(problem, x0, &settings, &mut nlp::NoObserver)?,
+    };
+    Ok(refinement_of(out, start))
+}
+
+/// Refines `x0` with the first-order SQP, for problems without a lifted form.
+pub(crate) fn refine_first_order<P: nlp::Smooth + Transcription>(
+    problem: &P,
+    x0: &[f64],
+    scenario: &Scenario,
+) -> Result<(Vec<f64>, Refinement), nlp::Error> {
+    let start = Instant::now();
+    let out = sqp::solve(
+        problem,
+        x0,
+        &solver_settings(scenario),
+        &mut nlp::NoObserver,
+    )?;
+    Ok(refinement_of(out, start))
+}
+
+fn refinement_of(out: sqp::Outcome, start: Instant) -> (Vec<f64>, Refinement) {
     let refinement = Refinement {
         start_objective: out.start_objective,
         start_max_violation: out.start_max_violation,
@@ -55,10 +88,11 @@ pub(crate) fn refine<P: nlp::Smooth + Transcription>(
         evaluations: out.solution.evaluations,
         wall_time_s: start.elapsed().as_secs_f64(),
         setup_time_s: out.setup_time_s,
+        timing: out.timing,
         log: out.log,
         starts: 1,
     };
-    Ok((out.solution.x, refinement))
+    (out.solution.x, refinement)
 }
 
 /// Refines the PSO's best point and, while the result is infeasible or
@@ -67,7 +101,7 @@ pub(crate) fn refine<P: nlp::Smooth + Transcription>(
 /// local minima of a nonconvex problem, and a few starts get past most of
 /// them. Keeps the best result by feasibility on the re-simulated
 /// transcription, then objective.
-pub(crate) fn refine_starts<P: nlp::Smooth + Transcription>(
+pub(crate) fn refine_starts<P: nlp::Smooth + nlp::Lifted + Transcription>(
     problem: &P,
     run: &PhaseRun,
     scenario: &Scenario,
@@ -78,8 +112,10 @@ pub(crate) fn refine_starts<P: nlp::Smooth + Transcription>(
         .take(scenario.sqp.starts.max(1));
     let mut best: Option<(bool, Vec<f64>, Refinement)> = None;
     let (mut wall, mut setup, mut evaluations, mut iterations, mut count) = (0.0, 0.0, 0, 0, 0);
+    let mut timing = sqp::Timing::default();
     for x0 in starts {
         let (x, r) = refine(problem, x0, scenario)?;
+        timing = add_timing(timing, r.timing);
         (wall, setup, evaluations, iterations, count) = (
             wall + r.wall_time_s,
             setup + r.setup_time_s,
@@ -107,7 +143,18 @@ pub(crate) fn refine_starts<P: nlp::Smooth + Transcription>(
         r.iterations,
         r.starts,
     ) = (wall, setup, evaluations, iterations, count);
+    r.timing = timing;
     Ok((x, r))
+}
+
+fn add_timing(a: sqp::Timing, b: sqp::Timing) -> sqp::Timing {
+    sqp::Timing {
+        model_s: a.model_s + b.model_s,
+        values_s: a.values_s + b.values_s,
+        subproblem_setup_s: a.subproblem_setup_s + b.subproblem_setup_s,
+        subproblem_solve_s: a.subproblem_solve_s + b.subproblem_solve_s,
+        total_s: a.total_s + b.total_s,
+    }
 }
 
 /// A refined objective this close to its bound ends the search for starts (m).
@@ -192,7 +239,7 @@ pub fn refine_whole(
     let planned = super::planner_track(scenario, 0.0);
     let problem = Whole::new(scenario, settings.points, planned.track);
     let run = &pso.phases[0];
-    let (x, refinement) = refine(&problem, &run.x, scenario)?;
+    let (x, refinement) = refine_first_order(&problem, &run.x, scenario)?;
     let (end, recorder) = problem.record(&x);
     let refined = phase_run_refined(run, x, end.strike.j2(), recorder, refinement);
     record.outcome = super::whole::whole_outcome(

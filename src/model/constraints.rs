@@ -139,6 +139,13 @@ pub trait Sink<T: Real> {
     fn constraint(&mut self, family: Family, value: T);
     /// One sampling moment: mission time and both vehicles' states and controls.
     fn sample(&mut self, _t: T, _uaav: (&State<T>, &Control<T>), _auv: (&State<T>, &Control<T>)) {}
+    /// Emit each smooth piece of a maximum as its own row (Eqs. 2–5, 7, 10)
+    /// instead of the maximum, for a gradient solver that linearises them;
+    /// the largest row is then the same value. Default `false`: one row
+    /// per constraint.
+    fn smooth_rows(&self) -> bool {
+        false
+    }
 }
 
 impl ConstraintSet {
@@ -161,9 +168,9 @@ impl ConstraintSet {
     ) {
         let limits = self.uaav_limits(&s.re());
         if let Some(u) = control {
-            sink.constraint(Family::ControlUaav, control_ratio(u, limits));
+            emit_control(sink, Family::ControlUaav, u, limits);
         }
-        sink.constraint(Family::SpeedUaav, speed(s.speed, limits.v_max));
+        emit_speed(sink, Family::SpeedUaav, s.speed, limits.v_max);
         self.environment(sink, s);
     }
 
@@ -176,9 +183,9 @@ impl ConstraintSet {
         control: Option<&Control<T>>,
     ) {
         if let Some(u) = control {
-            sink.constraint(Family::ControlAuv, control_ratio(u, &self.auv));
+            emit_control(sink, Family::ControlAuv, u, &self.auv);
         }
-        sink.constraint(Family::SpeedAuv, speed(s.speed, self.auv.v_max));
+        emit_speed(sink, Family::SpeedAuv, s.speed, self.auv.v_max);
         self.environment(sink, s);
     }
 
@@ -206,6 +213,18 @@ impl ConstraintSet {
         contact(uaav, auv, self.d_com_m, self.strict_margin_m)
     }
 
+    /// Eq. 7 into `sink`: one row, or its two pieces when the sink asks for
+    /// smooth rows.
+    pub fn emit_contact<T: Real, S: Sink<T>>(&self, sink: &mut S, uaav: &State<T>, auv: &State<T>) {
+        if sink.smooth_rows() {
+            for v in contact_rows(uaav, auv, self.d_com_m, self.strict_margin_m) {
+                sink.constraint(Family::Contact, v);
+            }
+        } else {
+            sink.constraint(Family::Contact, self.contact(uaav, auv));
+        }
+    }
+
     /// Eq. 14 at the strike.
     pub fn strike<T: Real, S: Sink<T>>(&self, sink: &mut S, uaav: &State<T>, auv: &State<T>) {
         sink.constraint(
@@ -223,6 +242,46 @@ impl ConstraintSet {
         }
         sink.constraint(Family::Seabed, seabed(s.position, &self.seabed));
     }
+}
+
+/// Eqs. 2–4 into `sink`: one row, or six linear ones when the sink asks
+/// for smooth rows (`±q/q_max − 1`, `±r/r_max − 1`, `±a/a_max − 1`).
+fn emit_control<T: Real, S: Sink<T>>(
+    sink: &mut S,
+    family: Family,
+    u: &Control<T>,
+    limits: &Limits,
+) {
+    if sink.smooth_rows() {
+        for (v, max) in [
+            (u.q, limits.q_max),
+            (u.r, limits.r_max),
+            (u.a, limits.a_max),
+        ] {
+            sink.constraint(family, v / max - 1.0);
+            sink.constraint(family, -v / max - 1.0);
+        }
+    } else {
+        sink.constraint(family, control_ratio(u, limits));
+    }
+}
+
+/// Eqs. 5 and 10 into `sink`: one row, or `−V` and `V − v_max` apart when
+/// the sink asks for smooth rows.
+fn emit_speed<T: Real, S: Sink<T>>(sink: &mut S, family: Family, v: T, v_max: f64) {
+    if sink.smooth_rows() {
+        sink.constraint(family, -v);
+        sink.constraint(family, v - v_max);
+    } else {
+        sink.constraint(family, speed(v, v_max));
+    }
+}
+
+/// Eq. 7's two pieces, `−z_U + margin` and `‖p_U − p_A‖ − d_com`, whose
+/// larger is [`contact`].
+pub fn contact_rows<T: Real>(uaav: &State<T>, auv: &State<T>, d_com: f64, margin: f64) -> [T; 2] {
+    let distance = norm3(sub3(uaav.position, auv.position));
+    [-uaav.z() + margin, distance - d_com]
 }
 
 /// Eqs. 2–4: the largest of |q|/q_max, |r|/r_max, |a|/a_max, minus 1.

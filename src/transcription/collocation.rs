@@ -29,6 +29,13 @@ impl Collocation {
         Collocation { nodes }
     }
 
+    /// The collocation with these unit nodes (ascending, from 0 to 1).
+    pub fn from_nodes(nodes: &[f64]) -> Self {
+        Collocation {
+            nodes: nodes.to_vec(),
+        }
+    }
+
     /// Number of points `D`.
     pub fn points(&self) -> usize {
         self.nodes.len()
@@ -67,6 +74,27 @@ impl Collocation {
         let right = self.nodes.partition_point(|&node| node <= ur).min(last);
         let index = right - 1;
         let width = self.nodes[right] - self.nodes[index];
+        Segment {
+            index,
+            weight: (u - self.nodes[index]) / width,
+        }
+    }
+}
+
+impl Collocation {
+    /// Like [`Collocation::locate`], but on segment `index`, chosen
+    /// beforehand from the plain value of `u`: a dual number's division can
+    /// round its real part one unit away from the plain one, and a block of
+    /// the lifted model must read the segment whose inputs it was given.
+    pub fn segment<T: Real>(&self, index: usize, u: T) -> Segment<T> {
+        let ur = u.re();
+        if ur <= 0.0 || ur.is_nan() {
+            return self.locate(u);
+        }
+        if ur >= 1.0 {
+            return self.locate(u);
+        }
+        let width = self.nodes[index + 1] - self.nodes[index];
         Segment {
             index,
             weight: (u - self.nodes[index]) / width,

@@ -10,6 +10,7 @@
 
 pub mod collocation;
 pub mod derivatives;
+pub mod lifted;
 pub mod phase1;
 pub mod phase1_free;
 pub mod phase2;
@@ -154,4 +155,65 @@ fn final_time_region(
     let last = lower.len() - 1;
     lower[last] = lower[last].max(cell.0);
     upper[last] = upper[last].min(cell.1);
+}
+
+/// The control of one vehicle from the six collocation values of its
+/// segment, `[q_i, q_i+1, r_i, r_i+1, a_i, a_i+1]`, at `segment`'s weight:
+/// [`control_at`] on a block's local inputs, with the same arithmetic.
+#[inline]
+fn control_local<T: Real>(segment: &Segment<T>, c: &[T]) -> Control<T> {
+    let local = collocation::Segment {
+        index: 0,
+        weight: segment.weight,
+    };
+    Control {
+        q: local.interpolate(&c[0..2]),
+        r: local.interpolate(&c[2..4]),
+        a: local.interpolate(&c[4..6]),
+    }
+}
+
+/// The decision variables a block reads for one vehicle's control on
+/// segment `index`: channels `first..first + 3` at points `index` and
+/// `index + 1`, in the order of [`control_local`].
+fn segment_inputs(points: usize, first: usize, index: usize) -> [lifted::Input; 6] {
+    std::array::from_fn(|p| {
+        let channel = first + p / 2;
+        lifted::Input::Decision(channel * points + index + p % 2)
+    })
+}
+
+/// The final times around `tf` at which the lifted model of `tf` is
+/// exact: the number of whole sampling intervals and the collocation
+/// segment of every sampling moment stay those of `tf` (as
+/// [`split_final_time`] and [`Collocation::locate`] decide them). The box
+/// is closed on the side the model comes from, so an iterate on an edge is
+/// modelled from inside; a solver crosses an edge by stepping just past it.
+/// `start` is when the collocation begins (0, or t_c).
+pub fn lifted_cell(tf: f64, dt: f64, start: f64, nodes: &[f64]) -> (f64, f64) {
+    let (whole, _) = split_final_time(tf, dt);
+    let (mut lo, mut hi) = (whole as f64 * dt, (whole + 1) as f64 * dt);
+    let collocation = Collocation::from_nodes(nodes);
+    for k in 1..=whole {
+        let t = k as f64 * dt - start;
+        if t <= 0.0 {
+            continue;
+        }
+        let segment = collocation.locate((k as f64 * dt - start) / (tf - start));
+        let (left, right) = (nodes[segment.index], nodes[segment.index + 1]);
+        if right < 1.0 {
+            lo = lo.max(start + t / right);
+        }
+        if left > 0.0 {
+            hi = hi.min(start + t / left);
+        }
+    }
+    (lo, hi)
+}
+
+/// The box of a control channel triple already implies Eqs. 2–4 for
+/// `limits` (every interpolated value lies within the box): the lifted
+/// model then leaves those rows out, which changes no feasible point.
+fn box_implies(limits: &Limits, bounds: &Limits) -> bool {
+    limits.q_max >= bounds.q_max && limits.r_max >= bounds.r_max && limits.a_max >= bounds.a_max
 }

@@ -12,13 +12,13 @@ use crate::scenario::Scenario;
 /// The phase-1 transcription.
 #[derive(Clone, Debug)]
 pub struct Phase1 {
-    constraints: ConstraintSet,
-    uaav0: State<f64>,
-    auv0: State<f64>,
-    collocation: Collocation,
+    pub(super) constraints: ConstraintSet,
+    pub(super) uaav0: State<f64>,
+    pub(super) auv0: State<f64>,
+    pub(super) collocation: Collocation,
     z_start: f64,
     z_end: f64,
-    dt: f64,
+    pub(super) dt: f64,
     max_time: f64,
     lower: Vec<f64>,
     upper: Vec<f64>,
@@ -57,8 +57,17 @@ impl Phase1 {
     /// The UAAV's control at depth `z`: interpolated by height, end values
     /// held above z_U(t0) and below z_end (Eq. 19).
     fn control<T: Real>(&self, x: &[T], z: T) -> Control<T> {
-        let u = (z - self.z_start) / (self.z_end - self.z_start);
-        control_at(&self.collocation.locate(u), x, self.collocation.points(), 0)
+        control_at(&self.segment_at(z), x, self.collocation.points(), 0)
+    }
+
+    /// Where depth `z` falls in the height collocation (Eq. 18).
+    pub(super) fn segment_at<T: Real>(&self, z: T) -> super::collocation::Segment<T> {
+        self.collocation.locate(self.unit_height(z))
+    }
+
+    /// Depth `z` as the collocation's unit coordinate.
+    pub(super) fn unit_height<T: Real>(&self, z: T) -> T {
+        (z - self.z_start) / (self.z_end - self.z_start)
     }
 
     /// Simulates phase 1 from t0 until contact or `max_time`, streaming

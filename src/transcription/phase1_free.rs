@@ -5,10 +5,12 @@
 //! positive objective term.
 
 use super::derivatives::linearize_with;
+use super::lifted::{local_state, Block, BlockOut, Input};
 use super::{
-    final_time_cell, final_time_region, row_slots, Phase1, Recorder, Transcription, Violations,
+    box_implies, control_local, envelope, final_time_cell, final_time_region, row_slots,
+    split_final_time, Phase1, Recorder, Transcription, Violations,
 };
-use crate::model::{Real, Sink, State};
+use crate::model::{rk4_step, Control, Limits, Real, Sink, State};
 use crate::scenario::Scenario;
 
 /// Phase 1 to a free, continuous contact time.
@@ -19,6 +21,8 @@ pub struct Phase1FreeTime {
     upper: Vec<f64>,
     slots: usize,
     backoff: f64,
+    /// The control box: the larger of the air and water limits.
+    envelope: Limits,
 }
 
 impl Phase1FreeTime {
@@ -39,6 +43,7 @@ impl Phase1FreeTime {
             upper,
             slots: row_slots(samples, scenario.debris.len()).min(scenario.sqp.constraint_rows),
             backoff: 2.0 * scenario.sqp.feasibility_tolerance,
+            envelope: envelope(&scenario.uaav.air, &scenario.uaav.water),
         }
     }
 
@@ -104,6 +109,109 @@ impl nlp::Smooth for Phase1FreeTime {
     }
     fn smooth_region(&self, x: &[f64], lower: &mut [f64], upper: &mut [f64]) {
         let cell = final_time_cell(x[x.len() - 1], self.phase1.dt());
+        final_time_region((&self.lower, &self.upper), cell, lower, upper);
+    }
+}
+
+/// One block of the lifted phase 1 (see [`super::lifted`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Phase1Block {
+    /// The static AUV's own constraints (constant rows).
+    AuvStart,
+    /// One RK4 step of the UAAV from moment `k` with that moment's
+    /// constraints (Eqs. 2–3, 5, 6, 11, 12); its control reads height
+    /// segment `segment`. Inputs: the state, six collocation values, tf1.
+    Step { k: usize, segment: usize },
+    /// Eq. 7 and the UAAV's constraints at tf1; the objective tf1.
+    /// Inputs: the state, tf1.
+    Final,
+}
+
+impl super::lifted::Blocks for Phase1FreeTime {
+    type Kind = Phase1Block;
+
+    fn block_term_dims(&self) -> &[usize] {
+        &[1]
+    }
+
+    fn backoff(&self) -> f64 {
+        self.backoff
+    }
+
+    fn trajectories(&self, x: &[f64]) -> Vec<Vec<State<f64>>> {
+        let (_, recorder) = self.record(x);
+        vec![recorder.samples.iter().map(|s| s.uaav).collect()]
+    }
+
+    fn blocks(&self, x: &[f64], trajectories: &[Vec<State<f64>>]) -> Vec<Block<Phase1Block>> {
+        let d = self.phase1.collocation.points();
+        let tf = Input::Decision(x.len() - 1);
+        let moments = trajectories[0].len() - 1;
+        let state = |moment| Input::State { vehicle: 0, moment };
+        let mut blocks = vec![Block {
+            kind: Phase1Block::AuvStart,
+            inputs: Vec::new(),
+        }];
+        for (k, s) in trajectories[0][..moments].iter().enumerate() {
+            let segment = self.phase1.segment_at(s.z()).index;
+            let mut inputs = vec![state(k)];
+            inputs.extend(super::segment_inputs(d, 0, segment));
+            inputs.push(tf);
+            blocks.push(Block {
+                kind: Phase1Block::Step { k, segment },
+                inputs,
+            });
+        }
+        blocks.push(Block {
+            kind: Phase1Block::Final,
+            inputs: vec![state(moments), tf],
+        });
+        blocks
+    }
+
+    fn evaluate_block<T: Real>(&self, kind: &Phase1Block, local: &[T], out: &mut BlockOut<T>) {
+        let p = &self.phase1;
+        let c = &p.constraints;
+        let auv = p.auv0.lift::<T>();
+        match *kind {
+            Phase1Block::AuvStart => c.auv_sample(out, &auv, Some(&Control::zero())),
+            Phase1Block::Step { k, segment } => {
+                let s = local_state(&local[..6]);
+                let tf = local[12];
+                let (whole, last) = split_final_time(tf, p.dt);
+                let at = p.collocation.segment(segment, p.unit_height(s.z()));
+                let u = control_local(&at, &local[6..12]);
+                let implied = box_implies(c.uaav_limits(&s.re()), &self.envelope);
+                c.uaav_sample(out, &s, (!implied).then_some(&u));
+                let h = if k == whole { last } else { T::cst(p.dt) };
+                let next = rk4_step(&s, &u, h);
+                c.surface_interval(out, &s, &next);
+                out.defect(0, k + 1, next);
+            }
+            Phase1Block::Final => {
+                let s = local_state(&local[..6]);
+                c.uaav_sample(out, &s, None);
+                c.emit_contact(out, &s, &auv);
+                out.terms(vec![local[6]]);
+            }
+        }
+    }
+}
+
+/// The second-order model of the refinement: the UAAV's states lifted,
+/// every row, tf1 boxed to its sampling interval.
+impl nlp::Lifted for Phase1FreeTime {
+    fn term_dims(&self) -> &[usize] {
+        &[1]
+    }
+    fn model(&self, x: &[f64], multipliers: Option<&nlp::Multipliers>, out: &mut nlp::SparseModel) {
+        super::lifted::model(self, x, multipliers, out);
+    }
+    fn values(&self, x: &[f64], out: &mut nlp::RowValues) {
+        super::lifted::values(self, x, out);
+    }
+    fn smooth_region(&self, x: &[f64], lower: &mut [f64], upper: &mut [f64]) {
+        let cell = super::lifted_cell(x[x.len() - 1], self.phase1.dt, 0.0, &[0.0, 1.0]);
         final_time_region((&self.lower, &self.upper), cell, lower, upper);
     }
 }

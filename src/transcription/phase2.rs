@@ -5,9 +5,10 @@
 //! J2 = max(‖p_U − p_T‖, ‖p_A − p_T‖) at tf2 (Eq. 16, choice).
 
 use super::derivatives::linearize_with;
+use super::lifted::{local_state, Block, BlockOut};
 use super::{
-    control_at, control_bounds, final_time_cell, final_time_region, row_slots, smooth_cell,
-    split_final_time,
+    box_implies, control_at, control_bounds, control_local, final_time_cell, final_time_region,
+    row_slots, smooth_cell, split_final_time,
 };
 use super::{Collocation, Recorder, Violations};
 use crate::model::real::{norm3, sub3};
@@ -217,6 +218,147 @@ impl nlp::Smooth for Phase2 {
             self.collocation.nodes(),
             final_time_cell(tf, self.dt),
         );
+        final_time_region((&self.lower, &self.upper), cell, lower, upper);
+    }
+}
+
+/// One block of the lifted phase 2 (see [`super::lifted`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Phase2Block {
+    /// One RK4 step of a vehicle (0 the UAAV, 1 the AUV) from moment `k`
+    /// with that moment's own constraints (Eqs. 3–5, 6, 10–12); its control
+    /// reads collocation segment `segment`. Inputs: the state, the six
+    /// collocation values, tf2.
+    Step {
+        vehicle: usize,
+        k: usize,
+        segment: usize,
+    },
+    /// The pair's constraints at one moment (Eqs. 9, 13). Inputs: both states.
+    Pair,
+    /// The strike: both vehicles' constraints at tf2, Eq. 14 and the
+    /// objective terms (Eq. 16). Inputs: both states, tf2.
+    Final,
+}
+
+impl super::lifted::Blocks for Phase2 {
+    type Kind = Phase2Block;
+
+    fn block_term_dims(&self) -> &[usize] {
+        &[3, 3]
+    }
+
+    fn backoff(&self) -> f64 {
+        self.backoff
+    }
+
+    fn trajectories(&self, x: &[f64]) -> Vec<Vec<State<f64>>> {
+        let (_, recorder) = self.record(x);
+        let uaav = recorder.samples.iter().map(|s| s.uaav).collect();
+        let auv = recorder.samples.iter().map(|s| s.auv).collect();
+        vec![uaav, auv]
+    }
+
+    fn blocks(&self, x: &[f64], trajectories: &[Vec<State<f64>>]) -> Vec<Block<Phase2Block>> {
+        use super::lifted::Input;
+        let d = self.collocation.points();
+        let tf = Input::Decision(6 * d);
+        let moments = trajectories[0].len() - 1;
+        let state = |vehicle, moment| Input::State { vehicle, moment };
+        let mut blocks = Vec::with_capacity(3 * moments + 1);
+        for k in 0..moments {
+            let t = k as f64 * self.dt;
+            let segment = self.collocation.locate(t / x[6 * d]).index;
+            for vehicle in 0..2 {
+                let mut inputs = vec![state(vehicle, k)];
+                inputs.extend(super::segment_inputs(d, 3 * vehicle, segment));
+                inputs.push(tf);
+                blocks.push(Block {
+                    kind: Phase2Block::Step {
+                        vehicle,
+                        k,
+                        segment,
+                    },
+                    inputs,
+                });
+            }
+            blocks.push(Block {
+                kind: Phase2Block::Pair,
+                inputs: vec![state(0, k), state(1, k)],
+            });
+        }
+        blocks.push(Block {
+            kind: Phase2Block::Final,
+            inputs: vec![state(0, moments), state(1, moments), tf],
+        });
+        blocks
+    }
+
+    fn evaluate_block<T: Real>(&self, kind: &Phase2Block, local: &[T], out: &mut BlockOut<T>) {
+        let c = &self.constraints;
+        match *kind {
+            Phase2Block::Step {
+                vehicle,
+                k,
+                segment,
+            } => {
+                let s = local_state(&local[..6]);
+                let tf = local[12];
+                let (whole, remainder) = split_final_time(tf, self.dt);
+                let t = k as f64 * self.dt;
+                let at = self.collocation.segment(segment, T::cst(t) / tf);
+                let u = control_local(&at, &local[6..12]);
+                let h = if k == whole {
+                    remainder
+                } else {
+                    T::cst(self.dt)
+                };
+                let next = rk4_step(&s, &u, h);
+                if vehicle == 0 {
+                    let implied = box_implies(c.uaav_limits(&s.re()), &c.uaav_water);
+                    c.uaav_sample(out, &s, (!implied).then_some(&u));
+                    c.surface_interval(out, &s, &next);
+                } else {
+                    c.auv_sample(out, &s, None);
+                }
+                out.defect(vehicle, k + 1, next);
+            }
+            Phase2Block::Pair => {
+                c.pair_sample(out, &local_state(&local[..6]), &local_state(&local[6..12]));
+            }
+            Phase2Block::Final => {
+                let (uaav, auv) = (local_state(&local[..6]), local_state(&local[6..12]));
+                c.uaav_sample(out, &uaav, None);
+                c.auv_sample(out, &auv, None);
+                c.pair_sample(out, &uaav, &auv);
+                c.strike(out, &uaav, &auv);
+                let strike = Strike {
+                    duration: local[12],
+                    uaav,
+                    auv,
+                    target: self.target_at(local[12]),
+                };
+                out.terms(strike.terms());
+            }
+        }
+    }
+}
+
+/// The second-order model of the refinement: the states lifted (SPEC §5),
+/// every row, tf2 boxed to its smooth cell as for [`nlp::Smooth`].
+impl nlp::Lifted for Phase2 {
+    fn term_dims(&self) -> &[usize] {
+        &[3, 3]
+    }
+    fn model(&self, x: &[f64], multipliers: Option<&nlp::Multipliers>, out: &mut nlp::SparseModel) {
+        super::lifted::model(self, x, multipliers, out);
+    }
+    fn values(&self, x: &[f64], out: &mut nlp::RowValues) {
+        super::lifted::values(self, x, out);
+    }
+    fn smooth_region(&self, x: &[f64], lower: &mut [f64], upper: &mut [f64]) {
+        let tf = x[x.len() - 1];
+        let cell = super::lifted_cell(tf, self.dt, 0.0, self.collocation.nodes());
         final_time_region((&self.lower, &self.upper), cell, lower, upper);
     }
 }

@@ -1,4 +1,6 @@
-use crate::{Evaluation, Linearization, Problem, Smooth};
+use crate::{
+    Evaluation, Lifted, Linearization, Multipliers, Problem, RowValues, Smooth, SparseModel,
+};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Wraps a problem and counts its evaluations and linearisations, so that
@@ -19,11 +21,11 @@ impl<'a, P: ?Sized> Counted<'a, P> {
             linearizations: AtomicUsize::new(0),
         }
     }
-    /// Calls of [`Problem::evaluate`] so far.
+    /// Calls of [`Problem::evaluate`] and [`Lifted::values`] so far.
     pub fn evaluations(&self) -> usize {
         self.evaluations.load(Ordering::Relaxed)
     }
-    /// Calls of [`Smooth::linearize`] so far.
+    /// Calls of [`Smooth::linearize`] and [`Lifted::model`] so far.
     pub fn linearizations(&self) -> usize {
         self.linearizations.load(Ordering::Relaxed)
     }
@@ -55,6 +57,23 @@ impl<P: Smooth + ?Sized> Smooth for Counted<'_, P> {
     fn linearize(&self, x: &[f64], out: &mut Linearization) {
         self.linearizations.fetch_add(1, Ordering::Relaxed);
         self.inner.linearize(x, out)
+    }
+    fn smooth_region(&self, x: &[f64], lower: &mut [f64], upper: &mut [f64]) {
+        self.inner.smooth_region(x, lower, upper)
+    }
+}
+
+impl<P: Lifted + ?Sized> Lifted for Counted<'_, P> {
+    fn term_dims(&self) -> &[usize] {
+        self.inner.term_dims()
+    }
+    fn model(&self, x: &[f64], multipliers: Option<&Multipliers>, out: &mut SparseModel) {
+        self.linearizations.fetch_add(1, Ordering::Relaxed);
+        self.inner.model(x, multipliers, out)
+    }
+    fn values(&self, x: &[f64], out: &mut RowValues) {
+        self.evaluations.fetch_add(1, Ordering::Relaxed);
+        self.inner.values(x, out)
     }
     fn smooth_region(&self, x: &[f64], lower: &mut [f64], upper: &mut [f64]) {
         self.inner.smooth_region(x, lower, upper)

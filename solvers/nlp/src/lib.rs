@@ -8,10 +8,12 @@
 
 mod counted;
 mod error;
+mod lifted;
 mod observer;
 
 pub use counted::Counted;
 pub use error::Error;
+pub use lifted::{HessianBlock, Lifted, Multipliers, RowValues, SparseModel, Triplets};
 pub use observer::{History, NoObserver, Observer};
 
 /// The value of a decision vector: what a derivative-free solver sees.

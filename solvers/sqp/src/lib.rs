@@ -66,13 +66,16 @@
 //! solve never returns anything worse than its start.
 
 mod frame;
+mod lifted_qp;
 mod model;
 mod outcome;
 mod quasi_newton;
+mod second_order;
 mod settings;
 mod solver;
 mod subproblem;
 
-pub use outcome::{IterationRecord, Outcome};
+pub use outcome::{IterationRecord, Outcome, Timing};
+pub use second_order::solve_lifted;
 pub use settings::Settings;
 pub use solver::solve;

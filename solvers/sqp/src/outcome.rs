@@ -31,7 +31,22 @@ pub struct IterationRecord {
     pub correction_status: Option<String>,
 }
 
-/// Result of [`crate::solve`].
+/// Where a solve's time went, in seconds.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Timing {
+    /// Linearising the problem (models with derivatives).
+    pub model_s: f64,
+    /// Evaluating trial points by value.
+    pub values_s: f64,
+    /// Clarabel set-up: building, equilibrating and factorising symbolically.
+    pub subproblem_setup_s: f64,
+    /// Clarabel's interior-point iterations.
+    pub subproblem_solve_s: f64,
+    /// The whole solve; the rest is the solver's own bookkeeping.
+    pub total_s: f64,
+}
+
+/// Result of [`crate::solve`] and [`crate::solve_lifted`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct Outcome {
     /// Best point found (the start when nothing beat it), its
@@ -50,6 +65,8 @@ pub struct Outcome {
     pub setup_time_s: f64,
     /// Time spent iterating, s.
     pub solve_time_s: f64,
+    /// The split of the time.
+    pub timing: Timing,
     /// Every iteration's record, in order.
     pub log: Vec<IterationRecord>,
 }

@@ -85,6 +85,14 @@ pub struct Settings {
     /// Threads Clarabel may use (`0` lets it choose). Default `1`: solves
     /// usually run side by side.
     pub subproblem_threads: u32,
+    /// [`crate::solve_lifted`] ends as [`nlp::Status::Stalled`] when the
+    /// iterate's exact-penalty merit improved by less than `stall_tolerance
+    /// · (1 + |J|)` over this many iterations (a crawl along kinks or curved
+    /// constraints that the trust region cannot speed up). `0` turns the
+    /// test off. Default `30`.
+    pub stall_iterations: usize,
+    /// Relative improvement of the stall test (dimensionless). Default `1e-4`.
+    pub stall_tolerance: f64,
 }
 
 impl Default for Settings {
@@ -113,6 +121,8 @@ impl Default for Settings {
             subproblem_max_iterations: 200,
             subproblem_tolerance: 1e-9,
             subproblem_threads: 1,
+            stall_iterations: 30,
+            stall_tolerance: 1e-4,
         }
     }
 }
@@ -211,6 +221,9 @@ impl Settings {
         }
         if !(self.subproblem_tolerance > 0.0 && self.subproblem_tolerance < 1.0) {
             return Err(invalid("subproblem_tolerance", "must lie in (0, 1)"));
+        }
+        if !(self.stall_tolerance.is_finite() && self.stall_tolerance >= 0.0) {
+            return Err(invalid("stall_tolerance", "must be finite and >= 0"));
         }
         Ok(())
     }

@@ -32,7 +32,7 @@ where
 {
     settings.validate()?;
     let shape = Shape::of(problem)?;
-    check_start(problem, x0)?;
+    check_start_box(problem, x0)?;
     let clock = Instant::now();
     let mut run = Run::new(problem, &shape, x0, settings)?;
     let setup_time_s = clock.elapsed().as_secs_f64();
@@ -42,7 +42,11 @@ where
     Ok(run.finish(status, setup_time_s, solve_time_s))
 }
 
-fn check_start<P: Smooth + ?Sized>(problem: &P, x0: &[f64]) -> Result<(), Error> {
+/// Rejects an `x0` of the wrong length, non-finite or outside the bounds.
+pub(crate) fn check_start_box<P: nlp::Problem + ?Sized>(
+    problem: &P,
+    x0: &[f64],
+) -> Result<(), Error> {
     if x0.len() != problem.dim() {
         return Err(Error::InvalidProblem(format!(
             "x0 has {} entries, the problem {}",
@@ -534,6 +538,12 @@ impl<'a, P: Smooth + ?Sized> Run<'a, P> {
             start_max_violation: self.start.max_violation,
             setup_time_s,
             solve_time_s,
+            timing: crate::Timing {
+                subproblem_setup_s: setup_time_s,
+                subproblem_solve_s: self.log.iter().map(|r| r.subproblem_time_s).sum(),
+                total_s: setup_time_s + solve_time_s,
+                ..Default::default()
+            },
             log: self.log,
         }
     }

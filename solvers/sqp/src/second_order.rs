@@ -1,0 +1,512 @@
+//! The second-order, sparse SQP on a lifted problem ([`nlp::Lifted`]).
+//!
+//! Every iterate sits on the lifting (`e = 0`: the auxiliary variables are
+//! the problem's own simulation of `x`), so it is a point of the problem
+//! and is judged by value. At the iterate the problem gives its sparse
+//! model and the block Hessian of the Lagrangian at the multipliers of the
+//! last subproblem; each block is convexified and the subproblem of
+//! [`crate::lifted_qp`] is solved on all rows at once. Restricted to
+//! `e = 0`, that subproblem is the exact-Hessian SQP step of the
+//! condensed problem, found without forming the condensed Hessian; the
+//! block structure is what keeps it cheap.
+//!
+//! Globalisation is the trust region of the first-order solver: the ratio
+//! of the actual to the predicted reduction of the ℓ∞ exact penalty
+//! `φ = J + μ max(0, max_i c_i)`, the model including the quadratic term.
+//! The best point seen (violation beyond the feasibility tolerance first,
+//! then objective) is returned, so the solve never ends worse than it
+//! started.
+
+use crate::frame::variable_scales;
+use crate::lifted_qp::{convexify, quadratic_form, solve_qp, QpData, QpSolution};
+use crate::model::{norm, term_ranges, Values};
+use crate::{IterationRecord, Outcome, Settings, Timing};
+use nlp::Status;
+use nlp::{Error, HessianBlock, Lifted, Multipliers, Observer, RowValues, Solution, SparseModel};
+use std::cmp::Ordering;
+use std::time::Instant;
+
+/// How far past an edge of the smooth region a step that ends on it is
+/// pushed, relative to `max(1, |x_j|)`.
+const CROSSING: f64 = 1e-8;
+
+/// A step-limit multiplier above this, relative to the objective scale,
+/// means the limit holds the step back.
+const DUAL_ACTIVE: f64 = 1e-6;
+
+/// A step within this fraction of the trust radius of its limit is on it
+/// (interior-point solutions stop just short of their bounds).
+const EDGE: f64 = 1e-6;
+
+/// Kink crossings in a row that may leave the best point unimproved.
+const MAX_CROSSINGS: usize = 8;
+
+/// Where the decision variables may go in one subproblem.
+struct Limits {
+    /// Bounds intersected with the smooth region of the current point.
+    region_lower: Vec<f64>,
+    region_upper: Vec<f64>,
+    /// Scaled step limits: the region cut by the trust radius.
+    step_lower: Vec<f64>,
+    step_upper: Vec<f64>,
+}
+
+/// Refines `x0` by the second-order SQP; see the module docs.
+///
+/// Returns `Err` only for misuse: invalid settings, an `x0` of the wrong
+/// length, non-finite or outside the bounds, or a model that is not finite
+/// at `x0`.
+pub fn solve_lifted<P, O>(
+    problem: &P,
+    x0: &[f64],
+    settings: &Settings,
+    observer: &mut O,
+) -> Result<Outcome, Error>
+where
+    P: Lifted + ?Sized,
+    O: Observer<IterationRecord>,
+{
+    settings.validate()?;
+    crate::solver::check_start_box(problem, x0)?;
+    let clock = Instant::now();
+    let mut run = Run::new(problem, x0, settings)?;
+    let setup_time_s = clock.elapsed().as_secs_f64();
+    let clock = Instant::now();
+    let status = run.iterate(observer)?;
+    let solve_time_s = clock.elapsed().as_secs_f64();
+    Ok(run.finish(status, setup_time_s, solve_time_s))
+}
+
+/// Objective and violation of a point from its rows.
+fn values_of(terms: &[f64], inequalities: &[f64], dims: &[usize]) -> Values {
+    let objective = term_ranges(dims)
+        .map(|r| norm(&terms[r]))
+        .fold(f64::NEG_INFINITY, f64::max);
+    let mut max_violation = 0.0_f64;
+    let mut violation_sum = 0.0;
+    for &c in inequalities {
+        max_violation = max_violation.max(c);
+        violation_sum += c.max(0.0);
+    }
+    if inequalities.iter().any(|c| c.is_nan()) {
+        max_violation = f64::NAN;
+    }
+    Values {
+        objective,
+        max_violation,
+        violation_sum,
+    }
+}
+
+/// ℓ∞ exact-penalty merit.
+fn merit(v: &Values, penalty: f64) -> f64 {
+    v.objective + penalty * v.max_violation
+}
+
+/// The current iterate with its model.
+struct Point {
+    x: Vec<f64>,
+    model: SparseModel,
+    values: Values,
+    /// Convexified Hessian blocks of the model.
+    hessian: Vec<HessianBlock>,
+}
+
+/// Mutable state of one solve.
+struct Run<'a, P: ?Sized> {
+    problem: &'a P,
+    settings: &'a Settings,
+    dims: Vec<usize>,
+    scale_x: Vec<f64>,
+    objective_scale: f64,
+    current: Point,
+    best: (Vec<f64>, Values),
+    start: Values,
+    radius: f64,
+    penalty: f64,
+    failures: usize,
+    crossings: usize,
+    models: usize,
+    evaluations: usize,
+    timing: Timing,
+    log: Vec<IterationRecord>,
+}
+
+impl<'a, P: Lifted + ?Sized> Run<'a, P> {
+    fn new(problem: &'a P, x0: &[f64], settings: &'a Settings) -> Result<Self, Error> {
+        let dims = problem.term_dims().to_vec();
+        if dims.is_empty() || dims.contains(&0) {
+            return Err(Error::InvalidProblem(
+                "the objective needs at least one non-empty term".into(),
+            ));
+        }
+        let mut timing = Timing::default();
+        let current = point_at(problem, x0, None, &dims, &mut timing);
+        if !current.values.is_finite() {
+            return Err(Error::InvalidProblem(
+                "the model at x0 is not finite".into(),
+            ));
+        }
+        let objective_scale = if current.values.objective > 0.0 {
+            current.values.objective
+        } else {
+            1.0
+        };
+        Ok(Run {
+            problem,
+            settings,
+            scale_x: variable_scales(problem.lower(), problem.upper(), x0),
+            objective_scale,
+            best: (x0.to_vec(), current.values),
+            start: current.values,
+            current,
+            dims,
+            radius: settings.trust_radius_initial,
+            penalty: settings.penalty,
+            failures: 0,
+            crossings: 0,
+            models: 1,
+            evaluations: 0,
+            timing,
+            log: Vec::new(),
+        })
+    }
+
+    fn iterate<O: Observer<IterationRecord>>(&mut self, observer: &mut O) -> Result<Status, Error> {
+        let mut progress = Vec::with_capacity(self.settings.max_iterations);
+        for k in 0..self.settings.max_iterations {
+            let (record, status) = self.iteration(k)?;
+            observer.observe(k, &record);
+            self.log.push(record);
+            if let Some(status) = status {
+                return Ok(status);
+            }
+            progress.push(self.current.values);
+            if self.stalled(&progress) {
+                return Ok(Status::Stalled);
+            }
+        }
+        Ok(Status::MaxIterations)
+    }
+
+    /// The iterate's merit (at today's penalty) has not improved by the
+    /// stall tolerance over the last `stall_iterations` iterations.
+    fn stalled(&self, progress: &[Values]) -> bool {
+        let s = self.settings;
+        let window = s.stall_iterations;
+        if window == 0 || progress.len() <= window {
+            return false;
+        }
+        let (then, now) = (
+            progress[progress.len() - 1 - window],
+            progress[progress.len() - 1],
+        );
+        let gain = merit(&then, self.penalty) - merit(&now, self.penalty);
+        gain <= s.stall_tolerance * (1.0 + now.objective.abs())
+    }
+
+    /// Scales of the lifted columns: the decision variables' ranges, then
+    /// `max(1, |y_j|)` for the auxiliary variables.
+    fn scales(&self) -> Vec<f64> {
+        let mut scale = self.scale_x.clone();
+        scale.extend(self.current.model.aux.iter().map(|y| y.abs().max(1.0)));
+        scale
+    }
+
+    /// Step limits of the decision variables in scaled units.
+    fn step_limits(&self) -> Limits {
+        let n = self.problem.dim();
+        let (mut lo, mut hi) = (vec![0.0; n], vec![0.0; n]);
+        self.problem
+            .smooth_region(&self.current.x, &mut lo, &mut hi);
+        let (l, u) = (self.problem.lower(), self.problem.upper());
+        let x = &self.current.x;
+        let mut step_lower = vec![0.0; n];
+        let mut step_upper = vec![0.0; n];
+        for j in 0..n {
+            lo[j] = lo[j].max(l[j]).min(x[j]);
+            hi[j] = hi[j].min(u[j]).max(x[j]);
+            step_lower[j] = ((lo[j] - x[j]) / self.scale_x[j]).max(-self.radius);
+            step_upper[j] = ((hi[j] - x[j]) / self.scale_x[j]).min(self.radius);
+        }
+        Limits {
+            region_lower: lo,
+            region_upper: hi,
+            step_lower,
+            step_upper,
+        }
+    }
+
+    fn iteration(&mut self, k: usize) -> Result<(IterationRecord, Option<Status>), Error> {
+        let radius = self.radius;
+        let scale = self.scales();
+        let limits = self.step_limits();
+        let (step_lower, step_upper) = (&limits.step_lower, &limits.step_upper);
+        let data = QpData {
+            dim: self.problem.dim(),
+            scale: &scale,
+            step_lower,
+            step_upper,
+            hessian: &self.current.hessian,
+            proximal: self.settings.proximal_weight * self.objective_scale,
+            penalty: self.penalty,
+            term_dims: &self.dims,
+        };
+        let qp = solve_qp(&self.current.model, &data, self.settings)?;
+        self.timing.subproblem_setup_s += qp.setup_time_s;
+        self.timing.subproblem_solve_s += qp.solve_time_s;
+        if !qp.usable {
+            let status = self.on_failure();
+            return Ok((self.record(k, radius, false, f64::NAN, &qp), status));
+        }
+        self.failures = 0;
+        let d: Vec<f64> = qp.z.iter().zip(&scale).map(|(z, s)| z * s).collect();
+        let predicted = self.predicted_reduction(&d);
+        let n = self.problem.dim();
+        let binding = (0..n).any(|j| {
+            (qp.z[j] >= 0.999 * radius && step_upper[j] >= radius)
+                || (qp.z[j] <= -0.999 * radius && step_lower[j] <= -radius)
+        });
+        let step_norm = qp.z[..n].iter().fold(0.0_f64, |m, z| m.max(z.abs()));
+        let tolerance =
+            self.settings.optimality_tolerance * (1.0 + self.current.values.objective.abs());
+        let (x, crossing) = self.trial_point(&d, &limits, &qp);
+        let stationary =
+            !binding && (predicted <= tolerance || step_norm <= self.settings.step_tolerance);
+        if stationary && !crossing {
+            let status = self.on_stationary();
+            return Ok((self.record(k, radius, false, f64::NAN, &qp), status));
+        }
+        if stationary {
+            return Ok((self.cross_kink(k, radius, x, &qp), None));
+        }
+        let trial = self.trial_values(&x);
+        let ratio = if trial.is_finite() && predicted > 0.0 {
+            (merit(&self.current.values, self.penalty) - merit(&trial, self.penalty)) / predicted
+        } else {
+            f64::NEG_INFINITY
+        };
+        if trial.is_finite()
+            && trial.compare(&self.best.1, self.settings.feasibility_tolerance) == Ordering::Less
+        {
+            self.best = (x.clone(), trial);
+        }
+        let accepted = ratio >= self.settings.ratio_reject;
+        self.radius = self.next_radius(ratio, step_norm, binding);
+        if qp.sigma > self.settings.feasibility_tolerance && !binding {
+            self.penalty =
+                (self.penalty * self.settings.penalty_growth).min(self.settings.penalty_max);
+        }
+        if accepted {
+            self.current = point_at(
+                self.problem,
+                &x,
+                Some(&qp.multipliers),
+                &self.dims,
+                &mut self.timing,
+            );
+            self.models += 1;
+        }
+        let status = (self.radius < self.settings.trust_radius_min).then_some(Status::Stalled);
+        Ok((self.record(k, radius, accepted, ratio, &qp), status))
+    }
+
+    /// `x + d` clipped into the smooth region. A component held at an edge
+    /// of the region inside the global box (its step limit there active,
+    /// with a positive multiplier) is pushed just across it, by [`CROSSING`]
+    /// relative: the region's edges are kinks of the problem, and the
+    /// model at an edge is the one of the side it came from, which would
+    /// keep the iterate there.
+    /// Also says whether some component was pushed across an edge.
+    fn trial_point(&self, d: &[f64], limits: &Limits, qp: &QpSolution) -> (Vec<f64>, bool) {
+        let (l, u) = (self.problem.lower(), self.problem.upper());
+        let threshold = DUAL_ACTIVE * self.objective_scale;
+        let mut crossed = false;
+        let x = (0..self.problem.dim())
+            .map(|j| {
+                let x = (self.current.x[j] + d[j])
+                    .clamp(limits.region_lower[j], limits.region_upper[j]);
+                let push = CROSSING * x.abs().max(1.0);
+                let slack = EDGE * self.radius;
+                let at_upper =
+                    qp.z[j] >= limits.step_upper[j] - slack && limits.step_upper[j] < self.radius;
+                let at_lower =
+                    qp.z[j] <= limits.step_lower[j] + slack && limits.step_lower[j] > -self.radius;
+                if at_upper && limits.region_upper[j] < u[j] && qp.upper_duals[j] > threshold {
+                    crossed = true;
+                    (limits.region_upper[j] + push).min(u[j])
+                } else if at_lower && limits.region_lower[j] > l[j] && qp.lower_duals[j] > threshold
+                {
+                    crossed = true;
+                    (limits.region_lower[j] - push).max(l[j])
+                } else {
+                    x
+                }
+            })
+            .collect();
+        (x, crossed)
+    }
+
+    /// The model is stationary on this side of a kink that holds the step
+    /// back: move just across it, so that the next model is the far
+    /// side's. The move is tiny, so it is taken whatever the merit says
+    /// (the best point seen is kept apart), up to [`MAX_CROSSINGS`] times
+    /// in a row without a better best point.
+    fn cross_kink(
+        &mut self,
+        k: usize,
+        radius: f64,
+        x: Vec<f64>,
+        qp: &QpSolution,
+    ) -> IterationRecord {
+        let trial = self.trial_values(&x);
+        let improved = trial.is_finite()
+            && trial.compare(&self.best.1, self.settings.feasibility_tolerance) == Ordering::Less;
+        if improved {
+            self.best = (x.clone(), trial);
+            self.crossings = 0;
+        }
+        self.crossings += 1;
+        let accepted = trial.is_finite() && self.crossings <= MAX_CROSSINGS;
+        if accepted {
+            self.current = point_at(
+                self.problem,
+                &x,
+                Some(&qp.multipliers),
+                &self.dims,
+                &mut self.timing,
+            );
+            self.models += 1;
+        }
+        self.record(k, radius, accepted, f64::NAN, qp)
+    }
+
+    /// `φ(x) − m(d)`: the merit against its model after the lifted step `d`.
+    fn predicted_reduction(&self, d: &[f64]) -> f64 {
+        let model = &self.current.model;
+        let mut terms = model.terms.clone();
+        model.terms_jacobian.multiply_add(d, &mut terms);
+        let mut rows = model.inequalities.clone();
+        model.inequalities_jacobian.multiply_add(d, &mut rows);
+        let after = values_of(&terms, &rows, &self.dims);
+        let curvature = quadratic_form(&self.current.hessian, d);
+        merit(&self.current.values, self.penalty) - merit(&after, self.penalty) - curvature
+    }
+
+    fn trial_values(&mut self, x: &[f64]) -> Values {
+        let clock = Instant::now();
+        let mut rows = RowValues::default();
+        self.problem.values(x, &mut rows);
+        self.evaluations += 1;
+        self.timing.values_s += clock.elapsed().as_secs_f64();
+        values_of(&rows.terms, &rows.inequalities, &self.dims)
+    }
+
+    fn on_failure(&mut self) -> Option<Status> {
+        self.failures += 1;
+        self.radius *= self.settings.shrink_factor;
+        if self.failures >= self.settings.max_subproblem_failures {
+            Some(Status::SubproblemFailed)
+        } else {
+            (self.radius < self.settings.trust_radius_min).then_some(Status::Stalled)
+        }
+    }
+
+    /// No predicted progress: converged if feasible; otherwise raise the
+    /// penalty, or stall at its limit.
+    fn on_stationary(&mut self) -> Option<Status> {
+        let s = self.settings;
+        if self.current.values.max_violation <= s.feasibility_tolerance {
+            Some(Status::Converged)
+        } else if self.penalty < s.penalty_max {
+            self.penalty = (self.penalty * s.penalty_growth).min(s.penalty_max);
+            None
+        } else {
+            Some(Status::Stalled)
+        }
+    }
+
+    /// SCvx trust-region rule (as the first-order solver's).
+    fn next_radius(&self, ratio: f64, taken: f64, binding: bool) -> f64 {
+        let s = self.settings;
+        let radius = if ratio < s.ratio_reject {
+            s.shrink_factor * self.radius.min(taken)
+        } else if ratio < s.ratio_shrink {
+            s.shrink_factor * self.radius
+        } else if ratio > s.ratio_grow && binding {
+            s.grow_factor * self.radius
+        } else {
+            self.radius
+        };
+        radius.min(s.trust_radius_max)
+    }
+
+    fn record(
+        &self,
+        k: usize,
+        radius: f64,
+        accepted: bool,
+        ratio: f64,
+        qp: &QpSolution,
+    ) -> IterationRecord {
+        IterationRecord {
+            iteration: k,
+            objective: self.current.values.objective,
+            max_violation: self.current.values.max_violation,
+            trust_radius: radius,
+            accepted,
+            ratio,
+            subproblem_status: qp.status.clone(),
+            subproblem_iterations: qp.iterations,
+            subproblem_time_s: qp.setup_time_s + qp.solve_time_s,
+            correction_status: None,
+        }
+    }
+
+    fn finish(self, status: Status, setup_time_s: f64, solve_time_s: f64) -> Outcome {
+        let (x, values) = self.best;
+        let evaluation = self.problem.evaluate(&x);
+        let mut timing = self.timing;
+        timing.total_s = setup_time_s + solve_time_s;
+        Outcome {
+            solution: Solution {
+                x,
+                evaluation,
+                status,
+                iterations: self.log.len(),
+                evaluations: self.models + self.evaluations + 1,
+            },
+            objective: values.objective,
+            max_violation: values.max_violation,
+            start_objective: self.start.objective,
+            start_max_violation: self.start.max_violation,
+            setup_time_s,
+            solve_time_s,
+            timing,
+            log: self.log,
+        }
+    }
+}
+
+/// The model at `x` with its convexified Hessian. Multipliers whose lengths
+/// do not match this point's rows are dropped (no Hessian this iteration).
+fn point_at<P: Lifted + ?Sized>(
+    problem: &P,
+    x: &[f64],
+    multipliers: Option<&Multipliers>,
+    dims: &[usize],
+    timing: &mut Timing,
+) -> Point {
+    let clock = Instant::now();
+    let mut model = SparseModel::default();
+    problem.model(x, multipliers, &mut model);
+    let hessian = model.hessian.iter().map(convexify).collect();
+    timing.model_s += clock.elapsed().as_secs_f64();
+    let values = values_of(&model.terms, &model.inequalities, dims);
+    Point {
+        x: x.to_vec(),
+        model,
+        values,
+        hessian,
+    }
+}

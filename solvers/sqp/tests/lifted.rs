@@ -1,0 +1,398 @@
+//! The second-order solver [`sqp::solve_lifted`] on problems with known
+//! optima: Hock–Schittkowski problems, a second-order-cone min–max, and a
+//! lifted pendulum with the states as auxiliary variables.
+
+mod lifted_problems;
+
+use lifted_problems::{
+    derivative_error, random_multipliers, violation_and_objective, AtColumns, Functions, Hs14,
+    Hs35, Hs39, Hs43, Hs6, Hs71, Minimax3, Pendulum, Rng,
+};
+use nlp::{Error, History, Lifted, Multipliers, NoObserver, Problem, RowValues, SparseModel, Status};
+use sqp::{solve_lifted, IterationRecord, Outcome, Settings};
+use std::time::Instant;
+
+fn distance(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt()
+}
+
+fn report(name: &str, outcome: &Outcome, error: f64) {
+    eprintln!(
+        "{name}: status {}, {} iterations, {} problem calls, J = {:.12}, violation {:.2e}, error {error:.2e}, {:.1} ms",
+        outcome.solution.status,
+        outcome.solution.iterations,
+        outcome.solution.evaluations,
+        outcome.objective,
+        outcome.max_violation,
+        1e3 * outcome.timing.total_s,
+    );
+    if std::env::var_os("SQP_TRACE").is_some() {
+        for r in &outcome.log {
+            eprintln!("  {r:?}");
+        }
+    }
+}
+
+/// Solves from `start` and checks status, feasibility, the objective and,
+/// when given, the point, all to `tolerance`.
+fn check_known<P: Lifted>(
+    name: &str,
+    p: &P,
+    start: &[f64],
+    optimum: f64,
+    solution: Option<&[f64]>,
+    tolerance: f64,
+) -> Outcome {
+    let outcome = solve_lifted(p, start, &Settings::default(), &mut NoObserver).unwrap();
+    let x = &outcome.solution.x;
+    let error = (outcome.objective - optimum).abs();
+    let x_error = solution.map_or(0.0, |s| distance(x, s));
+    report(name, &outcome, error.max(x_error));
+    assert_eq!(outcome.solution.status, Status::Converged, "{name}: x = {x:?}");
+    let (violation, objective) = violation_and_objective(p, x);
+    assert_eq!((outcome.max_violation, outcome.objective), (violation, objective));
+    assert!(violation <= 1e-8, "{name}: violation {violation:e}");
+    assert!(error <= tolerance, "{name}: J = {}, want {optimum}", outcome.objective);
+    assert!(x_error <= tolerance, "{name}: x = {x:?}, error {x_error:e}");
+    assert!(x.iter().zip(p.lower().iter().zip(p.upper())).all(|(v, (l, u))| l <= v && v <= u));
+    outcome
+}
+
+#[test]
+fn test_derivatives_match_central_differences() {
+    let mut rng = Rng(11);
+    for _ in 0..10 {
+        fn check<P: AtColumns>(name: &str, p: &P, z: &[f64], rng: &mut Rng) {
+            let m = random_multipliers(p, z, rng);
+            let error = derivative_error(p, z, &m);
+            assert!(error < 1e-6, "{name} at {z:?}: error {error:e}");
+        }
+        fn in_box<P: AtColumns>(name: &str, p: &P, rng: &mut Rng) {
+            let z = rng.point(p.lower(), p.upper());
+            check(name, p, &z, rng);
+        }
+        in_box("hs71", &Hs71::problem(), &mut rng);
+        in_box("hs35", &Hs35::problem(), &mut rng);
+        in_box("hs6", &Hs6::problem(), &mut rng);
+        in_box("hs14", &Hs14::problem(), &mut rng);
+        in_box("hs39", &Hs39::problem(), &mut rng);
+        in_box("hs43", &Hs43::problem(), &mut rng);
+        in_box("minimax", &Minimax3::problem(), &mut rng);
+        in_box("pendulum condensed", &Pendulum::new().condensed(), &mut rng);
+        // The lifted pendulum off its lifting too: the defects' derivatives
+        // in the states are checked, not only along the simulation.
+        let p = Pendulum::new().lifted();
+        let mut z = p.lift(&rng.point(p.lower(), p.upper()));
+        for v in &mut z[2..] {
+            *v += rng.uniform() - 0.5;
+        }
+        check("pendulum lifted", &p, &z, &mut rng);
+    }
+}
+
+/// HS71 with one Hessian entry off by `1e-3`.
+struct WrongHessian;
+
+impl Problem for WrongHessian {
+    fn dim(&self) -> usize {
+        4
+    }
+    fn lower(&self) -> &[f64] {
+        &[1.0; 4]
+    }
+    fn upper(&self) -> &[f64] {
+        &[5.0; 4]
+    }
+    fn evaluate(&self, x: &[f64]) -> nlp::Evaluation {
+        Hs71::problem().evaluate(x)
+    }
+}
+
+impl Lifted for WrongHessian {
+    fn term_dims(&self) -> &[usize] {
+        &[1]
+    }
+    fn model(&self, x: &[f64], m: Option<&Multipliers>, out: &mut SparseModel) {
+        self.model_at(x, m, out);
+    }
+    fn values(&self, x: &[f64], out: &mut RowValues) {
+        Hs71::problem().values(x, out);
+    }
+}
+
+impl AtColumns for WrongHessian {
+    fn columns(&self) -> usize {
+        4
+    }
+    fn lift(&self, x: &[f64]) -> Vec<f64> {
+        x.to_vec()
+    }
+    fn model_at(&self, z: &[f64], m: Option<&Multipliers>, out: &mut SparseModel) {
+        Hs71::problem().model_at(z, m, out);
+        if let Some(block) = out.hessian.first_mut() {
+            block.values[6] += 1e-3;
+        }
+    }
+}
+
+#[test]
+fn the_derivative_check_catches_a_wrong_hessian_entry() {
+    let z = [2.0, 3.0, 4.0, 1.5];
+    let m = Multipliers {
+        terms: vec![1.0],
+        equalities: vec![],
+        inequalities: vec![0.5, 0.2, 0.1],
+    };
+    assert!(derivative_error(&Hs71::problem(), &z, &m) < 1e-6);
+    assert!(derivative_error(&WrongHessian, &z, &m) > 1e-4);
+}
+
+#[test]
+fn hs71_reaches_the_optimum_from_the_standard_start() {
+    let p = Hs71::problem();
+    // The published optimum has 9 significant digits, x* 8.
+    let outcome = check_known("hs71", &p, &Hs71::START, Hs71::OPTIMUM, None, 1e-7);
+    assert!(distance(&outcome.solution.x, &Hs71::SOLUTION) < 1e-6, "{:?}", outcome.solution.x);
+    // The standard start violates Σx² = 40.
+    assert!(outcome.start_max_violation > 1.0);
+}
+
+#[test]
+fn hs35_reaches_the_optimum() {
+    let p = Hs35::problem();
+    let optimum = 1.0 / 9.0 + Hs35::SHIFT;
+    check_known("hs35", &p, &Hs35::START, optimum, Some(&Hs35::SOLUTION), 1e-8);
+}
+
+#[test]
+fn hs6_reaches_the_optimum() {
+    let p = Hs6::problem();
+    check_known("hs6", &p, &Hs6::START, 0.0, Some(&Hs6::SOLUTION), 1e-8);
+}
+
+#[test]
+fn hs14_reaches_the_optimum() {
+    let p = Hs14::problem();
+    let s = Hs14::solution();
+    check_known("hs14", &p, &Hs14::START, Hs14::optimum(), Some(&s), 1e-8);
+}
+
+#[test]
+fn hs39_reaches_the_optimum() {
+    let p = Hs39::problem();
+    let optimum = -1.0 + Hs39::SHIFT;
+    check_known("hs39", &p, &Hs39::START, optimum, Some(&Hs39::SOLUTION), 1e-8);
+}
+
+#[test]
+fn hs43_reaches_the_optimum() {
+    let p = Hs43::problem();
+    let optimum = -44.0 + Hs43::SHIFT;
+    check_known("hs43", &p, &Hs43::START, optimum, Some(&Hs43::SOLUTION), 1e-8);
+}
+
+#[test]
+fn minimax_of_two_distances_reaches_the_constrained_optimum() {
+    let p = Minimax3::problem();
+    check_known(
+        "minimax",
+        &p,
+        &[-3.0, 4.0, 0.0],
+        Minimax3::optimum(),
+        Some(&Minimax3::SOLUTION),
+        1e-8,
+    );
+}
+
+/// The best feasible point of the condensed pendulum by a grid search
+/// over the box, zoomed in around the best cell a few times.
+fn pendulum_grid_search(p: &Pendulum) -> (Vec<f64>, f64) {
+    let score = |u: &[f64]| {
+        let (terms, path) = p.rows(u);
+        let feasible = path.iter().all(|&c| c <= 0.0);
+        let j = terms.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if feasible {
+            j
+        } else {
+            f64::INFINITY
+        }
+    };
+    let (mut lo, mut hi) = ([-2.0, -2.0], [2.0, 2.0]);
+    let mut best = (vec![0.0, 0.0], f64::INFINITY);
+    for level in 0..9 {
+        let cells = if level == 0 { 200 } else { 40 };
+        for a in 0..=cells {
+            for b in 0..=cells {
+                let u = [
+                    lo[0] + (hi[0] - lo[0]) * a as f64 / cells as f64,
+                    lo[1] + (hi[1] - lo[1]) * b as f64 / cells as f64,
+                ];
+                let j = score(&u);
+                if j < best.1 {
+                    best = (u.to_vec(), j);
+                }
+            }
+        }
+        let width = [2.0 * (hi[0] - lo[0]) / cells as f64, 2.0 * (hi[1] - lo[1]) / cells as f64];
+        for i in 0..2 {
+            lo[i] = (best.0[i] - width[i]).max(-2.0);
+            hi[i] = (best.0[i] + width[i]).min(2.0);
+        }
+    }
+    best
+}
+
+#[test]
+fn the_lifted_pendulum_matches_its_condensed_form_and_a_grid_search() {
+    let pendulum = Pendulum::new();
+    let lifted = pendulum.lifted();
+    let condensed = pendulum.condensed();
+    let start = [0.0, 0.0];
+    // The lifting: the model's defects vanish at the simulated states.
+    let mut model = SparseModel::default();
+    lifted.model(&[0.7, -1.3], None, &mut model);
+    assert_eq!(model.aux.len(), 2 * pendulum.steps);
+    assert!(model.equalities.iter().all(|e| e.abs() < 1e-14));
+    assert!(model.hessian.is_empty());
+
+    let mut history = History::<IterationRecord>::default();
+    let a = solve_lifted(&lifted, &start, &Settings::default(), &mut history).unwrap();
+    report("pendulum lifted", &a, f64::NAN);
+    let b = solve_lifted(&condensed, &start, &Settings::default(), &mut NoObserver).unwrap();
+    report("pendulum condensed", &b, f64::NAN);
+    let clock = Instant::now();
+    let (u_grid, j_grid) = pendulum_grid_search(&pendulum);
+    eprintln!(
+        "pendulum grid search: u = {u_grid:?}, J = {j_grid:.12} ({:.0} ms)",
+        1e3 * clock.elapsed().as_secs_f64()
+    );
+    assert_eq!(format!("{:?}", history.0), format!("{:?}", a.log));
+
+    for (name, outcome) in [("lifted", &a), ("condensed", &b)] {
+        assert_eq!(outcome.solution.status, Status::Converged, "{name}");
+        let (violation, objective) = violation_and_objective(&lifted, &outcome.solution.x);
+        assert!(violation <= 1e-8, "{name}: violation {violation:e}");
+        assert!(
+            (objective - j_grid).abs() < 1e-8,
+            "{name}: J = {objective}, grid {j_grid}"
+        );
+        assert!(
+            distance(&outcome.solution.x, &u_grid) < 1e-6,
+            "{name}: u = {:?}, grid {u_grid:?}",
+            outcome.solution.x
+        );
+    }
+    // The path constraint is what holds the optimum back.
+    let (_, path) = pendulum.rows(&a.solution.x);
+    let top = path.iter().fold(f64::NEG_INFINITY, |m, &c| m.max(c));
+    assert!(top.abs() < 1e-8, "largest path row {top:e}");
+    assert!(distance(&a.solution.x, &b.solution.x) < 1e-7);
+    let (_, j_free) = violation_and_objective(&lifted, &start);
+    assert!(a.objective < j_free);
+}
+
+/// `a` is no worse than `b` by the solver's rule: violation beyond the
+/// tolerance first, then objective.
+fn no_worse(a: (f64, f64), b: (f64, f64), tolerance: f64) -> bool {
+    let excess = |v: f64| (v - tolerance).max(0.0);
+    let (ea, eb) = (excess(a.0), excess(b.0));
+    ea < eb || (ea == eb && a.1 <= b.1)
+}
+
+fn never_worse<P: Lifted>(name: &str, p: &P, seed: u64, runs: usize) -> usize {
+    let mut rng = Rng(seed);
+    let mut improved = 0;
+    for run in 0..runs {
+        let x0 = rng.point(p.lower(), p.upper());
+        // Short budgets and extreme penalties make the last iterate a poor
+        // answer, so only the best-point rule keeps the result no worse.
+        let settings = Settings {
+            max_iterations: [1, 2, 3, 5, 50][run % 5],
+            penalty: [1e-4, 1.0, 1e4][run % 3],
+            trust_radius_initial: [0.1, 1.0][run % 2],
+            ..Settings::default()
+        };
+        let start = violation_and_objective(p, &x0);
+        let outcome = solve_lifted(p, &x0, &settings, &mut NoObserver).unwrap();
+        let x = &outcome.solution.x;
+        assert!(
+            x.iter().zip(p.lower().iter().zip(p.upper())).all(|(v, (l, u))| l <= v && v <= u),
+            "{name}: {x:?} left the box"
+        );
+        let end = violation_and_objective(p, x);
+        assert!(
+            no_worse(end, start, settings.feasibility_tolerance),
+            "{name} from {x0:?}: start {start:?}, end {end:?}"
+        );
+        assert_eq!((outcome.start_max_violation, outcome.start_objective), start);
+        assert_eq!((outcome.max_violation, outcome.objective), end);
+        improved += usize::from(end != start);
+    }
+    eprintln!("never-worse {name}: {improved}/{runs} starts improved");
+    improved
+}
+
+#[test]
+fn the_returned_point_is_never_worse_than_the_start() {
+    let runs = 25;
+    let improved = never_worse("hs71", &Hs71::problem(), 2024, runs)
+        + never_worse("hs43", &Hs43::problem(), 4242, runs);
+    assert!(improved >= 2 * runs * 3 / 4, "only {improved} of {} starts improved", 2 * runs);
+}
+
+#[test]
+fn an_infeasible_start_of_hs71_is_made_feasible() {
+    let p = Hs71::problem();
+    // On the sphere Σx² = 40 but with x1x2x3x4 = 19 < 25.
+    let r = 19f64.sqrt();
+    let start = [1.0, 1.0, r, r];
+    let (start_violation, _) = violation_and_objective(&p, &start);
+    assert!(start_violation > 5.0, "{start_violation}");
+    let outcome = solve_lifted(&p, &start, &Settings::default(), &mut NoObserver).unwrap();
+    let (violation, objective) = violation_and_objective(&p, &outcome.solution.x);
+    report("hs71 infeasible start", &outcome, (objective - Hs71::OPTIMUM).abs());
+    assert!(violation <= 1e-6, "violation {violation}");
+    assert!(outcome.solution.evaluation.violation <= 3e-6);
+    assert_eq!(outcome.solution.status, Status::Converged);
+    assert!((objective - Hs71::OPTIMUM).abs() < 1e-7, "J = {objective}");
+}
+
+#[test]
+fn misuse_is_an_error() {
+    let p = Hs71::problem();
+    let good = Settings::default();
+    for x0 in [
+        vec![1.0; 3],
+        vec![1.0; 5],
+        vec![],
+        vec![1.0, f64::NAN, 2.0, 2.0],
+        vec![1.0, 2.0, f64::INFINITY, 2.0],
+        vec![0.0, 2.0, 2.0, 2.0],
+        vec![1.0, 2.0, 2.0, 5.5],
+    ] {
+        assert!(
+            matches!(solve_lifted(&p, &x0, &good, &mut NoObserver), Err(Error::InvalidProblem(_))),
+            "{x0:?}"
+        );
+    }
+    let bad = Settings { trust_radius_min: -1.0, ..Settings::default() };
+    assert!(matches!(
+        solve_lifted(&p, &Hs71::START, &bad, &mut NoObserver),
+        Err(Error::InvalidSetting { name: "trust_radius_min", .. })
+    ));
+    let lifted = Pendulum::new().lifted();
+    assert!(matches!(
+        solve_lifted(&lifted, &[0.0, 3.0], &good, &mut NoObserver),
+        Err(Error::InvalidProblem(_))
+    ));
+}
+
+#[test]
+fn zero_iterations_return_the_start() {
+    let p = Hs71::problem();
+    let settings = Settings { max_iterations: 0, ..Settings::default() };
+    let outcome = solve_lifted(&p, &Hs71::START, &settings, &mut NoObserver).unwrap();
+    assert_eq!(outcome.solution.status, Status::MaxIterations);
+    assert_eq!(outcome.solution.x, Hs71::START.to_vec());
+    assert!(outcome.log.is_empty());
+}

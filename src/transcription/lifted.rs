@@ -1,0 +1,480 @@
+//! The lifted, second-order view of a transcription (SPEC §5, "Lifting"):
+//! the states at the sampling moments become auxiliary variables tied to
+//! the decision vector by the RK4 defects `x_{k+1} − RK4(x_k, u_k, h_k)`.
+//!
+//! A transcription splits its simulation into small *blocks* — one RK4
+//! step of one vehicle with that moment's constraints, the pair's
+//! constraints at one moment, the final moment — each a function of at
+//! most [`LOCAL`] inputs (a state, the collocation values of the segment it
+//! reads, the final time). The engine here evaluates every block with
+//! second-order dual numbers seeded on its own inputs, through the same
+//! generic model code as the swarm's fitness, and scatters the values,
+//! sparse Jacobian rows and the block's Lagrangian Hessian into an
+//! [`nlp::SparseModel`]. The auxiliary values are the transcription's own
+//! simulation of `x`, so every row equals the single-shooting row at the
+//! same point.
+
+use crate::model::{Family, Real, Sink, State};
+use nalgebra::{Const, U1};
+use num_dual::{Dual2SVec64, DualNum, DualSVec64};
+
+/// Most inputs a block may have.
+pub const LOCAL: usize = 13;
+
+/// First-order scalar of a values pass (its gradient tells constant rows).
+type Dual1 = DualSVec64<LOCAL>;
+/// Second-order scalar of a model pass.
+type Dual2 = Dual2SVec64<LOCAL>;
+
+impl Real for Dual1 {
+    fn cst(value: f64) -> Self {
+        Dual1::from_re(value)
+    }
+    fn re(self) -> f64 {
+        self.re
+    }
+    fn sin_cos(self) -> (Self, Self) {
+        DualNum::sin_cos(&self)
+    }
+    fn sqrt(self) -> Self {
+        DualNum::sqrt(&self)
+    }
+}
+
+impl Real for Dual2 {
+    fn cst(value: f64) -> Self {
+        Dual2::from_re(value)
+    }
+    fn re(self) -> f64 {
+        self.re
+    }
+    fn sin_cos(self) -> (Self, Self) {
+        DualNum::sin_cos(&self)
+    }
+    fn sqrt(self) -> Self {
+        DualNum::sqrt(&self)
+    }
+}
+
+/// One input of a block.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Input {
+    /// Decision variable `j`.
+    Decision(usize),
+    /// The six state components of a lifted vehicle at a sampling moment;
+    /// moment 0 is the known start and is a constant.
+    State { vehicle: usize, moment: usize },
+}
+
+/// One block: what it computes (the transcription's own description) and
+/// its inputs, in the order the transcription reads them.
+#[derive(Clone, Debug)]
+pub struct Block<K> {
+    pub kind: K,
+    pub inputs: Vec<Input>,
+}
+
+/// What a block emits: inequality rows (through [`Sink`]), the RK4 result
+/// that defines a lifted state, and the objective terms.
+#[derive(Debug)]
+pub struct BlockOut<T> {
+    rows: Vec<T>,
+    defects: Vec<(usize, usize, State<T>)>,
+    terms: Vec<T>,
+}
+
+impl<T> Default for BlockOut<T> {
+    fn default() -> Self {
+        BlockOut {
+            rows: Vec::new(),
+            defects: Vec::new(),
+            terms: Vec::new(),
+        }
+    }
+}
+
+impl<T: Real> Sink<T> for BlockOut<T> {
+    fn constraint(&mut self, _family: Family, value: T) {
+        self.rows.push(value);
+    }
+    fn smooth_rows(&self) -> bool {
+        true
+    }
+}
+
+impl<T: Real> BlockOut<T> {
+    /// `state` is RK4's result for `vehicle` at `moment`: its defect against
+    /// the lifted state there becomes six equality rows.
+    pub fn defect(&mut self, vehicle: usize, moment: usize, state: State<T>) {
+        self.defects.push((vehicle, moment, state));
+    }
+    /// The objective terms (emitted by one block only).
+    pub fn terms(&mut self, terms: Vec<T>) {
+        self.terms = terms;
+    }
+}
+
+/// A transcription split into blocks.
+pub trait Blocks: nlp::Problem {
+    /// What a block computes.
+    type Kind;
+    /// Lengths of the objective terms.
+    fn block_term_dims(&self) -> &[usize];
+    /// Rows that depend on `x` are tightened by this (see
+    /// [`super::derivatives::linearize_with`]).
+    fn backoff(&self) -> f64;
+    /// The states of every lifted vehicle at every sampling moment of `x`
+    /// (moment 0 first), from the transcription's own simulation.
+    fn trajectories(&self, x: &[f64]) -> Vec<Vec<State<f64>>>;
+    /// The blocks at `x`, given its trajectories.
+    fn blocks(&self, x: &[f64], trajectories: &[Vec<State<f64>>]) -> Vec<Block<Self::Kind>>;
+    /// Evaluates one block on its inputs (six values per state input).
+    fn evaluate_block<T: Real>(&self, kind: &Self::Kind, local: &[T], out: &mut BlockOut<T>);
+}
+
+/// The scalars of the two passes: seeding and reading derivatives.
+trait Seeded: Real {
+    fn seed(value: f64, direction: Option<usize>) -> Self;
+    fn gradient(&self) -> [f64; LOCAL];
+    /// `Σ_ab w h_ab` accumulated into `out` (row-major `LOCAL × LOCAL`).
+    fn add_hessian(&self, _weight: f64, _out: &mut [f64]) {}
+}
+
+impl Seeded for Dual1 {
+    fn seed(value: f64, direction: Option<usize>) -> Self {
+        let d = Dual1::from_re(value);
+        direction.map_or(d, |i| d.derivative(i))
+    }
+    fn gradient(&self) -> [f64; LOCAL] {
+        let v = self.eps.unwrap_generic(Const::<LOCAL>, U1);
+        std::array::from_fn(|i| v[i])
+    }
+}
+
+impl Seeded for Dual2 {
+    fn seed(value: f64, direction: Option<usize>) -> Self {
+        let d = Dual2::from_re(value);
+        direction.map_or(d, |i| d.derivative(i))
+    }
+    fn gradient(&self) -> [f64; LOCAL] {
+        let v = self.v1.unwrap_generic(U1, Const::<LOCAL>);
+        std::array::from_fn(|i| v[i])
+    }
+    fn add_hessian(&self, weight: f64, out: &mut [f64]) {
+        if weight == 0.0 {
+            return;
+        }
+        let h = self.v2.unwrap_generic(Const::<LOCAL>, Const::<LOCAL>);
+        for a in 0..LOCAL {
+            for b in 0..LOCAL {
+                out[a * LOCAL + b] += weight * h[(a, b)];
+            }
+        }
+    }
+}
+
+/// Where the lifted states live: column of `(vehicle, moment)`'s first
+/// component, moments from 1.
+struct Layout {
+    offsets: Vec<usize>,
+}
+
+impl Layout {
+    fn new(dim: usize, trajectories: &[Vec<State<f64>>]) -> (Self, Vec<f64>) {
+        let mut offsets = Vec::new();
+        let mut aux = Vec::new();
+        for t in trajectories {
+            offsets.push(dim + aux.len());
+            for s in &t[1..] {
+                aux.extend(state_values(s));
+            }
+        }
+        (Layout { offsets }, aux)
+    }
+    fn column(&self, vehicle: usize, moment: usize) -> usize {
+        self.offsets[vehicle] + 6 * (moment - 1)
+    }
+}
+
+fn state_values(s: &State<f64>) -> [f64; 6] {
+    [
+        s.position[0],
+        s.position[1],
+        s.position[2],
+        s.speed,
+        s.theta,
+        s.phi,
+    ]
+}
+
+fn state_of<T: Copy>(v: &[T]) -> State<T> {
+    State {
+        position: [v[0], v[1], v[2]],
+        speed: v[3],
+        theta: v[4],
+        phi: v[5],
+    }
+}
+
+fn components<T: Copy>(s: &State<T>) -> [T; 6] {
+    [
+        s.position[0],
+        s.position[1],
+        s.position[2],
+        s.speed,
+        s.theta,
+        s.phi,
+    ]
+}
+
+/// A block's inputs: values, seeded scalars and their columns.
+struct Local<T> {
+    values: Vec<T>,
+    /// Column of every seeded direction.
+    columns: Vec<usize>,
+}
+
+fn seed_inputs<T: Seeded>(
+    inputs: &[Input],
+    x: &[f64],
+    trajectories: &[Vec<State<f64>>],
+    layout: &Layout,
+) -> Local<T> {
+    let mut values = Vec::with_capacity(LOCAL);
+    let mut columns = Vec::with_capacity(LOCAL);
+    let mut seeded = |value: f64, column: Option<usize>, values: &mut Vec<T>| {
+        let direction = column.map(|c| {
+            columns.push(c);
+            columns.len() - 1
+        });
+        assert!(
+            columns.len() <= LOCAL,
+            "a block has more than {LOCAL} inputs"
+        );
+        values.push(T::seed(value, direction));
+    };
+    for input in inputs {
+        match *input {
+            Input::Decision(j) => seeded(x[j], Some(j), &mut values),
+            Input::State { vehicle, moment } => {
+                let s = state_values(&trajectories[vehicle][moment]);
+                for (i, v) in s.into_iter().enumerate() {
+                    let column = (moment > 0).then(|| layout.column(vehicle, moment) + i);
+                    seeded(v, column, &mut values);
+                }
+            }
+        }
+    }
+    Local { values, columns }
+}
+
+/// Values and gradient columns of one row.
+fn push_row<T: Seeded>(
+    value: &T,
+    columns: &[usize],
+    row: usize,
+    backoff: f64,
+    out: &mut Vec<f64>,
+    jacobian: &mut nlp::Triplets,
+) {
+    let g = value.gradient();
+    let mut depends = false;
+    for (i, &c) in columns.iter().enumerate() {
+        if g[i] != 0.0 {
+            jacobian.push(row, c, g[i]);
+            depends = true;
+        }
+    }
+    out.push(value.re() + if depends { backoff } else { 0.0 });
+}
+
+/// Multipliers to weigh each block's rows by, if they fit this point.
+struct Weights<'a> {
+    multipliers: Option<&'a nlp::Multipliers>,
+}
+
+impl Weights<'_> {
+    fn get(&self, pick: impl Fn(&nlp::Multipliers) -> &Vec<f64>, row: usize) -> f64 {
+        self.multipliers.map_or(0.0, |m| pick(m)[row])
+    }
+}
+
+/// Fills the model of `problem` at `x`; see the module docs.
+pub fn model<P: Blocks>(
+    problem: &P,
+    x: &[f64],
+    multipliers: Option<&nlp::Multipliers>,
+    out: &mut nlp::SparseModel,
+) {
+    let trajectories = problem.trajectories(x);
+    let blocks = problem.blocks(x, &trajectories);
+    let (layout, aux) = Layout::new(x.len(), &trajectories);
+    *out = nlp::SparseModel {
+        aux,
+        ..Default::default()
+    };
+    let fits = multipliers.filter(|m| fits(problem, &blocks, &trajectories, x, m));
+    let weights = Weights { multipliers: fits };
+    for block in &blocks {
+        let local = seed_inputs::<Dual2>(&block.inputs, x, &trajectories, &layout);
+        let mut emitted = BlockOut::default();
+        problem.evaluate_block(&block.kind, &local.values, &mut emitted);
+        let mut hessian = vec![0.0; LOCAL * LOCAL];
+        scatter_block(
+            problem,
+            &local,
+            &emitted,
+            &layout,
+            &trajectories,
+            &weights,
+            &mut hessian,
+            out,
+        );
+        push_hessian(&local.columns, &hessian, out);
+    }
+}
+
+/// The multipliers were computed for rows of the same counts.
+fn fits<P: Blocks>(
+    problem: &P,
+    blocks: &[Block<P::Kind>],
+    trajectories: &[Vec<State<f64>>],
+    x: &[f64],
+    m: &nlp::Multipliers,
+) -> bool {
+    let (rows, defects, terms) = counts(problem, blocks, trajectories, x);
+    m.inequalities.len() == rows && m.equalities.len() == defects && m.terms.len() == terms
+}
+
+/// Row counts of a point, from a cheap values pass.
+fn counts<P: Blocks>(
+    problem: &P,
+    blocks: &[Block<P::Kind>],
+    trajectories: &[Vec<State<f64>>],
+    x: &[f64],
+) -> (usize, usize, usize) {
+    let (layout, _) = Layout::new(x.len(), trajectories);
+    let mut totals = (0, 0, 0);
+    for block in blocks {
+        let local = seed_inputs::<f64>(&block.inputs, x, trajectories, &layout);
+        let mut emitted = BlockOut::default();
+        problem.evaluate_block(&block.kind, &local.values, &mut emitted);
+        totals.0 += emitted.rows.len();
+        totals.1 += 6 * emitted.defects.len();
+        totals.2 += emitted.terms.len();
+    }
+    totals
+}
+
+impl Seeded for f64 {
+    fn seed(value: f64, _direction: Option<usize>) -> Self {
+        value
+    }
+    fn gradient(&self) -> [f64; LOCAL] {
+        [0.0; LOCAL]
+    }
+}
+
+/// Writes one block's rows into `out` and accumulates its weighted Hessian.
+#[allow(clippy::too_many_arguments)]
+fn scatter_block<P: Blocks, T: Seeded>(
+    problem: &P,
+    local: &Local<T>,
+    emitted: &BlockOut<T>,
+    layout: &Layout,
+    trajectories: &[Vec<State<f64>>],
+    weights: &Weights<'_>,
+    hessian: &mut [f64],
+    out: &mut nlp::SparseModel,
+) {
+    let backoff = problem.backoff();
+    for value in &emitted.rows {
+        let row = out.inequalities.len();
+        value.add_hessian(weights.get(|m| &m.inequalities, row), hessian);
+        push_row(
+            value,
+            &local.columns,
+            row,
+            backoff,
+            &mut out.inequalities,
+            &mut out.inequalities_jacobian,
+        );
+    }
+    for (vehicle, moment, state) in &emitted.defects {
+        let column = layout.column(*vehicle, *moment);
+        let lifted = state_values(&trajectories[*vehicle][*moment]);
+        for (i, value) in components(state).iter().enumerate() {
+            let row = out.equalities.len();
+            value.add_hessian(weights.get(|m| &m.equalities, row), hessian);
+            push_row(
+                value,
+                &local.columns,
+                row,
+                0.0,
+                &mut out.equalities,
+                &mut out.equalities_jacobian,
+            );
+            *out.equalities.last_mut().expect("pushed") -= lifted[i];
+            out.equalities_jacobian.push(row, column + i, -1.0);
+        }
+    }
+    for value in &emitted.terms {
+        let row = out.terms.len();
+        value.add_hessian(weights.get(|m| &m.terms, row), hessian);
+        push_row(
+            value,
+            &local.columns,
+            row,
+            0.0,
+            &mut out.terms,
+            &mut out.terms_jacobian,
+        );
+    }
+}
+
+/// Keeps a block's Hessian over its seeded inputs, unless it is zero.
+fn push_hessian(columns: &[usize], hessian: &[f64], out: &mut nlp::SparseModel) {
+    let k = columns.len();
+    let values: Vec<f64> = (0..k * k)
+        .map(|p| hessian[(p / k) * LOCAL + p % k])
+        .collect();
+    if values.iter().any(|&v| v != 0.0) {
+        out.hessian.push(nlp::HessianBlock {
+            variables: columns.to_vec(),
+            values,
+        });
+    }
+}
+
+/// Terms and inequality rows of `problem` at `x`, as [`model`] gives them.
+pub fn values<P: Blocks>(problem: &P, x: &[f64], out: &mut nlp::RowValues) {
+    let trajectories = problem.trajectories(x);
+    let blocks = problem.blocks(x, &trajectories);
+    let (layout, _) = Layout::new(x.len(), &trajectories);
+    let backoff = problem.backoff();
+    out.terms.clear();
+    out.inequalities.clear();
+    let mut scratch = nlp::Triplets::default();
+    for block in &blocks {
+        let local = seed_inputs::<Dual1>(&block.inputs, x, &trajectories, &layout);
+        let mut emitted = BlockOut::default();
+        problem.evaluate_block(&block.kind, &local.values, &mut emitted);
+        for value in &emitted.rows {
+            scratch.clear();
+            push_row(
+                value,
+                &local.columns,
+                0,
+                backoff,
+                &mut out.inequalities,
+                &mut scratch,
+            );
+        }
+        out.terms.extend(emitted.terms.iter().map(|t| t.re()));
+    }
+}
+
+/// The state of a block input as a [`State`], from six local values.
+pub fn local_state<T: Copy>(local: &[T]) -> State<T> {
+    state_of(local)
+}
