@@ -6,9 +6,10 @@
 //!   iterations, D = 20) of phase 1, of phase 2 and of the whole method.
 //!   Phase 2 starts from the end of a fixed phase 1, solved once in set-up
 //!   as `harness::run_two_phase` solves it (same seed stream, stage 1).
-//! - `sqp_refine`: one `sqp::solve` of phase 2 from the PSO's best point
-//!   (solved once in set-up), with the scenario's SQP settings built as
-//!   the `pso+sqp` harness builds them.
+//! - `sqp_refine`: one refinement from the PSO's best point (solved once in
+//!   set-up), with the scenario's SQP settings built as the `pso+sqp`
+//!   harness builds them: `phase2` and `phase1` (free tf1) by the default
+//!   second-order `sqp::solve_lifted`, `phase2_first_order` by `sqp::solve`.
 //! - `pso_phase2_points` and `pso_phase2_swarm`: scaling groups, see
 //!   [`bench_points`] and [`bench_swarm`].
 //!
@@ -35,7 +36,7 @@ use nlp::Problem;
 use uaav_auv_bench::harness::{planner_track, Overrides, RunSettings};
 use uaav_auv_bench::model::State;
 use uaav_auv_bench::scenario::Scenario;
-use uaav_auv_bench::transcription::{Phase1, Phase2, Whole};
+use uaav_auv_bench::transcription::{Phase1, Phase1FreeTime, Phase2, Whole};
 
 /// Seed stages of `RunSettings::pso_for_stage`, as the harness numbers
 /// them: phase 1, phase 2, whole.
@@ -68,6 +69,8 @@ fn settings(scenario: &Scenario, overrides: Overrides) -> RunSettings {
 struct Contact {
     tf1: f64,
     uaav: State<f64>,
+    /// The PSO's phase-1 decision vector.
+    x: Vec<f64>,
 }
 
 fn phase1_contact(scenario: &Scenario) -> Contact {
@@ -90,6 +93,7 @@ fn phase1_contact(scenario: &Scenario) -> Contact {
     Contact {
         tf1,
         uaav: last.uaav,
+        x: outcome.solution.x.clone(),
     }
 }
 
@@ -208,30 +212,45 @@ fn bench_sqp(c: &mut Criterion) {
         feasibility_tolerance: scenario.sqp.feasibility_tolerance,
         ..sqp::Settings::default()
     };
-    let out = sqp::solve(&phase2, &x0, &sqp_settings, &mut nlp::NoObserver).expect("sqp solves");
-    eprintln!(
-        "sqp_refine: {:?} after {} iterations, {} problem calls; J {:.3} -> {:.3} m, \
-         violation {:.2e} -> {:.2e}; set-up {:.1} ms, solve {:.1} ms",
-        out.solution.status,
-        out.solution.iterations,
-        out.solution.evaluations,
-        out.start_objective,
-        out.objective,
-        out.start_max_violation,
-        out.max_violation,
-        1e3 * out.setup_time_s,
-        1e3 * out.solve_time_s,
-    );
+    let out =
+        sqp::solve_lifted(&phase2, &x0, &sqp_settings, &mut nlp::NoObserver).expect("sqp solves");
+    describe_refinement("phase2", &out);
+    let free = Phase1FreeTime::new(&scenario, run.points);
+    let x1 = Phase1FreeTime::extend(&contact.x, contact.tf1);
+    let out =
+        sqp::solve_lifted(&free, &x1, &sqp_settings, &mut nlp::NoObserver).expect("sqp solves");
+    describe_refinement("phase1", &out);
 
-    // A refinement takes seconds: the short target leaves criterion at its
-    // minimum, 10 samples of one solve each (it warns that the target time
-    // is too short, which is the point).
+    // A refinement takes tens of milliseconds to seconds: flat sampling,
+    // 10 samples.
     let mut group = c.benchmark_group("sqp_refine");
     group.sampling_mode(SamplingMode::Flat);
     group.sample_size(10);
     group.warm_up_time(Duration::from_millis(500));
     group.measurement_time(Duration::from_secs(2));
     group.bench_function("phase2", |b| {
+        b.iter(|| {
+            sqp::solve_lifted(
+                black_box(&phase2),
+                black_box(&x0),
+                &sqp_settings,
+                &mut nlp::NoObserver,
+            )
+            .unwrap()
+        })
+    });
+    group.bench_function("phase1", |b| {
+        b.iter(|| {
+            sqp::solve_lifted(
+                black_box(&free),
+                black_box(&x1),
+                &sqp_settings,
+                &mut nlp::NoObserver,
+            )
+            .unwrap()
+        })
+    });
+    group.bench_function("phase2_first_order", |b| {
         b.iter(|| {
             sqp::solve(
                 black_box(&phase2),
@@ -243,6 +262,28 @@ fn bench_sqp(c: &mut Criterion) {
         })
     });
     group.finish();
+}
+
+/// Prints what one refinement of the `sqp_refine` group does, with the
+/// split of its time.
+fn describe_refinement(label: &str, out: &sqp::Outcome) {
+    let t = &out.timing;
+    eprintln!(
+        "sqp_refine/{label}: {} after {} iterations; J {:.6} -> {:.6}, violation {:.2e} -> {:.2e}; \
+         {:.1} ms in all: linearisation {:.1} ms, values {:.1} ms, Clarabel set-up {:.1} ms, \
+         Clarabel solve {:.1} ms",
+        out.solution.status,
+        out.solution.iterations,
+        out.start_objective,
+        out.objective,
+        out.start_max_violation,
+        out.max_violation,
+        1e3 * t.total_s,
+        1e3 * t.model_s,
+        1e3 * t.values_s,
+        1e3 * t.subproblem_setup_s,
+        1e3 * t.subproblem_solve_s,
+    );
 }
 
 /// A phase-2 PSO solve against the number of collocation points D, at a

@@ -127,6 +127,7 @@ fn row(solver: &str, seed: u64, feasible: bool, hit: bool, gap: f64) -> RunRow {
     );
     r.status = "ok".into();
     (r.feasible, r.hit, r.gap) = (feasible, hit, Some(gap));
+    (r.j2, r.j2_planned) = (Some(5.0 + gap), Some(5.0 + gap));
     r
 }
 
@@ -165,6 +166,13 @@ fn the_gate_judges_against_its_thresholds() {
     let mut missing = rows.clone();
     missing[3] = row("pso+sqp", 1, true, false, 2.0);
     assert!(!judge(&missing, &cfg).passed);
+    // An estimated target: judged on the gap it planned for, not on a hit.
+    let mut estimated = rows.clone();
+    estimated[3] = row("pso+sqp", 1, true, false, 2.5);
+    estimated[3].j2_planned = Some(5.0 + 1e-6);
+    assert!(judge(&estimated, &cfg).passed);
+    estimated[3].j2_planned = Some(5.1);
+    assert!(!judge(&estimated, &cfg).passed);
 }
 
 /// A gate file with an unknown field is refused naming the field.

@@ -103,3 +103,76 @@ fn refinement_is_never_worse_than_its_start() {
         "the refinement should usually improve a random start ({improved}/8)"
     );
 }
+
+/// The same for the default second-order refinement, on random points of
+/// the static phase 2: never less feasible and, equally feasible, never
+/// worse, judged by the true transcription.
+#[test]
+fn second_order_refinement_is_never_worse_than_its_start() {
+    let s = bundled("static");
+    let settings = RunSettings::new(&s, &Overrides::default());
+    let pso = run_two_phase(&s, &settings).unwrap();
+    let tf1 = pso.outcome.tf1.unwrap();
+    let start = (
+        pso.phases[0].samples.last().unwrap().uaav,
+        s.auv.start.state(),
+    );
+    let p2 = Phase2::new(&s, settings.points, start, tf1, s.true_track());
+    let sqp_settings = sqp::Settings {
+        max_iterations: 8,
+        ..sqp::Settings::default()
+    };
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
+    let mut improved = 0;
+    for _ in 0..8 {
+        let x0: Vec<f64> = p2
+            .lower()
+            .iter()
+            .zip(p2.upper())
+            .map(|(l, u)| rng.random_range(*l..=*u))
+            .collect();
+        let out = sqp::solve_lifted(&p2, &x0, &sqp_settings, &mut nlp::NoObserver).unwrap();
+        let (v0, v1) = (
+            p2.violations(&x0).max_violation(),
+            p2.violations(&out.solution.x).max_violation(),
+        );
+        let (j0, j1) = (
+            p2.evaluate(&x0).objective,
+            p2.evaluate(&out.solution.x).objective,
+        );
+        assert!(v1 <= v0.max(2e-6) + 1e-9, "less feasible: {v0} -> {v1}");
+        if v0 <= 2e-6 && v1 <= 2e-6 {
+            assert!(j1 <= j0 + 1e-9, "worse: {j0} -> {j1}");
+        }
+        if v1 < v0 || j1 < j0 {
+            improved += 1;
+        }
+    }
+    assert!(
+        improved >= 4,
+        "a random start should usually improve ({improved}/8)"
+    );
+}
+
+/// A seed fixes the refined mission whatever the thread count.
+#[test]
+fn refined_mission_is_identical_at_one_and_two_threads() {
+    let s = bundled("moving-known");
+    let settings = RunSettings::new(&s, &Overrides::default());
+    let solve = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let pso = run_two_phase(&s, &settings).unwrap();
+            refine_two_phase(&s, &settings, &pso).unwrap()
+        })
+    };
+    let (one, two) = (solve(1), solve(2));
+    assert_eq!(one.phases.len(), two.phases.len());
+    for (a, b) in one.phases.iter().zip(&two.phases) {
+        assert_eq!(a.x, b.x, "phase {} differs", a.label);
+    }
+    assert_eq!(one.outcome.j2, two.outcome.j2);
+}

@@ -1,8 +1,11 @@
 //! The CI gate on the optimality gap (issue: criterion never fails a run,
 //! so the gate is a command). Thresholds live in a committed file; the
 //! gate runs a small fixed set of seeds and fails when, for the two-phase
-//! method, any `pso+sqp` result is infeasible or misses, or a solver's
-//! median gap exceeds its threshold.
+//! method, any `pso+sqp` result is infeasible, or further than
+//! `pso_sqp_median_gap_m` from the bound it planned for (the true target
+//! when the motion is known, where it must also hit; the filter's
+//! prediction otherwise), or a solver's median (planned) gap exceeds its
+//! threshold.
 
 use crate::report::runs_csv::RunRow;
 use crate::report::stats::quantile;
@@ -15,7 +18,8 @@ use std::path::{Path, PathBuf};
 pub struct GateConfig {
     /// Scenario files and the seeds the gate runs on each.
     pub runs: Vec<GateRuns>,
-    /// Largest allowed median gap of the refined two-phase strikes (m).
+    /// Largest allowed gap of every refined two-phase strike, and so of
+    /// their median (m), against the target the planner aimed at.
     pub pso_sqp_median_gap_m: f64,
     /// Largest allowed median gap of the PSO's two-phase strikes (m).
     pub pso_median_gap_m: f64,
@@ -68,6 +72,24 @@ pub struct GateVerdict {
 }
 
 /// Checks the two-phase rows of `rows` against `cfg`.
+/// The gap against the target the planner aimed at (m): the true gap when
+/// the motion is known, the gap to the filter's prediction otherwise
+/// (SPEC §7: the planner sees only the prediction).
+fn planned_gap(r: &RunRow) -> Option<f64> {
+    let bound = r.j2? - r.gap?;
+    Some(r.j2_planned? - bound)
+}
+
+/// A refined run succeeds when it is feasible and within `tolerance` of the
+/// bound it planned for, and hits when the motion is known.
+fn refined_success(r: &RunRow, tolerance: f64) -> bool {
+    let known = r
+        .j2_planned
+        .zip(r.j2)
+        .is_some_and(|(p, t)| (p - t).abs() <= 1e-9);
+    r.feasible && planned_gap(r).is_some_and(|g| g <= tolerance) && (r.hit || !known)
+}
+
 pub fn judge(rows: &[RunRow], cfg: &GateConfig) -> GateVerdict {
     let two = |solver: &str| -> Vec<&RunRow> {
         rows.iter()
@@ -79,21 +101,26 @@ pub fn judge(rows: &[RunRow], cfg: &GateConfig) -> GateVerdict {
     let refined = two("pso+sqp");
     let bad: Vec<String> = refined
         .iter()
-        .filter(|r| !(r.feasible && r.hit))
+        .filter(|r| !refined_success(r, cfg.pso_sqp_median_gap_m))
         .map(|r| {
             format!(
                 "{} seed {} ({})",
                 r.scenario,
                 r.seed,
-                if r.feasible { "miss" } else { "infeasible" }
+                if r.feasible {
+                    "off the bound"
+                } else {
+                    "infeasible"
+                }
             )
         })
         .collect();
     passed &= !refined.is_empty() && bad.is_empty();
     lines.push(format!(
-        "pso+sqp two-phase: {} of {} runs feasible and hitting{}",
+        "pso+sqp two-phase: {} of {} runs feasible and within {:.1e} m of the bound they planned for{}",
         refined.len() - bad.len(),
         refined.len(),
+        cfg.pso_sqp_median_gap_m,
         if bad.is_empty() {
             String::new()
         } else {
@@ -109,7 +136,7 @@ pub fn judge(rows: &[RunRow], cfg: &GateConfig) -> GateVerdict {
             .iter()
             .map(|r| {
                 if r.feasible {
-                    r.gap.unwrap_or(f64::INFINITY)
+                    planned_gap(r).unwrap_or(f64::INFINITY)
                 } else {
                     f64::INFINITY
                 }

@@ -37,6 +37,7 @@ pub fn readme_markdown(rows: &[RunRow], inputs: &ReadmeInputs) -> String {
     provenance(&mut md, rows, inputs);
     comparison(&mut md, &stats, inputs);
     methods_verdict(&mut md, &stats);
+    refinement_cost(&mut md, rows, inputs);
     planned_against_realised(&mut md, rows);
     ecdf(&mut md, &stats);
     families(&mut md, rows);
@@ -196,6 +197,84 @@ fn methods_verdict(md: &mut String, stats: &[GroupStats]) {
             two.feasible,
             100.0 * whole.success_rate(),
             whole.feasible
+        );
+    }
+}
+
+/// What the `pso+sqp` refinements cost, per phase: wall time (median and
+/// 95th percentile), SQP iterations (median), and where the time went.
+fn refinement_cost(md: &mut String, rows: &[RunRow], inputs: &ReadmeInputs) {
+    let refined: Vec<&RunRow> = rows
+        .iter()
+        .filter(|r| r.solver == "pso+sqp" && r.status == "ok")
+        .collect();
+    if refined.is_empty() {
+        return;
+    }
+    let _ = writeln!(md, "\n## Refinement cost\n");
+    let _ = writeln!(
+        md,
+        "Per refined phase (all starts of a phase counted): wall time in seconds, median and \
+         95th percentile, and SQP iterations (median). `at bound`: feasible runs with gap ≤ 1e-3 m. \
+         The last columns split the refinements' total time between linearisation (models with \
+         derivatives) and Clarabel (set-up and solve).\n"
+    );
+    let _ = writeln!(
+        md,
+        "| scenario | method | runs | at bound | phase 1 time (median / p95) | phase 1 iterations | \
+         phase 2 time (median / p95) | phase 2 iterations | linearisation share | Clarabel share |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
+    let mut keys: Vec<(&str, &str)> = refined
+        .iter()
+        .map(|r| (r.scenario.as_str(), r.method.as_str()))
+        .collect();
+    keys.sort_unstable();
+    keys.dedup();
+    for key in keys {
+        let group: Vec<&&RunRow> = refined
+            .iter()
+            .filter(|r| (r.scenario.as_str(), r.method.as_str()) == key)
+            .collect();
+        let sorted = |f: &dyn Fn(&RunRow) -> Option<f64>| {
+            let mut v: Vec<f64> = group.iter().filter_map(|r| f(r)).collect();
+            v.sort_by(f64::total_cmp);
+            v
+        };
+        let spread = |v: &[f64]| match (
+            super::stats::quantile(v, 0.5),
+            super::stats::quantile(v, 0.95),
+        ) {
+            (Some(m), Some(p)) => format!("{} / {}", time(m, inputs), time(p, inputs)),
+            _ => "—".into(),
+        };
+        let median_count =
+            |v: &[f64]| super::stats::quantile(v, 0.5).map_or("—".into(), |m| format!("{m:.0}"));
+        let at_bound = group
+            .iter()
+            .filter(|r| r.feasible && r.gap.is_some_and(|g| g <= 1e-3))
+            .count();
+        let total: f64 = group.iter().map(|r| r.time_sqp_s).sum();
+        let share = |part: f64| {
+            if inputs.mask_timings || total <= 0.0 {
+                "—".into()
+            } else {
+                format!("{:.0}%", 100.0 * part / total)
+            }
+        };
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            key.0,
+            key.1,
+            group.len(),
+            at_bound,
+            spread(&sorted(&|r| r.time_sqp_phase1_s)),
+            median_count(&sorted(&|r| r.sqp_iterations_phase1.map(|i| i as f64))),
+            spread(&sorted(&|r| r.time_sqp_phase2_s)),
+            median_count(&sorted(&|r| r.sqp_iterations_phase2.map(|i| i as f64))),
+            share(group.iter().map(|r| r.time_sqp_model_s).sum()),
+            share(group.iter().map(|r| r.time_sqp_clarabel_s).sum()),
         );
     }
 }

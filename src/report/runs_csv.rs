@@ -52,6 +52,16 @@ pub struct RunRow {
     pub time_pso_s: f64,
     pub time_sqp_s: f64,
     pub time_sqp_setup_s: f64,
+    /// The refinement of each phase: SQP iterations and wall time (s),
+    /// summed over its starts (phase 2 holds the whole method's).
+    pub sqp_iterations_phase1: Option<usize>,
+    pub sqp_iterations_phase2: Option<usize>,
+    pub time_sqp_phase1_s: Option<f64>,
+    pub time_sqp_phase2_s: Option<f64>,
+    /// Where the refinements' time went (s): linearisation (models with
+    /// derivatives) and Clarabel (set-up and solve).
+    pub time_sqp_model_s: f64,
+    pub time_sqp_clarabel_s: f64,
     pub time_total_s: f64,
     pub evaluations: usize,
     pub iterations: usize,
@@ -65,12 +75,16 @@ pub struct RunRow {
 }
 
 /// The columns that hold timings: they differ from run to run.
-pub const TIMING_COLUMNS: [&str; 7] = [
+pub const TIMING_COLUMNS: [&str; 11] = [
     "time_phase1_s",
     "time_phase2_s",
     "time_pso_s",
     "time_sqp_s",
     "time_sqp_setup_s",
+    "time_sqp_phase1_s",
+    "time_sqp_phase2_s",
+    "time_sqp_model_s",
+    "time_sqp_clarabel_s",
     "time_total_s",
     "cpu",
 ];
@@ -119,6 +133,35 @@ fn worst(r: &RunRecord, f: Family) -> Option<f64> {
     v.applied(f).then(|| v.worst(f))
 }
 
+/// The refinements of a run, by phase.
+struct Refinements<'a> {
+    phase1: Option<&'a crate::harness::Refinement>,
+    phase2: Option<&'a crate::harness::Refinement>,
+}
+
+impl<'a> Refinements<'a> {
+    fn of(r: &'a RunRecord) -> Self {
+        let of = |label: &str| {
+            r.phases
+                .iter()
+                .find(|p| p.label == label)
+                .and_then(|p| p.refinement.as_ref())
+        };
+        Refinements {
+            phase1: of("1").or(r.phase1_refinement.as_ref()),
+            phase2: of("2").or(of("whole")),
+        }
+    }
+
+    fn sum(&self, part: impl Fn(&sqp::Timing) -> f64) -> f64 {
+        [self.phase1, self.phase2]
+            .iter()
+            .flatten()
+            .map(|f| part(&f.timing))
+            .sum()
+    }
+}
+
 fn terminal(s: &crate::model::State<f64>) -> String {
     let p = s.position;
     format!(
@@ -161,6 +204,7 @@ impl RunRow {
                 .map(|p| p.wall_time_s)
         };
         let families: [Option<f64>; FAMILY_COUNT] = Family::ALL.map(|f| worst(r, f));
+        let refinements = Refinements::of(r);
         RunRow {
             scenario: r.scenario.clone(),
             method: r.method.name().into(),
@@ -197,6 +241,12 @@ impl RunRow {
                 + r.phase1_refinement.as_ref().map_or(0.0, |f| f.wall_time_s),
             time_sqp_s: sqp_time,
             time_sqp_setup_s: sqp_setup,
+            sqp_iterations_phase1: refinements.phase1.map(|f| f.iterations),
+            sqp_iterations_phase2: refinements.phase2.map(|f| f.iterations),
+            time_sqp_phase1_s: refinements.phase1.map(|f| f.wall_time_s),
+            time_sqp_phase2_s: refinements.phase2.map(|f| f.wall_time_s),
+            time_sqp_model_s: refinements.sum(|t| t.model_s),
+            time_sqp_clarabel_s: refinements.sum(|t| t.subproblem_setup_s + t.subproblem_solve_s),
             time_total_s: r.wall_time_s()
                 + r.phase1_refinement.as_ref().map_or(0.0, |f| f.wall_time_s),
             evaluations: r.evaluations(),
@@ -261,6 +311,12 @@ impl RunRow {
             time_pso_s: 0.0,
             time_sqp_s: 0.0,
             time_sqp_setup_s: 0.0,
+            sqp_iterations_phase1: None,
+            sqp_iterations_phase2: None,
+            time_sqp_phase1_s: None,
+            time_sqp_phase2_s: None,
+            time_sqp_model_s: 0.0,
+            time_sqp_clarabel_s: 0.0,
             time_total_s: 0.0,
             evaluations: 0,
             iterations: 0,

@@ -230,13 +230,13 @@ fn refinement_section(md: &mut String, records: &[RunRecord]) {
     let _ = writeln!(
         md,
         "| scenario | method | phase | PSO objective | refined objective | PSO violation | refined violation | \
-         status | iterations | PSO time (s) | SQP time (s) | SQP set-up (s) |"
+         status | iterations | PSO time (s) | SQP time (s) | linearisation (s) | Clarabel (s) |"
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for (r, label, pso_time, f) in rows {
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {:.6} | {:.6} | {:.2e} | {:.2e} | {} | {} | {:.3} | {:.3} | {:.3} |",
+            "| {} | {} | {} | {:.6} | {:.6} | {:.2e} | {:.2e} | {} | {} | {:.3} | {:.3} | {:.3} | {:.3} |",
             r.scenario,
             r.method.name(),
             label,
@@ -248,7 +248,8 @@ fn refinement_section(md: &mut String, records: &[RunRecord]) {
             f.iterations,
             pso_time,
             f.wall_time_s,
-            f.setup_time_s
+            f.timing.model_s,
+            f.timing.subproblem_setup_s + f.timing.subproblem_solve_s
         );
     }
 }

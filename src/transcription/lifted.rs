@@ -306,8 +306,25 @@ pub fn model<P: Blocks>(
     multipliers: Option<&nlp::Multipliers>,
     out: &mut nlp::SparseModel,
 ) {
-    let trajectories = problem.trajectories(x);
+    model_at(problem, x, None, multipliers, out);
+}
+
+/// [`model`] at given auxiliary values `aux` (the lifted states off the
+/// simulation, so the defects need not vanish) instead of the lifting of
+/// `x`; `None` is the lifting. The blocks are those of `x`'s lifting. For
+/// tests of the derivatives, and for solvers that keep states apart.
+pub fn model_at<P: Blocks>(
+    problem: &P,
+    x: &[f64],
+    aux: Option<&[f64]>,
+    multipliers: Option<&nlp::Multipliers>,
+    out: &mut nlp::SparseModel,
+) {
+    let mut trajectories = problem.trajectories(x);
     let blocks = problem.blocks(x, &trajectories);
+    if let Some(aux) = aux {
+        set_states(&mut trajectories, aux);
+    }
     let (layout, aux) = Layout::new(x.len(), &trajectories);
     *out = nlp::SparseModel {
         aux,
@@ -331,6 +348,16 @@ pub fn model<P: Blocks>(
             out,
         );
         push_hessian(&local.columns, &hessian, out);
+    }
+}
+
+/// Overwrites the states of moments 1.. with `aux`, in layout order.
+fn set_states(trajectories: &mut [Vec<State<f64>>], aux: &[f64]) {
+    let mut values = aux.chunks_exact(6);
+    for t in trajectories.iter_mut() {
+        for s in &mut t[1..] {
+            *s = state_of(values.next().expect("one state per lifted moment"));
+        }
     }
 }
 

@@ -98,6 +98,52 @@ fn values_of(terms: &[f64], inequalities: &[f64], dims: &[usize]) -> Values {
     }
 }
 
+/// `values ← true − M d`: model constants that reproduce `true` at `d`.
+fn shift(values: &mut [f64], truth: &[f64], jacobian: &nlp::Triplets, d: &[f64]) {
+    values.copy_from_slice(truth);
+    let mut md = vec![0.0; values.len()];
+    jacobian.multiply_add(d, &mut md);
+    for (v, m) in values.iter_mut().zip(md) {
+        *v -= m;
+    }
+}
+
+/// The parts of [`QpData`] that the correction reuses, owned.
+struct OwnedQpData {
+    dim: usize,
+    scale: Vec<f64>,
+    step_lower: Vec<f64>,
+    step_upper: Vec<f64>,
+    proximal: f64,
+    penalty: f64,
+}
+
+impl OwnedQpData {
+    fn borrow<'a>(&'a self, hessian: &'a [HessianBlock], dims: &'a [usize]) -> QpData<'a> {
+        QpData {
+            dim: self.dim,
+            scale: &self.scale,
+            step_lower: &self.step_lower,
+            step_upper: &self.step_upper,
+            hessian,
+            proximal: self.proximal,
+            penalty: self.penalty,
+            term_dims: dims,
+        }
+    }
+}
+
+fn data_owned(data: &QpData<'_>) -> OwnedQpData {
+    OwnedQpData {
+        dim: data.dim,
+        scale: data.scale.to_vec(),
+        step_lower: data.step_lower.to_vec(),
+        step_upper: data.step_upper.to_vec(),
+        proximal: data.proximal,
+        penalty: data.penalty,
+    }
+}
+
 /// ℓ∞ exact-penalty merit.
 fn merit(v: &Values, penalty: f64) -> f64 {
     v.objective + penalty * v.max_violation
@@ -253,6 +299,7 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             term_dims: &self.dims,
         };
         let qp = solve_qp(&self.current.model, &data, self.settings)?;
+        let data = data_owned(&data);
         self.timing.subproblem_setup_s += qp.setup_time_s;
         self.timing.subproblem_solve_s += qp.solve_time_s;
         if !qp.usable {
@@ -280,16 +327,13 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
         if stationary {
             return Ok((self.cross_kink(k, radius, x, &qp), None));
         }
-        let trial = self.trial_values(&x);
-        let ratio = if trial.is_finite() && predicted > 0.0 {
-            (merit(&self.current.values, self.penalty) - merit(&trial, self.penalty)) / predicted
-        } else {
-            f64::NEG_INFINITY
-        };
-        if trial.is_finite()
-            && trial.compare(&self.best.1, self.settings.feasibility_tolerance) == Ordering::Less
-        {
-            self.best = (x.clone(), trial);
+        let (mut x, mut ratio, rows) = self.judge(x, predicted);
+        if ratio < self.settings.ratio_reject && self.settings.second_order_correction {
+            if let Some((corrected, corrected_ratio)) = self.correct(&rows, &d, &data, predicted)? {
+                if corrected_ratio >= self.settings.ratio_reject {
+                    (x, ratio) = (corrected, corrected_ratio);
+                }
+            }
         }
         let accepted = ratio >= self.settings.ratio_reject;
         self.radius = self.next_radius(ratio, step_norm, binding);
@@ -394,12 +438,86 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
     }
 
     fn trial_values(&mut self, x: &[f64]) -> Values {
+        let rows = self.trial_rows(x);
+        values_of(&rows.terms, &rows.inequalities, &self.dims)
+    }
+
+    fn trial_rows(&mut self, x: &[f64]) -> RowValues {
         let clock = Instant::now();
         let mut rows = RowValues::default();
         self.problem.values(x, &mut rows);
         self.evaluations += 1;
         self.timing.values_s += clock.elapsed().as_secs_f64();
-        values_of(&rows.terms, &rows.inequalities, &self.dims)
+        rows
+    }
+
+    /// Evaluates the trial point `x`, keeps it if it is the best so far,
+    /// and returns it with its merit ratio and its rows.
+    fn judge(&mut self, x: Vec<f64>, predicted: f64) -> (Vec<f64>, f64, RowValues) {
+        let rows = self.trial_rows(&x);
+        let trial = values_of(&rows.terms, &rows.inequalities, &self.dims);
+        let ratio = if trial.is_finite() && predicted > 0.0 {
+            (merit(&self.current.values, self.penalty) - merit(&trial, self.penalty)) / predicted
+        } else {
+            f64::NEG_INFINITY
+        };
+        if trial.is_finite()
+            && trial.compare(&self.best.1, self.settings.feasibility_tolerance) == Ordering::Less
+        {
+            self.best = (x.clone(), trial);
+        }
+        (x, ratio, rows)
+    }
+
+    /// Second-order correction (Fletcher), the cure for the Maratos effect
+    /// of an exact-penalty merit near curved constraints: the subproblem is
+    /// solved again at the current point with the terms and inequality rows
+    /// shifted so that the model reproduces their true values at the
+    /// rejected step `d` (`c(x + d) − C d`, likewise for the terms). The
+    /// corrected point is judged against the first step's prediction.
+    /// `None` when the rows of the trial point do not match the model's, or
+    /// the correction's subproblem failed.
+    fn correct(
+        &mut self,
+        trial: &RowValues,
+        d: &[f64],
+        data: &OwnedQpData,
+        predicted: f64,
+    ) -> Result<Option<(Vec<f64>, f64)>, Error> {
+        let model = &self.current.model;
+        let matches = trial.terms.len() == model.terms.len()
+            && trial.inequalities.len() == model.inequalities.len()
+            && trial
+                .terms
+                .iter()
+                .chain(&trial.inequalities)
+                .all(|v| v.is_finite());
+        if !matches || predicted <= 0.0 {
+            return Ok(None);
+        }
+        let mut shifted = model.clone();
+        shift(&mut shifted.terms, &trial.terms, &model.terms_jacobian, d);
+        shift(
+            &mut shifted.inequalities,
+            &trial.inequalities,
+            &model.inequalities_jacobian,
+            d,
+        );
+        let qp = solve_qp(
+            &shifted,
+            &data.borrow(&self.current.hessian, &self.dims),
+            self.settings,
+        )?;
+        self.timing.subproblem_setup_s += qp.setup_time_s;
+        self.timing.subproblem_solve_s += qp.solve_time_s;
+        if !qp.usable {
+            return Ok(None);
+        }
+        let d2: Vec<f64> = qp.z.iter().zip(&data.scale).map(|(z, s)| z * s).collect();
+        let limits = self.step_limits();
+        let (x, _) = self.trial_point(&d2, &limits, &qp);
+        let (x, ratio, _) = self.judge(x, predicted);
+        Ok(Some((x, ratio)))
     }
 
     fn on_failure(&mut self) -> Option<Status> {

@@ -3,7 +3,9 @@
 //! by automatic differentiation, and a central-difference check of both.
 
 use nalgebra::{DMatrix, DVector};
-use nlp::{Evaluation, HessianBlock, Lifted, Multipliers, Problem, RowValues, SparseModel, Triplets};
+use nlp::{
+    Evaluation, HessianBlock, Lifted, Multipliers, Problem, RowValues, SparseModel, Triplets,
+};
 use num_dual::{hessian, Dual2DVec64, DualNum};
 
 /// Values, gradients and Hessians of every row of `rows` at `z`.
@@ -11,7 +13,10 @@ fn second_order<F>(z: &[f64], rows: F) -> Vec<(f64, DVector<f64>, DMatrix<f64>)>
 where
     F: Fn(&[Dual2DVec64]) -> Vec<Dual2DVec64>,
 {
-    hessian(|v: DVector<Dual2DVec64>| rows(v.as_slice()), &DVector::from_column_slice(z))
+    hessian(
+        |v: DVector<Dual2DVec64>| rows(v.as_slice()),
+        &DVector::from_column_slice(z),
+    )
 }
 
 /// `max_k ‖g_k‖` of stacked terms.
@@ -19,7 +24,11 @@ pub fn objective_of(terms: &[f64], dims: &[usize]) -> f64 {
     let mut start = 0;
     let mut best = f64::NEG_INFINITY;
     for &t in dims {
-        let norm = terms[start..start + t].iter().map(|v| v * v).sum::<f64>().sqrt();
+        let norm = terms[start..start + t]
+            .iter()
+            .map(|v| v * v)
+            .sum::<f64>()
+            .sqrt();
         best = best.max(norm);
         start += t;
     }
@@ -119,14 +128,24 @@ impl<F: Functions> AtColumns for Dense<F> {
                 && m.equalities.is_empty()
                 && m.inequalities.len() == rows.len() - n_terms
             {
-                weights = Some(m.terms.iter().chain(&m.inequalities).copied().collect::<Vec<_>>());
+                weights = Some(
+                    m.terms
+                        .iter()
+                        .chain(&m.inequalities)
+                        .copied()
+                        .collect::<Vec<_>>(),
+                );
             }
         }
         for (i, (value, gradient, _)) in rows.iter().enumerate() {
             let (values, jacobian, row) = if i < n_terms {
                 (&mut out.terms, &mut out.terms_jacobian, i)
             } else {
-                (&mut out.inequalities, &mut out.inequalities_jacobian, i - n_terms)
+                (
+                    &mut out.inequalities,
+                    &mut out.inequalities_jacobian,
+                    i - n_terms,
+                )
             };
             values.push(*value);
             for (j, &g) in gradient.iter().enumerate() {
@@ -157,7 +176,12 @@ impl Hs71 {
     pub const SOLUTION: [f64; 4] = [1.0, 4.742_999_4, 3.821_150_3, 1.379_408_2];
     pub const START: [f64; 4] = [1.0, 5.0, 5.0, 1.0];
     pub fn problem() -> Dense<Hs71> {
-        Dense { f: Hs71, lo: vec![1.0; 4], hi: vec![5.0; 4], dims: vec![1] }
+        Dense {
+            f: Hs71,
+            lo: vec![1.0; 4],
+            hi: vec![5.0; 4],
+            dims: vec![1],
+        }
     }
 }
 
@@ -184,7 +208,12 @@ impl Hs35 {
     pub const SOLUTION: [f64; 3] = [4.0 / 3.0, 7.0 / 9.0, 4.0 / 9.0];
     pub const START: [f64; 3] = [0.5, 0.5, 0.5];
     pub fn problem() -> Dense<Hs35> {
-        Dense { f: Hs35, lo: vec![0.0; 3], hi: vec![3.0; 3], dims: vec![1] }
+        Dense {
+            f: Hs35,
+            lo: vec![0.0; 3],
+            hi: vec![3.0; 3],
+            dims: vec![1],
+        }
     }
 }
 
@@ -202,22 +231,36 @@ impl Functions for Hs35 {
     }
 }
 
-/// HS6: `(1 − x1)²` as the norm of the single term `1 − x1`, subject to
-/// `10 (x2 − x1²) = 0` (two rows), on `[−5, 5]²`. Optimum `0` at `(1, 1)`.
-pub struct Hs6;
+/// HS6: `(1 − x1)²` subject to `10 (x2 − x1²) = 0` (two rows), on
+/// `[−5, 5]²`; optimum `0` at `(1, 1)`. Two forms of the objective:
+/// * smooth: the scalar term `(1 − x1)² + 1` (shifted to stay positive),
+///   optimum `1`;
+/// * norm: the term `1 − x1`, whose norm `|1 − x1|` is the square root of
+///   the objective, optimum `0`, with a linear term and so no objective
+///   curvature for the Hessian.
+pub struct Hs6 {
+    pub norm: bool,
+}
 
 impl Hs6 {
     pub const SOLUTION: [f64; 2] = [1.0, 1.0];
     pub const START: [f64; 2] = [-1.2, 1.0];
-    pub fn problem() -> Dense<Hs6> {
-        Dense { f: Hs6, lo: vec![-5.0; 2], hi: vec![5.0; 2], dims: vec![1] }
+    pub fn problem(norm: bool) -> Dense<Hs6> {
+        Dense {
+            f: Hs6 { norm },
+            lo: vec![-5.0; 2],
+            hi: vec![5.0; 2],
+            dims: vec![1],
+        }
     }
 }
 
 impl Functions for Hs6 {
     fn rows<T: DualNum<Primitive = f64>>(&self, x: &[T]) -> (Vec<T>, Vec<T>) {
         let e = (x[1].clone() - x[0].clone() * x[0].clone()) * 10.0;
-        (vec![-x[0].clone() + 1.0], vec![e.clone(), -e])
+        let r = -x[0].clone() + 1.0;
+        let term = if self.norm { r } else { r.clone() * r + 1.0 };
+        (vec![term], vec![e.clone(), -e])
     }
 }
 
@@ -237,7 +280,12 @@ impl Hs14 {
         (9.0 - 23.0 * 7f64.sqrt() / 8.0).sqrt()
     }
     pub fn problem() -> Dense<Hs14> {
-        Dense { f: Hs14, lo: vec![-5.0; 2], hi: vec![5.0; 2], dims: vec![2] }
+        Dense {
+            f: Hs14,
+            lo: vec![-5.0; 2],
+            hi: vec![5.0; 2],
+            dims: vec![2],
+        }
     }
 }
 
@@ -260,7 +308,12 @@ impl Hs39 {
     pub const SOLUTION: [f64; 4] = [1.0, 1.0, 0.0, 0.0];
     pub const START: [f64; 4] = [2.0, 2.0, 2.0, 2.0];
     pub fn problem() -> Dense<Hs39> {
-        Dense { f: Hs39, lo: vec![-10.0; 4], hi: vec![10.0; 4], dims: vec![1] }
+        Dense {
+            f: Hs39,
+            lo: vec![-10.0; 4],
+            hi: vec![10.0; 4],
+            dims: vec![1],
+        }
     }
 }
 
@@ -269,7 +322,10 @@ impl Functions for Hs39 {
         let [a, b, c, d] = [x[0].clone(), x[1].clone(), x[2].clone(), x[3].clone()];
         let e1 = b.clone() - a.clone().powi(3) - c.clone() * c;
         let e2 = a.clone() * a.clone() - b - d.clone() * d;
-        (vec![-a + Self::SHIFT], vec![e1.clone(), -e1, e2.clone(), -e2])
+        (
+            vec![-a + Self::SHIFT],
+            vec![e1.clone(), -e1, e2.clone(), -e2],
+        )
     }
 }
 
@@ -283,7 +339,12 @@ impl Hs43 {
     pub const SOLUTION: [f64; 4] = [0.0, 1.0, 2.0, -1.0];
     pub const START: [f64; 4] = [0.0, 0.0, 0.0, 0.0];
     pub fn problem() -> Dense<Hs43> {
-        Dense { f: Hs43, lo: vec![-10.0; 4], hi: vec![10.0; 4], dims: vec![1] }
+        Dense {
+            f: Hs43,
+            lo: vec![-10.0; 4],
+            hi: vec![10.0; 4],
+            dims: vec![1],
+        }
     }
 }
 
@@ -291,7 +352,9 @@ impl Functions for Hs43 {
     fn rows<T: DualNum<Primitive = f64>>(&self, x: &[T]) -> (Vec<T>, Vec<T>) {
         let [a, b, c, d] = [x[0].clone(), x[1].clone(), x[2].clone(), x[3].clone()];
         let sq = |v: &T| v.clone() * v.clone();
-        let f = sq(&a) + sq(&b) + sq(&c) * 2.0 + sq(&d) - a.clone() * 5.0 - b.clone() * 5.0
+        let f = sq(&a) + sq(&b) + sq(&c) * 2.0 + sq(&d)
+            - a.clone() * 5.0
+            - b.clone() * 5.0
             - c.clone() * 21.0
             + d.clone() * 7.0
             + Self::SHIFT;
@@ -317,7 +380,12 @@ impl Minimax3 {
         8.5f64.sqrt()
     }
     pub fn problem() -> Dense<Minimax3> {
-        Dense { f: Minimax3, lo: vec![-10.0; 3], hi: vec![10.0; 3], dims: vec![3, 3] }
+        Dense {
+            f: Minimax3,
+            lo: vec![-10.0; 3],
+            hi: vec![10.0; 3],
+            dims: vec![3, 3],
+        }
     }
 }
 
@@ -331,7 +399,10 @@ impl Functions for Minimax3 {
             x[1].clone(),
             x[2].clone(),
         ];
-        (terms, vec![-(x[0].clone() + x[1].clone() + x[2].clone()) + 5.0])
+        (
+            terms,
+            vec![-(x[0].clone() + x[1].clone() + x[2].clone()) + 5.0],
+        )
     }
 }
 
@@ -355,13 +426,28 @@ pub struct Pendulum {
 
 impl Pendulum {
     pub fn new() -> Self {
-        Pendulum { steps: 20, h: 0.1, rho: 0.1, omega_max: 0.8 }
+        Pendulum {
+            steps: 20,
+            h: 0.1,
+            rho: 0.1,
+            omega_max: 0.8,
+        }
     }
     pub fn condensed(self) -> Dense<Pendulum> {
-        Dense { f: self, lo: vec![-2.0; 2], hi: vec![2.0; 2], dims: vec![4] }
+        Dense {
+            f: self,
+            lo: vec![-2.0; 2],
+            hi: vec![2.0; 2],
+            dims: vec![4],
+        }
     }
     pub fn lifted(self) -> PendulumLifted {
-        PendulumLifted { p: self, lo: vec![-2.0; 2], hi: vec![2.0; 2], dims: vec![4] }
+        PendulumLifted {
+            p: self,
+            lo: vec![-2.0; 2],
+            hi: vec![2.0; 2],
+            dims: vec![4],
+        }
     }
     /// Control of step `k`.
     fn segment(&self, k: usize) -> usize {
@@ -397,7 +483,10 @@ impl Pendulum {
 impl Functions for Pendulum {
     fn rows<T: DualNum<Primitive = f64>>(&self, u: &[T]) -> (Vec<T>, Vec<T>) {
         let states = self.simulate(u);
-        let path = states[1..].iter().map(|s| s[1].clone() - self.omega_max).collect();
+        let path = states[1..]
+            .iter()
+            .map(|s| s[1].clone() - self.omega_max)
+            .collect();
         (self.terms(&states[self.steps], u), path)
     }
 }
@@ -479,8 +568,10 @@ impl AtColumns for PendulumLifted {
         t.push(2, 0, self.p.rho);
         t.push(3, 1, self.p.rho);
         for k in 1..=n {
-            out.inequalities.push(z[self.theta(k) + 1] - self.p.omega_max);
-            out.inequalities_jacobian.push(k - 1, self.theta(k) + 1, 1.0);
+            out.inequalities
+                .push(z[self.theta(k) + 1] - self.p.omega_max);
+            out.inequalities_jacobian
+                .push(k - 1, self.theta(k) + 1, 1.0);
         }
         let weights = multipliers.filter(|m| {
             m.terms.len() == 4 && m.equalities.len() == 2 * n && m.inequalities.len() == n
@@ -499,7 +590,10 @@ impl AtColumns for PendulumLifted {
             ];
             let rows = second_order(&local, |v| {
                 let stepped = self.p.step(&[v[0].clone(), v[1].clone()], &v[2]);
-                vec![v[3].clone() - stepped[0].clone(), v[4].clone() - stepped[1].clone()]
+                vec![
+                    v[3].clone() - stepped[0].clone(),
+                    v[4].clone() - stepped[1].clone(),
+                ]
             });
             let present: Vec<usize> = (0..5).filter(|&a| cols[a].is_some()).collect();
             let mut block = DMatrix::<f64>::zeros(5, 5);
@@ -507,7 +601,8 @@ impl AtColumns for PendulumLifted {
                 out.equalities.push(*value);
                 for &a in &present {
                     if gradient[a] != 0.0 {
-                        out.equalities_jacobian.push(2 * k + r, cols[a].unwrap(), gradient[a]);
+                        out.equalities_jacobian
+                            .push(2 * k + r, cols[a].unwrap(), gradient[a]);
                     }
                 }
                 if let Some(m) = weights {
@@ -551,16 +646,24 @@ fn hessian_dense(blocks: &[HessianBlock], columns: usize) -> DMatrix<f64> {
 
 /// All rows' values of a model, stacked: terms, equalities, inequalities.
 fn stacked_values(m: &SparseModel) -> Vec<f64> {
-    m.terms.iter().chain(&m.equalities).chain(&m.inequalities).copied().collect()
+    m.terms
+        .iter()
+        .chain(&m.equalities)
+        .chain(&m.inequalities)
+        .copied()
+        .collect()
 }
 
 /// The stacked Jacobian of a model (terms, equalities, inequalities).
 fn stacked_jacobian(m: &SparseModel, columns: usize) -> DMatrix<f64> {
     let (t, e, c) = (m.terms.len(), m.equalities.len(), m.inequalities.len());
     let mut j = DMatrix::zeros(t + e + c, columns);
-    j.rows_mut(0, t).copy_from(&dense(&m.terms_jacobian, t, columns));
-    j.rows_mut(t, e).copy_from(&dense(&m.equalities_jacobian, e, columns));
-    j.rows_mut(t + e, c).copy_from(&dense(&m.inequalities_jacobian, c, columns));
+    j.rows_mut(0, t)
+        .copy_from(&dense(&m.terms_jacobian, t, columns));
+    j.rows_mut(t, e)
+        .copy_from(&dense(&m.equalities_jacobian, e, columns));
+    j.rows_mut(t + e, c)
+        .copy_from(&dense(&m.inequalities_jacobian, c, columns));
     j
 }
 
@@ -575,14 +678,18 @@ pub fn derivative_error<P: AtColumns + ?Sized>(p: &P, z: &[f64], m: &Multipliers
     assert!(!at.hessian.is_empty(), "the multipliers were not used");
     let weights = DVector::from_iterator(
         m.terms.len() + m.equalities.len() + m.inequalities.len(),
-        m.terms.iter().chain(&m.equalities).chain(&m.inequalities).copied(),
+        m.terms
+            .iter()
+            .chain(&m.equalities)
+            .chain(&m.inequalities)
+            .copied(),
     );
     let jacobian = stacked_jacobian(&at, columns);
     let hess = hessian_dense(&at.hessian, columns);
     let mut worst = 0.0_f64;
     for j in 0..columns {
         let h = 1e-6 * (1.0 + z[j].abs());
-        let mut probe = |delta: f64| {
+        let probe = |delta: f64| {
             let mut zp = z.to_vec();
             zp[j] += delta;
             let mut model = SparseModel::default();
@@ -633,6 +740,9 @@ impl Rng {
 
     /// A point uniform in the box `[lo, hi]`.
     pub fn point(&mut self, lo: &[f64], hi: &[f64]) -> Vec<f64> {
-        lo.iter().zip(hi).map(|(l, h)| l + (h - l) * self.uniform()).collect()
+        lo.iter()
+            .zip(hi)
+            .map(|(l, h)| l + (h - l) * self.uniform())
+            .collect()
     }
 }

@@ -1,0 +1,179 @@
+//! The lifted model's sparse Jacobians and block Hessian against central
+//! differences, for phase 2 and phase 1 with a free tf1, at seeded random
+//! points and multipliers.
+
+use nlp::{Multipliers, Problem, SparseModel, Triplets};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::path::Path;
+use uaav_auv_bench::scenario::Scenario;
+use uaav_auv_bench::transcription::lifted::{model_at, Blocks};
+use uaav_auv_bench::transcription::{Phase1FreeTime, Phase2};
+
+fn scenario() -> Scenario {
+    Scenario::load(Path::new("scenarios/static.toml")).expect("bundled scenario")
+}
+
+fn phase2(s: &Scenario) -> Phase2 {
+    let mut uaav = s.uaav.start.state();
+    uaav.position = [-1000.0, 120.0, 20.0];
+    uaav.speed = 30.0;
+    Phase2::new(s, 8, (uaav, s.auv.start.state()), 16.0, s.true_track())
+}
+
+fn random_point<P: Problem>(p: &P, rng: &mut ChaCha8Rng) -> Vec<f64> {
+    (0..p.dim())
+        .map(|j| rng.random_range(p.lower()[j]..p.upper()[j]))
+        .collect()
+}
+
+/// Every row of a model, stacked: terms, equalities, inequalities.
+fn rows(m: &SparseModel) -> Vec<f64> {
+    [&m.terms[..], &m.equalities, &m.inequalities].concat()
+}
+
+/// The stacked Jacobian as a dense matrix, rows × columns.
+fn dense_jacobian(m: &SparseModel, columns: usize) -> Vec<Vec<f64>> {
+    let mut out =
+        vec![vec![0.0; columns]; m.terms.len() + m.equalities.len() + m.inequalities.len()];
+    let mut add = |t: &Triplets, offset: usize| {
+        for ((&r, &c), &v) in t.rows.iter().zip(&t.cols).zip(&t.values) {
+            out[offset + r][c] += v;
+        }
+    };
+    add(&m.terms_jacobian, 0);
+    add(&m.equalities_jacobian, m.terms.len());
+    add(&m.inequalities_jacobian, m.terms.len() + m.equalities.len());
+    out
+}
+
+fn dense_hessian(m: &SparseModel, columns: usize) -> Vec<Vec<f64>> {
+    let mut h = vec![vec![0.0; columns]; columns];
+    for b in &m.hessian {
+        let k = b.variables.len();
+        for (a, &va) in b.variables.iter().enumerate() {
+            for (c, &vc) in b.variables.iter().enumerate() {
+                assert!(
+                    (b.values[a * k + c] - b.values[c * k + a]).abs()
+                        <= 1e-9 * (1.0 + b.values[a * k + c].abs()),
+                    "a Hessian block is not symmetric"
+                );
+                h[va][vc] += b.values[a * k + c];
+            }
+        }
+    }
+    h
+}
+
+/// The model at `(x, aux)` with column `j` of the lifted vector moved by `step`.
+fn moved<P: Blocks>(
+    p: &P,
+    x: &[f64],
+    aux: &[f64],
+    j: usize,
+    step: f64,
+    w: Option<&Multipliers>,
+) -> SparseModel {
+    let (mut x, mut aux) = (x.to_vec(), aux.to_vec());
+    if j < x.len() {
+        x[j] += step;
+    } else {
+        aux[j - x.len()] += step;
+    }
+    let mut m = SparseModel::default();
+    model_at(p, &x, Some(&aux), w, &mut m);
+    m
+}
+
+fn random_multipliers(m: &SparseModel, rng: &mut ChaCha8Rng) -> Multipliers {
+    let mut draw = |n: usize| (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
+    Multipliers {
+        terms: draw(m.terms.len()),
+        equalities: draw(m.equalities.len()),
+        inequalities: draw(m.inequalities.len()),
+    }
+}
+
+/// `Jᵀ w`: the Lagrangian's gradient.
+fn lagrangian_gradient(m: &SparseModel, w: &Multipliers, columns: usize) -> Vec<f64> {
+    let weights = [&w.terms[..], &w.equalities, &w.inequalities].concat();
+    let jac = dense_jacobian(m, columns);
+    (0..columns)
+        .map(|c| jac.iter().zip(&weights).map(|(row, wi)| row[c] * wi).sum())
+        .collect()
+}
+
+/// Checks a few random columns of the Jacobian and of the Hessian at a few
+/// random points; returns the largest relative errors.
+fn check<P: Blocks>(p: &P, seed: u64, points: usize) -> (f64, f64) {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let (mut jac_err, mut hess_err) = (0.0_f64, 0.0_f64);
+    for _ in 0..points {
+        let x = random_point(p, &mut rng);
+        let mut m = SparseModel::default();
+        model_at(p, &x, None, None, &mut m);
+        let columns = x.len() + m.aux.len();
+        let w = random_multipliers(&m, &mut rng);
+        let aux = m.aux.clone();
+        let mut m = SparseModel::default();
+        model_at(p, &x, Some(&aux), Some(&w), &mut m);
+        let jac = dense_jacobian(&m, columns);
+        let hess = dense_hessian(&m, columns);
+        for _ in 0..12 {
+            let j = rng.random_range(0..columns);
+            let value = if j < x.len() { x[j] } else { aux[j - x.len()] };
+            let eps = 1e-6 * value.abs().max(1.0);
+            let (plus, minus) = (
+                moved(p, &x, &aux, j, eps, Some(&w)),
+                moved(p, &x, &aux, j, -eps, Some(&w)),
+            );
+            for (r, (a, b)) in rows(&plus).iter().zip(rows(&minus)).enumerate() {
+                let fd = (a - b) / (2.0 * eps);
+                jac_err = jac_err.max((fd - jac[r][j]).abs() / (1.0 + fd.abs()));
+            }
+            let (gp, gm) = (
+                lagrangian_gradient(&plus, &w, columns),
+                lagrangian_gradient(&minus, &w, columns),
+            );
+            for c in 0..columns {
+                let fd = (gp[c] - gm[c]) / (2.0 * eps);
+                hess_err = hess_err.max((fd - hess[c][j]).abs() / (1.0 + fd.abs()));
+            }
+        }
+    }
+    (jac_err, hess_err)
+}
+
+#[test]
+fn phase2_jacobian_and_hessian_match_central_differences() {
+    let s = scenario();
+    let (jac, hess) = check(&phase2(&s), 11, 6);
+    assert!(jac < 1e-6, "Jacobian relative error {jac:e}");
+    assert!(hess < 1e-5, "Hessian relative error {hess:e}");
+}
+
+#[test]
+fn phase1_jacobian_and_hessian_match_central_differences() {
+    let s = scenario();
+    let (jac, hess) = check(&Phase1FreeTime::new(&s, 8), 12, 6);
+    assert!(jac < 1e-6, "Jacobian relative error {jac:e}");
+    assert!(hess < 1e-5, "Hessian relative error {hess:e}");
+}
+
+#[test]
+fn the_lifting_has_zero_defects_and_the_rows_of_the_values_pass() {
+    let s = scenario();
+    let p = phase2(&s);
+    let mut rng = ChaCha8Rng::seed_from_u64(13);
+    for _ in 0..10 {
+        let x = random_point(&p, &mut rng);
+        let mut m = SparseModel::default();
+        nlp::Lifted::model(&p, &x, None, &mut m);
+        let worst = m.equalities.iter().fold(0.0_f64, |a, e| a.max(e.abs()));
+        assert!(worst < 1e-9, "defect {worst:e} at the lifting");
+        let mut v = nlp::RowValues::default();
+        nlp::Lifted::values(&p, &x, &mut v);
+        assert_eq!(v.inequalities, m.inequalities);
+        assert_eq!(v.terms, m.terms);
+    }
+}
