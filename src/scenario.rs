@@ -273,8 +273,12 @@ impl Scenario {
         let deserializer = toml::Deserializer::parse(text)
             .map_err(|e| invalid("(document)".into(), one_line(&e.to_string())))?;
         let scenario: Scenario = serde_path_to_error::deserialize(deserializer).map_err(|e| {
-            let field = e.path().to_string();
-            invalid(field, one_line(&e.into_inner().to_string()))
+            let (field, reason) = crate::scenario_validation::field_of_error(
+                &e.path().to_string(),
+                e.inner().message(),
+                &one_line(&e.inner().to_string()),
+            );
+            invalid(field, reason)
         })?;
         scenario
             .validate()

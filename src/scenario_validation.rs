@@ -233,3 +233,19 @@ fn pso(s: &Scenario) -> Check {
     positive("pso.c2", p.c2)?;
     positive("pso.velocity_clamp", p.velocity_clamp)
 }
+
+/// The field and reason of a deserialisation error. serde names the table
+/// that lacks a missing field (`.` at the top level) and puts the field in
+/// its message, "missing field `x`": the missing field's own dotted path
+/// is the table's path with `x` appended. Other errors keep serde's path
+/// and the parser's full one-line message (`shown`, with the line).
+pub(crate) fn field_of_error(path: &str, message: &str, shown: &str) -> (String, String) {
+    let missing = message
+        .strip_prefix("missing field `")
+        .and_then(|rest| rest.strip_suffix('`'));
+    match missing {
+        Some(name) if path == "." || path.is_empty() => (name.to_string(), "missing field".into()),
+        Some(name) => (format!("{path}.{name}"), "missing field".into()),
+        None => (path.to_string(), shown.to_string()),
+    }
+}

@@ -160,17 +160,24 @@ fn unknown_table() {
 
 // ---------------------------------------------------------- missing field
 
+/// A missing field is named by its own dotted path, the reason says
+/// "missing field" (serde names only the enclosing table).
+fn expect_missing(text: &str, field: &str) {
+    let (f, reason) = invalid(text);
+    assert_eq!(f, field, "wrong field path (reason: {reason})");
+    assert_eq!(reason, "missing field");
+}
+
 #[test]
 fn missing_nested_field() {
     let text = edit(&static_text(), "d_com_m = 50.0\n", "");
-    let (field, reason) = invalid(&text);
-    // serde names the table that lacks the field; the reason names the field.
-    assert!(
-        field == "strike" || field == "strike.d_com_m",
-        "field `{field}` (reason: {reason})"
-    );
-    assert!(reason.contains("missing field"), "{reason}");
-    assert!(reason.contains("d_com_m"), "{reason}");
+    expect_missing(&text, "strike.d_com_m");
+}
+
+#[test]
+fn missing_pso_field() {
+    let text = edit(&static_text(), "swarm_size = 100\n", "");
+    expect_missing(&text, "pso.swarm_size");
 }
 
 #[test]
@@ -180,25 +187,45 @@ fn missing_table() {
         "[report]\nsubgrid_steps = 10       # between-samples check (SPEC §3)\n",
         "",
     );
-    let (field, reason) = invalid(&text);
-    assert!(
-        field == "." || field == "report" || field.is_empty(),
-        "field `{field}` (reason: {reason})"
+    expect_missing(&text, "report");
+}
+
+#[test]
+fn missing_top_level_table_mission() {
+    let text = edit(
+        &static_text(),
+        "[mission]\ndt_s = 1.0               # sampling interval Δt (SPEC §2)\n\
+         strict_margin_m = 0.001  # z > 0 of Eqs. 7 and 9 enforced as z ≥ this\n\
+         hit_tolerance_m = 0.5    # hit: J2 ≤ target radius + this\n",
+        "",
     );
-    assert!(reason.contains("missing field"), "{reason}");
-    assert!(reason.contains("report"), "{reason}");
+    expect_missing(&text, "mission");
+}
+
+#[test]
+fn missing_top_level_string() {
+    let text = edit(
+        &static_text(),
+        "description = \"Static target at (0, 0, 30) m (paper §5.1)\"\n",
+        "",
+    );
+    expect_missing(&text, "description");
 }
 
 #[test]
 fn missing_field_in_inline_table() {
     let text = edit(&static_text(), "a_max = 10.0, v_max = 50.0", "a_max = 10.0");
-    let (field, reason) = invalid(&text);
-    assert!(
-        field == "auv.limits" || field == "auv.limits.v_max",
-        "field `{field}` (reason: {reason})"
+    expect_missing(&text, "auv.limits.v_max");
+}
+
+#[test]
+fn missing_field_in_array_of_tables() {
+    let text = edit(
+        &static_text(),
+        "center = [-200.0, 120.0, 40.0]\nradius_m = 30.0",
+        "center = [-200.0, 120.0, 40.0]",
     );
-    assert!(reason.contains("missing field"), "{reason}");
-    assert!(reason.contains("v_max"), "{reason}");
+    expect_missing(&text, "debris[1].radius_m");
 }
 
 // ------------------------------------------------------------- wrong type
@@ -691,11 +718,8 @@ fn duplicate_key() {
 
 #[test]
 fn empty_file() {
-    let (field, reason) = invalid("");
-    assert!(
-        reason.contains("missing field"),
-        "field `{field}`: {reason}"
-    );
+    // The first field of the scenario is the first one missing.
+    expect_missing("", "name");
 }
 
 // ----------------------------------------------------------------- io
