@@ -8,6 +8,7 @@ pub mod harness;
 pub mod model;
 pub mod report;
 pub mod scenario;
+mod scenario_consistency;
 mod scenario_validation;
 pub mod target;
 pub mod transcription;

@@ -85,7 +85,8 @@ pub fn validate(s: &Scenario) -> Check {
     target(s)?;
     environment(s)?;
     transcription(s)?;
-    pso(s)
+    pso(s)?;
+    crate::scenario_consistency::consistent(s)
 }
 
 fn mission(s: &Scenario) -> Check {

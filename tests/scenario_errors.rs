@@ -764,3 +764,103 @@ fn load_names_the_file_it_read() {
         other => panic!("expected Invalid, got {other:?}"),
     }
 }
+
+// ------------------------------------------------- consistency (issue 11)
+
+#[test]
+fn auv_starting_inside_debris() {
+    let text = edit(
+        &static_text(),
+        "position_m = [-1000.0, 100.0, 20.0]",
+        "position_m = [-510.0, 50.0, 25.0]",
+    );
+    expect(&text, "auv.start.position_m", &["inside debris[0]"]);
+}
+
+#[test]
+fn uaav_starting_below_the_seabeds_clearance() {
+    // A seabed rising steeply towards +y reaches above the UAAV at y = 500
+    // (300 - 60 - 500 = -260 m) while the AUV and the target stay clear.
+    let text = edit(&static_text(), "slope_y = 0.0", "slope_y = -1.0");
+    expect(&text, "uaav.start.position_m", &["seabed"]);
+}
+
+#[test]
+fn uaav_starting_in_the_surface_band_too_fast() {
+    let text = edit(
+        &static_text(),
+        "position_m = [-2000.0, 500.0, -200.0]",
+        "position_m = [-2000.0, 500.0, -5.0]",
+    );
+    expect(&text, "uaav.start.speed_mps", &["surface band", "Eq. 6"]);
+}
+
+#[test]
+fn target_below_the_seabed() {
+    let text = edit(
+        &static_text(),
+        "position_m = [0.0, 0.0, 30.0]",
+        "position_m = [0.0, 0.0, 3000.0]",
+    );
+    expect(&text, "target.position_m", &["below the seabed"]);
+}
+
+#[test]
+fn target_within_the_seabeds_clearance() {
+    // The seabed at the origin is 300 m deep, 295 m with the clearance.
+    let text = edit(
+        &static_text(),
+        "position_m = [0.0, 0.0, 30.0]",
+        "position_m = [0.0, 0.0, 297.0]",
+    );
+    expect(&text, "target.position_m", &["clearance"]);
+}
+
+#[test]
+fn target_inside_debris() {
+    let text = edit(
+        &static_text(),
+        "position_m = [0.0, 0.0, 30.0]",
+        "position_m = [-200.0, 120.0, 40.0]",
+    );
+    expect(&text, "target.position_m", &["inside debris[1]"]);
+}
+
+#[test]
+fn contact_distance_smaller_than_the_target() {
+    let text = edit(&static_text(), "d_com_m = 50.0", "d_com_m = 4.0");
+    expect(&text, "strike.d_com_m", &["target radius"]);
+}
+
+#[test]
+fn separation_that_no_strike_can_hit_with() {
+    let text = edit(&static_text(), "d_safe_m = 10.0", "d_safe_m = 20.0");
+    expect(&text, "strike.d_safe_m", &["no strike can hit"]);
+}
+
+#[test]
+fn phase1_time_limit_shorter_than_any_contact() {
+    // The UAAV is about 1099 m from the AUV: 10.5 s at 100 m/s to d_com.
+    let text = edit(&static_text(), "max_time_s = 60.0", "max_time_s = 10.0");
+    expect(
+        &text,
+        "phase1.max_time_s",
+        &["no feasible final time", "10.49"],
+    );
+}
+
+#[test]
+fn phase1_time_limit_just_long_enough_is_accepted() {
+    let text = edit(&static_text(), "max_time_s = 60.0", "max_time_s = 11.0");
+    Scenario::parse(&text, Path::new(FILE)).unwrap_or_else(|e| panic!("{e}"));
+}
+
+#[test]
+fn whole_final_times_shorter_than_any_contact() {
+    let text = edit(
+        &static_text(),
+        "tf_min_s = 20.0\ntf_max_s = 160.0",
+        "tf_min_s = 2.0\ntf_max_s = 8.0",
+    );
+    expect(&text, "whole.tf_max_s", &["no feasible final time"]);
+}
