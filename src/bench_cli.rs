@@ -35,6 +35,10 @@ pub struct SolveArgs {
     /// Worker threads (default: all cores); results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Run settings beyond the work and memory limits anyway (see
+    /// `uaav_auv_bench::limits`).
+    #[arg(long)]
+    pub allow_large: bool,
 }
 
 impl SolveArgs {
@@ -137,12 +141,21 @@ pub fn bench_run(
     } else {
         args.solvers.clone()
     };
+    let scenarios = load(&args.solve.scenarios)?;
+    let overrides = args.solve.overrides();
+    super::check_limits(
+        &super::scenario_paths(&args.solve.scenarios),
+        &scenarios,
+        &overrides,
+        solvers.iter().any(|s| s == "pso+sqp"),
+        args.solve.allow_large,
+    )?;
     let matrix = Matrix {
-        scenarios: load(&args.solve.scenarios)?,
+        scenarios,
         methods,
         solvers,
         seeds: (args.first_seed..args.first_seed + args.seeds).collect(),
-        overrides: args.solve.overrides(),
+        overrides,
     };
     let units = match args.shard {
         Some(shard) => matrix.shard(shard),

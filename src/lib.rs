@@ -5,6 +5,7 @@
 //! bound. See `SPEC.md` for the model and README.md for the layout.
 
 pub mod harness;
+pub mod limits;
 pub mod model;
 pub mod report;
 pub mod scenario;

@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use uaav_auv_bench::harness::{refine_two_phase, refine_whole, run_two_phase, run_whole};
 use uaav_auv_bench::harness::{Overrides, RunRecord, RunSettings};
+use uaav_auv_bench::limits::{self, Estimate};
 use uaav_auv_bench::report::{summary_markdown, trajectory_csv, write_atomic};
 use uaav_auv_bench::scenario::Scenario;
 
@@ -75,6 +76,10 @@ struct RunArgs {
     /// Worker threads (default: all cores); results do not depend on it.
     #[arg(long)]
     threads: Option<usize>,
+    /// Run settings beyond the work and memory limits anyway (see
+    /// `uaav_auv_bench::limits`); a long run shows its progress on stderr.
+    #[arg(long)]
+    allow_large: bool,
 }
 
 fn main() -> ExitCode {
@@ -114,11 +119,15 @@ fn run(args: &RunArgs) -> Result<()> {
     };
     let wants_pso = args.solvers.is_empty() || args.solvers.iter().any(|s| s == "pso");
     let wants_sqp = args.solvers.is_empty() || args.solvers.iter().any(|s| s == "pso+sqp");
+    let paths = scenario_paths(&args.scenarios);
+    let estimate = check_limits(&paths, &scenarios, &overrides, wants_sqp, args.allow_large)?;
     use rayon::prelude::*;
-    let solved: Vec<Result<Vec<RunRecord>>> = scenarios
-        .par_iter()
-        .map(|scenario| solve_scenario(scenario, &overrides, wants_pso, wants_sqp))
-        .collect();
+    let solved: Vec<Result<Vec<RunRecord>>> = with_progress(&estimate, || {
+        scenarios
+            .par_iter()
+            .map(|scenario| solve_scenario(scenario, &overrides, wants_pso, wants_sqp))
+            .collect()
+    });
     let mut records = Vec::new();
     for (result, scenario) in solved.into_iter().zip(&scenarios) {
         for record in result? {
@@ -185,16 +194,87 @@ fn configure_threads(threads: Option<usize>) -> Result<()> {
     Ok(())
 }
 
-fn load_scenarios(paths: &[PathBuf]) -> Result<Vec<Scenario>> {
-    let paths: Vec<PathBuf> = if paths.is_empty() {
+/// The scenario files a command runs: the named ones, or the bundled three.
+pub(crate) fn scenario_paths(paths: &[PathBuf]) -> Vec<PathBuf> {
+    if paths.is_empty() {
         BUNDLED.iter().map(PathBuf::from).collect()
     } else {
         paths.to_vec()
-    };
-    paths
+    }
+}
+
+fn load_scenarios(paths: &[PathBuf]) -> Result<Vec<Scenario>> {
+    scenario_paths(paths)
         .iter()
         .map(|p| Scenario::load(p).map_err(anyhow::Error::from))
         .collect()
+}
+
+/// Refuses a run of any of `scenarios` (read from `paths`) beyond the work
+/// or memory limits, unless `allow_large`; the error names the file and
+/// field, or the flag, and the limit. Returns the estimate summed over the
+/// scenarios (one run each).
+pub(crate) fn check_limits(
+    paths: &[PathBuf],
+    scenarios: &[Scenario],
+    overrides: &Overrides,
+    with_sqp: bool,
+    allow_large: bool,
+) -> Result<Estimate> {
+    let mut total = Estimate::default();
+    for (path, scenario) in paths.iter().zip(scenarios) {
+        if !allow_large {
+            limits::check(scenario, overrides, with_sqp, &limits::LIMITS)
+                .map_err(|r| refusal_error(path, &r))?;
+        }
+        total.add(&limits::estimate(scenario, overrides, with_sqp));
+    }
+    Ok(total)
+}
+
+/// `<file>: field `<path>`: <reason>`, or `<flag> (<path>): <reason>` when
+/// a command-line flag set the value.
+fn refusal_error(path: &Path, r: &limits::Refusal) -> anyhow::Error {
+    match r.flag {
+        Some(flag) => anyhow::anyhow!("{flag} ({}): {}", r.field, r.reason),
+        None => anyhow::anyhow!("{}: field `{}`: {}", path.display(), r.field, r.reason),
+    }
+}
+
+/// Runs `work`, showing a bar of PSO evaluations on stderr while it runs
+/// when the estimated work is large enough to be worth watching.
+fn with_progress<T>(estimate: &Estimate, work: impl FnOnce() -> T + Send) -> T
+where
+    T: Send,
+{
+    use std::sync::atomic::{AtomicBool, Ordering};
+    if estimate.work_steps < limits::LIMITS.progress_work_steps {
+        return work();
+    }
+    let done = AtomicBool::new(false);
+    let start = uaav_auv_bench::harness::evaluations_so_far();
+    let bar = indicatif::ProgressBar::new(estimate.evaluations as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} {bar:40} {pos}/{len} PSO evaluations (then the SQP), {elapsed} elapsed",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar.enable_steady_tick(std::time::Duration::from_millis(250));
+    std::thread::scope(|scope| {
+        scope.spawn(|| {
+            while !done.load(Ordering::Relaxed) {
+                let now = uaav_auv_bench::harness::evaluations_so_far() - start;
+                bar.set_length(bar.length().unwrap_or(0).max(now));
+                bar.set_position(now);
+                std::thread::sleep(std::time::Duration::from_millis(200));
+            }
+            bar.finish_and_clear();
+        });
+        let result = work();
+        done.store(true, Ordering::Relaxed);
+        result
+    })
 }
 
 fn write_trajectory(out_dir: &Path, record: &RunRecord) -> Result<()> {

@@ -471,3 +471,173 @@ fn points_override_below_two_is_refused_without_panic() {
         assert_refused(&out, &["points"]);
     }
 }
+
+// ------------------------------------------- work limits (issue 11, part 1)
+
+/// Runs the binary and expects a refusal within a second, exit code 1, no
+/// panic or backtrace, naming every one of `needles`.
+fn assert_refused_fast(args: &[&std::ffi::OsStr], needles: &[&str]) {
+    let start = std::time::Instant::now();
+    let out = run(args);
+    let took = start.elapsed().as_secs_f64();
+    assert_refused(&out, needles);
+    assert_eq!(out.status.code(), Some(1), "{}", text_of(&out.stderr));
+    assert!(!text_of(&out.stderr).contains("backtrace"));
+    assert!(took < 1.0, "refused after {took:.2} s");
+}
+
+#[test]
+fn runaway_scenarios_are_refused_within_a_second() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases = [
+        (
+            "points = 20 ",
+            "points = 100000 ",
+            "collocation.points",
+            "limit",
+        ),
+        ("dt_s = 1.0", "dt_s = 1e-9", "mission.dt_s", "limit"),
+        (
+            "max_time_s = 60.0",
+            "max_time_s = 1e12",
+            "phase1.max_time_s",
+            "limit",
+        ),
+        (
+            "swarm_size = 100",
+            "swarm_size = 100000000",
+            "pso.swarm_size",
+            "limit",
+        ),
+        (
+            "position_m = [-1000.0, 100.0, 20.0]",
+            "position_m = [-500.0, 50.0, 25.0]",
+            "auv.start.position_m",
+            "debris",
+        ),
+        (
+            "position_m = [0.0, 0.0, 30.0]",
+            "position_m = [0.0, 0.0, 3000.0]",
+            "target.position_m",
+            "seabed",
+        ),
+        (
+            "[mission]\ndt_s = 1.0               # sampling interval Δt (SPEC §2)\n\
+             strict_margin_m = 0.001  # z > 0 of Eqs. 7 and 9 enforced as z ≥ this\n\
+             hit_tolerance_m = 0.5    # hit: J2 ≤ target radius + this\n",
+            "",
+            "field `mission`",
+            "missing field",
+        ),
+    ];
+    for (k, (from, to, field, word)) in cases.iter().enumerate() {
+        let bad = write(
+            dir.path(),
+            &format!("bad{k}.toml"),
+            &edit(&static_text(), from, to),
+        );
+        let out_dir = dir.path().join("out");
+        let needles = [&bad.display().to_string() as &str, field, word];
+        assert_refused_fast(
+            &[
+                "--scenario".as_ref(),
+                bad.as_os_str(),
+                "--threads".as_ref(),
+                "1".as_ref(),
+                "--out-dir".as_ref(),
+                out_dir.as_os_str(),
+            ],
+            &needles,
+        );
+        assert!(!out_dir.join("summary.md").exists());
+    }
+}
+
+#[test]
+fn runaway_flags_are_refused_within_a_second() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = write(dir.path(), "s.toml", &static_text());
+    for (flag, value, field) in [
+        ("--points", "100000", "collocation.points"),
+        ("--swarm-size", "100000000", "pso.swarm_size"),
+        ("--iterations", "100000000", "pso.iterations"),
+    ] {
+        for command in ["run", "bench-run"] {
+            let out = dir.path().join("out");
+            let out_csv = out.join("runs.csv");
+            let target: &std::ffi::OsStr = if command == "run" {
+                out.as_os_str()
+            } else {
+                out_csv.as_os_str()
+            };
+            let out_flag = if command == "run" {
+                "--out-dir"
+            } else {
+                "--out"
+            };
+            assert_refused_fast(
+                &[
+                    command.as_ref(),
+                    "--scenario".as_ref(),
+                    scenario.as_os_str(),
+                    flag.as_ref(),
+                    value.as_ref(),
+                    out_flag.as_ref(),
+                    target,
+                ],
+                &[flag, field, "limit", "--allow-large"],
+            );
+        }
+    }
+}
+
+#[test]
+fn total_work_over_the_limit_is_refused_naming_the_biggest_setting() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = write(dir.path(), "s.toml", &static_text());
+    assert_refused_fast(
+        &[
+            "--scenario".as_ref(),
+            scenario.as_os_str(),
+            "--swarm-size".as_ref(),
+            "100000".as_ref(),
+            "--iterations".as_ref(),
+            "10000".as_ref(),
+            "--out-dir".as_ref(),
+            dir.path().join("out").as_os_str(),
+        ],
+        &["--swarm-size", "RK4 steps", "limit"],
+    );
+}
+
+#[test]
+fn allow_large_runs_a_setting_beyond_the_limits() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = write(dir.path(), "s.toml", &static_text());
+    let out_dir = dir.path().join("out");
+    let args = |allow: bool| {
+        let mut a: Vec<&std::ffi::OsStr> = vec![
+            "--scenario".as_ref(),
+            scenario.as_os_str(),
+            "--points".as_ref(),
+            "1001".as_ref(),
+            "--swarm-size".as_ref(),
+            "2".as_ref(),
+            "--iterations".as_ref(),
+            "2".as_ref(),
+            "--solver".as_ref(),
+            "pso".as_ref(),
+            "--threads".as_ref(),
+            "1".as_ref(),
+            "--out-dir".as_ref(),
+            out_dir.as_os_str(),
+        ];
+        if allow {
+            a.push("--allow-large".as_ref());
+        }
+        a
+    };
+    assert_refused(&run(&args(false)), &["--points", "1000"]);
+    assert_success(&run(&args(true)));
+    assert!(out_dir.join("summary.md").exists());
+}

@@ -20,6 +20,7 @@ pub use whole::run_whole;
 
 use crate::scenario::Scenario;
 use crate::transcription::{Recorder, Sample, Transcription, Violations};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 /// The planning methods of SPEC §1.
@@ -122,12 +123,34 @@ pub(crate) fn solve_with_pso<P: nlp::Problem>(
     settings: &pso::Settings,
 ) -> Result<(pso::Outcome, Vec<pso::IterationRecord>, f64), nlp::Error> {
     let counted = nlp::Counted::new(problem);
-    let mut history = nlp::History::default();
+    let mut history = Tallied(nlp::History::default());
     let start = Instant::now();
     let mut outcome = pso::solve(&counted, settings, &mut history)?;
     let wall = start.elapsed().as_secs_f64();
+    let history = history.0;
     outcome.solution.evaluations = counted.evaluations();
     Ok((outcome, history.0, wall))
+}
+
+/// PSO evaluations finished in this process, over every run: what the
+/// command line's progress bar shows while a long solve runs.
+static EVALUATIONS: AtomicU64 = AtomicU64::new(0);
+
+/// PSO evaluations finished so far in this process.
+pub fn evaluations_so_far() -> u64 {
+    EVALUATIONS.load(Ordering::Relaxed)
+}
+
+/// A history that also adds each iteration's evaluations to [`EVALUATIONS`].
+struct Tallied(nlp::History<pso::IterationRecord>);
+
+impl nlp::Observer<pso::IterationRecord> for Tallied {
+    fn observe(&mut self, iteration: usize, record: &pso::IterationRecord) {
+        let before = self.0 .0.last().map_or(0, |r| r.evaluations);
+        let done = record.evaluations.saturating_sub(before) as u64;
+        EVALUATIONS.fetch_add(done, Ordering::Relaxed);
+        self.0.observe(iteration, record);
+    }
 }
 
 /// A phase's result assembled from a solve and the re-simulation of its
