@@ -8,9 +8,10 @@ use std::path::{Path, PathBuf};
 use uaav_auv_bench::harness::gate::{judge, GateConfig};
 use uaav_auv_bench::harness::matrix::{merge, Matrix, Shard, Unit};
 use uaav_auv_bench::harness::{Method, Overrides};
+use uaav_auv_bench::report::journal::{read_finished_rows, Journal, OutputLock};
 use uaav_auv_bench::report::lockfile::crate_versions;
 use uaav_auv_bench::report::readme::{readme_markdown, ReadmeInputs};
-use uaav_auv_bench::report::runs_csv::{read_csv, to_csv, RunRow};
+use uaav_auv_bench::report::runs_csv::{read_csv, to_csv, RowSettings, RunRow};
 use uaav_auv_bench::report::write_atomic;
 use uaav_auv_bench::scenario::Scenario;
 
@@ -79,6 +80,10 @@ pub struct BenchRunArgs {
     /// Also regenerate reports/README.md from the rows (not for shards).
     #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
     pub report: bool,
+    /// Keep the finished runs already in --out (from an interrupted run
+    /// with the same options) and run only the others.
+    #[arg(long)]
+    pub resume: bool,
 }
 
 /// `report`: reports/README.md from reports/runs.csv.
@@ -161,8 +166,21 @@ pub fn bench_run(
         Some(shard) => matrix.shard(shard),
         None => matrix.units(),
     };
-    let rows = run_with_progress(&matrix, &units);
+    let lock = OutputLock::acquire(&args.out).map_err(anyhow::Error::msg)?;
+    if let Some(pid) = lock.stale_pid {
+        eprintln!("note: took over the lock of process {pid}, which no longer runs");
+    }
+    let (mut rows, todo) = if args.resume {
+        resumed(&args.out, &matrix, &units)?
+    } else {
+        (Vec::new(), units)
+    };
+    let journal = Journal::create(&args.out, &rows)
+        .with_context(|| format!("writing {}", args.out.display()))?;
+    rows.extend(run_durably(&matrix, &todo, &journal, &args.out)?);
+    rows.sort_by_key(RunRow::sort_key);
     write_rows(&args.out, &rows)?;
+    drop(lock);
     let failed = rows.iter().filter(|r| r.status != "ok").count();
     super::say(&format!(
         "wrote {} rows ({failed} failed) to {}",
@@ -180,14 +198,115 @@ pub fn bench_run(
 }
 
 fn run_with_progress(matrix: &Matrix, units: &[Unit]) -> Vec<RunRow> {
+    run_with_progress_each(matrix, units, &|_| ())
+}
+
+/// Runs `units` under a progress bar; `finished` gets each unit's rows.
+fn run_with_progress_each(
+    matrix: &Matrix,
+    units: &[Unit],
+    finished: &(dyn Fn(&[RunRow]) + Sync),
+) -> Vec<RunRow> {
     let bar = ProgressBar::new(units.len() as u64);
     bar.set_style(
         ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {elapsed} elapsed, ~{eta} left")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let rows = matrix.run(units, &|| bar.inc(1));
+    let rows = matrix.run_each(units, &|rows| {
+        finished(rows);
+        bar.inc(1);
+    });
     bar.finish_and_clear();
     rows
+}
+
+/// Runs `units`, appending each finished unit's rows to `journal` (synced
+/// to disk) as it ends; the first write error fails the command.
+fn run_durably(
+    matrix: &Matrix,
+    units: &[Unit],
+    journal: &Journal,
+    out: &Path,
+) -> Result<Vec<RunRow>> {
+    let failure = std::sync::Mutex::new(None::<std::io::Error>);
+    let rows = run_with_progress_each(matrix, units, &|rows| {
+        if let Err(e) = journal.append(rows) {
+            failure
+                .lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .get_or_insert(e);
+        }
+    });
+    match failure.into_inner().unwrap_or_else(|p| p.into_inner()) {
+        Some(e) => Err(e).with_context(|| format!("writing {}", out.display())),
+        None => Ok(rows),
+    }
+}
+
+/// The rows already in `out` of fully finished units of `units`, and the
+/// units still to run. A row that belongs to no unit of this matrix, or was
+/// made with other settings, is an error: resuming must not mix studies.
+fn resumed(out: &Path, matrix: &Matrix, units: &[Unit]) -> Result<(Vec<RunRow>, Vec<Unit>)> {
+    let rows = read_finished_rows(out)?;
+    let mut owner = std::collections::HashMap::new();
+    for (i, unit) in units.iter().enumerate() {
+        for key in matrix.unit_keys(unit) {
+            owner.insert(key, i);
+        }
+    }
+    let mut found = vec![0usize; units.len()];
+    for (n, row) in rows.iter().enumerate() {
+        let line = n + 2;
+        let Some(&i) = owner.get(&row.sort_key()) else {
+            bail!(
+                "{}: line {line} ({} {} seed {} {}) is no run of this matrix: resume with \
+                 the options of the interrupted run, or run without --resume",
+                out.display(),
+                row.scenario,
+                row.method,
+                row.seed,
+                row.solver
+            );
+        };
+        check_row_settings(out, line, row, &matrix.row_settings(&units[i]))?;
+        found[i] += 1;
+    }
+    let complete = |i: usize| found[i] == matrix.solvers.len();
+    let keep: Vec<RunRow> = rows
+        .into_iter()
+        .filter(|r| complete(owner[&r.sort_key()]))
+        .collect();
+    let todo: Vec<Unit> = (0..units.len())
+        .filter(|&i| !complete(i))
+        .map(|i| units[i])
+        .collect();
+    super::say(&format!(
+        "resuming {}: {} finished runs kept, {} to run",
+        out.display(),
+        keep.len(),
+        todo.len() * matrix.solvers.len()
+    ));
+    Ok((keep, todo))
+}
+
+/// Refuses a kept row made with other swarm, iteration or point settings.
+fn check_row_settings(out: &Path, line: usize, row: &RunRow, want: &RowSettings) -> Result<()> {
+    let had = (row.swarm_size, row.pso_iterations, row.points);
+    let now = (want.swarm_size, want.pso_iterations, want.points);
+    if had != now {
+        bail!(
+            "{}: line {line} was made with swarm_size {}, pso_iterations {}, points {}; \
+             this run uses {}, {}, {}: resume with the same settings, or run without --resume",
+            out.display(),
+            had.0,
+            had.1,
+            had.2,
+            now.0,
+            now.1,
+            now.2
+        );
+    }
+    Ok(())
 }
 
 fn write_rows(path: &Path, rows: &[RunRow]) -> Result<()> {

@@ -641,3 +641,184 @@ fn allow_large_runs_a_setting_beyond_the_limits() {
     assert_success(&run(&args(true)));
     assert!(out_dir.join("summary.md").exists());
 }
+
+// ---------------------------------------- resumable studies (issue 11, part 4)
+
+use uaav_auv_bench::report::runs_csv::{read_csv, RunRow};
+
+/// A scenario whose SQP is cut to a token budget, for quick studies.
+fn quick_scenario(dir: &Path) -> PathBuf {
+    let text = edit(&static_text(), "max_iterations = 400", "max_iterations = 2");
+    let text = edit(&text, "starts = 4 ", "starts = 1 ");
+    write(dir, "quick.toml", &text)
+}
+
+/// The tiny budget of [`bench_args`]: 3 seeds, swarm 4, 2 iterations.
+const TINY: [&str; 6] = ["--seeds", "3", "--swarm-size", "4", "--iterations", "2"];
+
+/// `bench-run` of a tiny matrix into `out`, plus `extra`.
+fn bench_args(scenario: &Path, out: &Path, extra: &[&str]) -> Vec<std::ffi::OsString> {
+    budget_args(scenario, out, &TINY, extra)
+}
+
+/// `bench-run` of both methods with `budget` into `out`, plus `extra`.
+fn budget_args(
+    scenario: &Path,
+    out: &Path,
+    budget: &[&str],
+    extra: &[&str],
+) -> Vec<std::ffi::OsString> {
+    let mut a: Vec<std::ffi::OsString> = [
+        "bench-run",
+        "--method",
+        "two-phase",
+        "--method",
+        "whole",
+        "--threads",
+        "1",
+        "--report",
+        "false",
+    ]
+    .iter()
+    .map(Into::into)
+    .collect();
+    a.extend(budget.iter().map(Into::into));
+    a.extend([
+        "--scenario".into(),
+        scenario.into(),
+        "--out".into(),
+        out.into(),
+    ]);
+    a.extend(extra.iter().map(Into::into));
+    a
+}
+
+fn run_os(args: &[std::ffi::OsString]) -> Output {
+    let refs: Vec<&std::ffi::OsStr> = args.iter().map(|a| a.as_os_str()).collect();
+    run(&refs)
+}
+
+/// The rows of a runs CSV with their timings blanked.
+fn untimed(path: &Path) -> Vec<RunRow> {
+    read_csv(path)
+        .unwrap_or_else(|e| panic!("{e}"))
+        .into_iter()
+        .map(|r| RunRow {
+            time_phase1_s: r.time_phase1_s.map(|_| 0.0),
+            time_phase2_s: r.time_phase2_s.map(|_| 0.0),
+            time_pso_s: 0.0,
+            time_sqp_s: 0.0,
+            time_sqp_setup_s: 0.0,
+            time_total_s: 0.0,
+            cpu: String::new(),
+            ..r
+        })
+        .collect()
+}
+
+/// An interruption: the first `rows` rows of `full` and half of the next
+/// line (a write cut short), at `to`.
+fn interrupted_copy(full: &Path, to: &Path, rows: usize) {
+    let text = std::fs::read_to_string(full).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let mut cut = lines[..=rows].join("\n");
+    cut.push('\n');
+    cut.push_str(&lines[rows + 1][..lines[rows + 1].len() / 2]);
+    std::fs::create_dir_all(to.parent().unwrap()).unwrap();
+    std::fs::write(to, cut).unwrap();
+}
+
+#[test]
+fn an_interrupted_bench_run_resumes_to_the_same_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = quick_scenario(dir.path());
+    let full = dir.path().join("full/runs.csv");
+    assert_success(&run_os(&bench_args(&scenario, &full, &[])));
+    let reference = untimed(&full);
+    assert_eq!(reference.len(), 12, "2 methods × 3 seeds × 2 solvers");
+    // Cut after 3 rows: a unit whose pso row is in but not its pso+sqp row
+    // is run again; the half-written fourth line is dropped.
+    let cut = dir.path().join("cut/runs.csv");
+    interrupted_copy(&full, &cut, 3);
+    let out = run_os(&bench_args(&scenario, &cut, &["--resume"]));
+    assert_success(&out);
+    assert!(
+        text_of(&out.stdout).contains("2 finished runs kept"),
+        "{}",
+        text_of(&out.stdout)
+    );
+    assert_eq!(untimed(&cut), reference);
+    assert!(!cut.with_file_name("runs.csv.lock").exists());
+    // Resuming a finished study runs nothing and keeps its rows.
+    assert_success(&run_os(&bench_args(&scenario, &cut, &["--resume"])));
+    assert_eq!(untimed(&cut), reference);
+}
+
+#[test]
+fn a_killed_bench_run_resumes_to_the_same_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = quick_scenario(dir.path());
+    let budget = ["--seeds", "8", "--swarm-size", "30", "--iterations", "10"];
+    let full = dir.path().join("full/runs.csv");
+    assert_success(&run_os(&budget_args(&scenario, &full, &budget, &[])));
+    let killed = dir.path().join("killed/runs.csv");
+    let args = budget_args(&scenario, &killed, &budget, &[]);
+    let mut child = Command::new(BIN)
+        .args(&args[..])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // Kill it once a few runs are on disk (or when it is done anyway).
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    while std::time::Instant::now() < deadline {
+        let lines = std::fs::read_to_string(&killed).map_or(0, |t| t.lines().count());
+        if lines >= 4 || child.try_wait().unwrap().is_some() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+    let mut resume = args.clone();
+    resume.push("--resume".into());
+    assert_success(&run_os(&resume));
+    assert_eq!(untimed(&killed), untimed(&full));
+}
+
+#[test]
+fn a_second_writer_to_the_same_output_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = quick_scenario(dir.path());
+    let out = dir.path().join("runs.csv");
+    let lock = dir.path().join("runs.csv.lock");
+    // This test's own process: alive while the binary runs.
+    std::fs::write(&lock, format!("{}\n", std::process::id())).unwrap();
+    let o = run_os(&bench_args(&scenario, &out, &[]));
+    assert_refused(&o, &[&lock.display().to_string(), "another bench-run"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(lock.exists(), "the other writer's lock was removed");
+    assert!(!out.exists());
+}
+
+#[test]
+fn resuming_with_other_settings_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = quick_scenario(dir.path());
+    let out = dir.path().join("runs.csv");
+    assert_success(&run_os(&bench_args(&scenario, &out, &["--solver", "pso"])));
+    let before = std::fs::read(&out).unwrap();
+    let o = run_os(&bench_args(
+        &scenario,
+        &out,
+        &["--solver", "pso", "--resume", "--points", "6"],
+    ));
+    assert_refused(&o, &["runs.csv", "same settings"]);
+    assert_eq!(
+        std::fs::read(&out).unwrap(),
+        before,
+        "the rows were touched"
+    );
+    assert!(!dir.path().join("runs.csv.lock").exists());
+}

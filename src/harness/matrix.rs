@@ -92,17 +92,52 @@ impl Matrix {
     /// Runs `units` in parallel; `progress` is called once per finished
     /// unit. Rows come back sorted by scenario, method, seed and solver.
     pub fn run(&self, units: &[Unit], progress: &(dyn Fn() + Sync)) -> Vec<RunRow> {
+        self.run_each(units, &|_| progress())
+    }
+
+    /// Runs `units` in parallel like [`Matrix::run`]; `finished` gets each
+    /// unit's rows as soon as the unit is done (to write them durably, so
+    /// that an interrupted study keeps its finished runs).
+    pub fn run_each(&self, units: &[Unit], finished: &(dyn Fn(&[RunRow]) + Sync)) -> Vec<RunRow> {
         let provenance = Provenance::here();
         let mut rows: Vec<RunRow> = units
             .par_iter()
             .flat_map_iter(|unit| {
                 let rows = self.run_unit(unit, &provenance);
-                progress();
+                finished(&rows);
                 rows
             })
             .collect();
         rows.sort_by_key(RunRow::sort_key);
         rows
+    }
+
+    /// The settings a unit's rows record (swarm, iterations, points), to
+    /// tell whether rows of an earlier run were made with this matrix's.
+    pub fn row_settings(&self, unit: &Unit) -> RowSettings {
+        let settings = RunSettings::new(&self.scenarios[unit.scenario], &self.overrides);
+        RowSettings {
+            swarm_size: settings.pso.swarm_size,
+            pso_iterations: settings.pso.iterations,
+            points: settings.points,
+        }
+    }
+
+    /// The row keys (scenario, method, seed, solver) of a unit, as
+    /// [`RunRow::sort_key`] has them.
+    pub fn unit_keys(&self, unit: &Unit) -> Vec<(String, String, u64, String)> {
+        let name = &self.scenarios[unit.scenario].name;
+        self.solvers
+            .iter()
+            .map(|s| {
+                (
+                    name.clone(),
+                    unit.method.name().to_string(),
+                    unit.seed,
+                    s.clone(),
+                )
+            })
+            .collect()
     }
 
     fn run_unit(&self, unit: &Unit, provenance: &Provenance) -> Vec<RunRow> {

@@ -1,6 +1,7 @@
 //! Report writers: trajectory CSVs and Markdown summaries under `reports/`.
 
 pub mod files;
+pub mod journal;
 pub mod lockfile;
 pub mod paper;
 pub mod plots;
