@@ -2,7 +2,7 @@
 //! Each check names the field in the file's own dotted path.
 
 use crate::model::Limits;
-use crate::scenario::{FinalTimeBounds, Knowledge, Scenario, Start};
+use crate::scenario::{FinalTimeBounds, KalmanConfig, Knowledge, Scenario, Start};
 
 type Check = Result<(), (String, String)>;
 
@@ -134,24 +134,47 @@ fn target(s: &Scenario) -> Check {
         (Knowledge::Exact, Some(_)) => {
             fail("target.kalman", "only allowed when knowledge = \"kalman\"")
         }
-        (_, Some(k)) => {
-            positive("target.kalman.measurement_sigma_m", k.measurement_sigma_m)?;
-            non_negative("target.kalman.window_s", k.window_s)?;
-            non_negative(
-                "target.kalman.process_accel_sigma_mps2",
-                k.process_accel_sigma_mps2,
-            )?;
-            positive(
-                "target.kalman.initial_velocity_sigma_mps",
-                k.initial_velocity_sigma_mps,
-            )
-        }
+        (_, Some(k)) => kalman(k),
         _ => Ok(()),
     }?;
     positive("strike.d_com_m", s.strike.d_com_m)?;
     positive("strike.d_safe_m", s.strike.d_safe_m)?;
     non_negative("strike.theta_min_deg", s.strike.theta_min_deg)?;
     non_negative("strike.phi_min_deg", s.strike.phi_min_deg)
+}
+
+/// Noise levels the filter's arithmetic can square and invert: beyond
+/// these its covariances overflow or vanish and the filter breaks down.
+const KALMAN_SIGMA_RANGE: (f64, f64) = (1e-6, 1e6);
+
+fn sigma(field: &str, v: f64, may_be_zero: bool) -> Check {
+    let (low, high) = KALMAN_SIGMA_RANGE;
+    if may_be_zero && v == 0.0 {
+        return Ok(());
+    }
+    if !(low..=high).contains(&v) {
+        return fail(
+            field,
+            format!("must lie in [{low:e}, {high:e}] for the filter to stay finite, got {v}"),
+        );
+    }
+    Ok(())
+}
+
+fn kalman(k: &KalmanConfig) -> Check {
+    positive("target.kalman.measurement_sigma_m", k.measurement_sigma_m)?;
+    sigma(
+        "target.kalman.measurement_sigma_m",
+        k.measurement_sigma_m,
+        false,
+    )?;
+    non_negative("target.kalman.window_s", k.window_s)?;
+    let accel = "target.kalman.process_accel_sigma_mps2";
+    non_negative(accel, k.process_accel_sigma_mps2)?;
+    sigma(accel, k.process_accel_sigma_mps2, true)?;
+    let velocity = "target.kalman.initial_velocity_sigma_mps";
+    positive(velocity, k.initial_velocity_sigma_mps)?;
+    sigma(velocity, k.initial_velocity_sigma_mps, false)
 }
 
 fn environment(s: &Scenario) -> Check {

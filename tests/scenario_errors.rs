@@ -864,3 +864,33 @@ fn whole_final_times_shorter_than_any_contact() {
     );
     expect(&text, "whole.tf_max_s", &["no feasible final time"]);
 }
+
+/// Found by the fuzz test: a velocity prior of 1e300 m/s overflowed the
+/// filter's covariance and its Cholesky factorisation panicked.
+#[test]
+fn kalman_sigmas_the_filter_cannot_square() {
+    for (from, to, field) in [
+        (
+            "initial_velocity_sigma_mps = 10.0",
+            "initial_velocity_sigma_mps = 1e300",
+            "target.kalman.initial_velocity_sigma_mps",
+        ),
+        (
+            "measurement_sigma_m = 1.0",
+            "measurement_sigma_m = 1e-200",
+            "target.kalman.measurement_sigma_m",
+        ),
+        (
+            "process_accel_sigma_mps2 = 0.05",
+            "process_accel_sigma_mps2 = 1e200",
+            "target.kalman.process_accel_sigma_mps2",
+        ),
+    ] {
+        let text = edit(
+            &static_text(),
+            "knowledge = \"exact\"      # \"exact\" or \"kalman\"\n",
+            &format!("knowledge = \"kalman\"\n{}", KALMAN_TABLE.replace(from, to)),
+        );
+        expect(&text, field, &["finite"]);
+    }
+}
