@@ -256,7 +256,7 @@ where
     let bar = indicatif::ProgressBar::new(estimate.evaluations as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template(
-            "{spinner} {bar:40} {pos}/{len} PSO evaluations (then the SQP), {elapsed} elapsed",
+            "{spinner} {bar:40} {pos}/{len} PSO evaluations, {elapsed} elapsed",
         )
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
