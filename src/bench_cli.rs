@@ -74,7 +74,8 @@ pub struct BenchRunArgs {
     /// Run only the K-th of N slices of the matrix (e.g. 3/8), for a batch scheduler.
     #[arg(long, value_name = "K/N")]
     pub shard: Option<Shard>,
-    /// Where the rows go.
+    /// Where the rows go, each run's as it finishes (the file is started
+    /// afresh unless --resume).
     #[arg(long, default_value = "reports/runs.csv")]
     pub out: PathBuf,
     /// Also regenerate reports/README.md from the rows (not for shards).

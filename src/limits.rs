@@ -215,8 +215,8 @@ fn steps(s: &Scenario, o: &Overrides, l: &WorkLimits) -> Result<(), Refusal> {
             continue;
         }
         let reason = format!(
-            "{field} = {horizon} s at mission.dt_s = {dt} s is {n:.3e} sampling steps \
-             per simulation, above the limit of {:.0}",
+            "a horizon of {horizon} s (from {field}) at mission.dt_s = {dt} s is {n:.3e} \
+             sampling steps per simulation, above the limit of {:.0}",
             l.max_steps
         );
         let blamed = if horizon <= l.max_steps {
@@ -229,7 +229,8 @@ fn steps(s: &Scenario, o: &Overrides, l: &WorkLimits) -> Result<(), Refusal> {
     Ok(())
 }
 
-/// Every simulated horizon (s) with the field that sets it.
+/// Every simulated horizon (s) with the field that sets it (the Kalman
+/// measurements span the window and phase 1).
 fn horizons(s: &Scenario) -> Vec<(&'static str, f64)> {
     let mut h = vec![
         ("phase1.max_time_s", s.phase1.max_time_s),
