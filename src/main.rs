@@ -271,10 +271,19 @@ where
             }
             bar.finish_and_clear();
         });
-        let result = work();
-        done.store(true, Ordering::Relaxed);
-        result
+        // Stops the bar even if `work` unwinds, so the scope can end.
+        let _stop = StopOnDrop(&done);
+        work()
     })
+}
+
+/// Sets its flag when dropped.
+struct StopOnDrop<'a>(&'a std::sync::atomic::AtomicBool);
+
+impl Drop for StopOnDrop<'_> {
+    fn drop(&mut self) {
+        self.0.store(true, std::sync::atomic::Ordering::Relaxed);
+    }
 }
 
 fn write_trajectory(out_dir: &Path, record: &RunRecord) -> Result<()> {
