@@ -5,9 +5,11 @@
 //! bound. See `SPEC.md` for the model and README.md for the layout.
 
 pub mod harness;
+pub mod limits;
 pub mod model;
 pub mod report;
 pub mod scenario;
+mod scenario_consistency;
 mod scenario_validation;
 pub mod target;
 pub mod transcription;

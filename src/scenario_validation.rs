@@ -2,7 +2,7 @@
 //! Each check names the field in the file's own dotted path.
 
 use crate::model::Limits;
-use crate::scenario::{FinalTimeBounds, Knowledge, Scenario, Start};
+use crate::scenario::{FinalTimeBounds, KalmanConfig, Knowledge, Scenario, Start};
 
 type Check = Result<(), (String, String)>;
 
@@ -85,7 +85,8 @@ pub fn validate(s: &Scenario) -> Check {
     target(s)?;
     environment(s)?;
     transcription(s)?;
-    pso(s)
+    pso(s)?;
+    crate::scenario_consistency::consistent(s)
 }
 
 fn mission(s: &Scenario) -> Check {
@@ -133,24 +134,47 @@ fn target(s: &Scenario) -> Check {
         (Knowledge::Exact, Some(_)) => {
             fail("target.kalman", "only allowed when knowledge = \"kalman\"")
         }
-        (_, Some(k)) => {
-            positive("target.kalman.measurement_sigma_m", k.measurement_sigma_m)?;
-            non_negative("target.kalman.window_s", k.window_s)?;
-            non_negative(
-                "target.kalman.process_accel_sigma_mps2",
-                k.process_accel_sigma_mps2,
-            )?;
-            positive(
-                "target.kalman.initial_velocity_sigma_mps",
-                k.initial_velocity_sigma_mps,
-            )
-        }
+        (_, Some(k)) => kalman(k),
         _ => Ok(()),
     }?;
     positive("strike.d_com_m", s.strike.d_com_m)?;
     positive("strike.d_safe_m", s.strike.d_safe_m)?;
     non_negative("strike.theta_min_deg", s.strike.theta_min_deg)?;
     non_negative("strike.phi_min_deg", s.strike.phi_min_deg)
+}
+
+/// Noise levels the filter's arithmetic can square and invert: beyond
+/// these its covariances overflow or vanish and the filter breaks down.
+const KALMAN_SIGMA_RANGE: (f64, f64) = (1e-6, 1e6);
+
+fn sigma(field: &str, v: f64, may_be_zero: bool) -> Check {
+    let (low, high) = KALMAN_SIGMA_RANGE;
+    if may_be_zero && v == 0.0 {
+        return Ok(());
+    }
+    if !(low..=high).contains(&v) {
+        return fail(
+            field,
+            format!("must lie in [{low:e}, {high:e}] for the filter to stay finite, got {v}"),
+        );
+    }
+    Ok(())
+}
+
+fn kalman(k: &KalmanConfig) -> Check {
+    positive("target.kalman.measurement_sigma_m", k.measurement_sigma_m)?;
+    sigma(
+        "target.kalman.measurement_sigma_m",
+        k.measurement_sigma_m,
+        false,
+    )?;
+    non_negative("target.kalman.window_s", k.window_s)?;
+    let accel = "target.kalman.process_accel_sigma_mps2";
+    non_negative(accel, k.process_accel_sigma_mps2)?;
+    sigma(accel, k.process_accel_sigma_mps2, true)?;
+    let velocity = "target.kalman.initial_velocity_sigma_mps";
+    positive(velocity, k.initial_velocity_sigma_mps)?;
+    sigma(velocity, k.initial_velocity_sigma_mps, false)
 }
 
 fn environment(s: &Scenario) -> Check {
@@ -232,4 +256,20 @@ fn pso(s: &Scenario) -> Check {
     positive("pso.c1", p.c1)?;
     positive("pso.c2", p.c2)?;
     positive("pso.velocity_clamp", p.velocity_clamp)
+}
+
+/// The field and reason of a deserialisation error. serde names the table
+/// that lacks a missing field (`.` at the top level) and puts the field in
+/// its message, "missing field `x`": the missing field's own dotted path
+/// is the table's path with `x` appended. Other errors keep serde's path
+/// and the parser's full one-line message (`shown`, with the line).
+pub(crate) fn field_of_error(path: &str, message: &str, shown: &str) -> (String, String) {
+    let missing = message
+        .strip_prefix("missing field `")
+        .and_then(|rest| rest.strip_suffix('`'));
+    match missing {
+        Some(name) if path == "." || path.is_empty() => (name.to_string(), "missing field".into()),
+        Some(name) => (format!("{path}.{name}"), "missing field".into()),
+        None => (path.to_string(), shown.to_string()),
+    }
 }

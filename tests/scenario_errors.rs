@@ -160,17 +160,24 @@ fn unknown_table() {
 
 // ---------------------------------------------------------- missing field
 
+/// A missing field is named by its own dotted path, the reason says
+/// "missing field" (serde names only the enclosing table).
+fn expect_missing(text: &str, field: &str) {
+    let (f, reason) = invalid(text);
+    assert_eq!(f, field, "wrong field path (reason: {reason})");
+    assert_eq!(reason, "missing field");
+}
+
 #[test]
 fn missing_nested_field() {
     let text = edit(&static_text(), "d_com_m = 50.0\n", "");
-    let (field, reason) = invalid(&text);
-    // serde names the table that lacks the field; the reason names the field.
-    assert!(
-        field == "strike" || field == "strike.d_com_m",
-        "field `{field}` (reason: {reason})"
-    );
-    assert!(reason.contains("missing field"), "{reason}");
-    assert!(reason.contains("d_com_m"), "{reason}");
+    expect_missing(&text, "strike.d_com_m");
+}
+
+#[test]
+fn missing_pso_field() {
+    let text = edit(&static_text(), "swarm_size = 100\n", "");
+    expect_missing(&text, "pso.swarm_size");
 }
 
 #[test]
@@ -180,25 +187,45 @@ fn missing_table() {
         "[report]\nsubgrid_steps = 10       # between-samples check (SPEC §3)\n",
         "",
     );
-    let (field, reason) = invalid(&text);
-    assert!(
-        field == "." || field == "report" || field.is_empty(),
-        "field `{field}` (reason: {reason})"
+    expect_missing(&text, "report");
+}
+
+#[test]
+fn missing_top_level_table_mission() {
+    let text = edit(
+        &static_text(),
+        "[mission]\ndt_s = 1.0               # sampling interval Δt (SPEC §2)\n\
+         strict_margin_m = 0.001  # z > 0 of Eqs. 7 and 9 enforced as z ≥ this\n\
+         hit_tolerance_m = 0.5    # hit: J2 ≤ target radius + this\n",
+        "",
     );
-    assert!(reason.contains("missing field"), "{reason}");
-    assert!(reason.contains("report"), "{reason}");
+    expect_missing(&text, "mission");
+}
+
+#[test]
+fn missing_top_level_string() {
+    let text = edit(
+        &static_text(),
+        "description = \"Static target at (0, 0, 30) m (paper §5.1)\"\n",
+        "",
+    );
+    expect_missing(&text, "description");
 }
 
 #[test]
 fn missing_field_in_inline_table() {
     let text = edit(&static_text(), "a_max = 10.0, v_max = 50.0", "a_max = 10.0");
-    let (field, reason) = invalid(&text);
-    assert!(
-        field == "auv.limits" || field == "auv.limits.v_max",
-        "field `{field}` (reason: {reason})"
+    expect_missing(&text, "auv.limits.v_max");
+}
+
+#[test]
+fn missing_field_in_array_of_tables() {
+    let text = edit(
+        &static_text(),
+        "center = [-200.0, 120.0, 40.0]\nradius_m = 30.0",
+        "center = [-200.0, 120.0, 40.0]",
     );
-    assert!(reason.contains("missing field"), "{reason}");
-    assert!(reason.contains("v_max"), "{reason}");
+    expect_missing(&text, "debris[1].radius_m");
 }
 
 // ------------------------------------------------------------- wrong type
@@ -691,11 +718,8 @@ fn duplicate_key() {
 
 #[test]
 fn empty_file() {
-    let (field, reason) = invalid("");
-    assert!(
-        reason.contains("missing field"),
-        "field `{field}`: {reason}"
-    );
+    // The first field of the scenario is the first one missing.
+    expect_missing("", "name");
 }
 
 // ----------------------------------------------------------------- io
@@ -738,5 +762,135 @@ fn load_names_the_file_it_read() {
             assert_eq!(field, "target.radius_m");
         }
         other => panic!("expected Invalid, got {other:?}"),
+    }
+}
+
+// ------------------------------------------------- consistency (issue 11)
+
+#[test]
+fn auv_starting_inside_debris() {
+    let text = edit(
+        &static_text(),
+        "position_m = [-1000.0, 100.0, 20.0]",
+        "position_m = [-510.0, 50.0, 25.0]",
+    );
+    expect(&text, "auv.start.position_m", &["inside debris[0]"]);
+}
+
+#[test]
+fn uaav_starting_below_the_seabeds_clearance() {
+    // A seabed rising steeply towards +y reaches above the UAAV at y = 500
+    // (300 - 60 - 500 = -260 m) while the AUV and the target stay clear.
+    let text = edit(&static_text(), "slope_y = 0.0", "slope_y = -1.0");
+    expect(&text, "uaav.start.position_m", &["seabed"]);
+}
+
+#[test]
+fn uaav_starting_in_the_surface_band_too_fast() {
+    let text = edit(
+        &static_text(),
+        "position_m = [-2000.0, 500.0, -200.0]",
+        "position_m = [-2000.0, 500.0, -5.0]",
+    );
+    expect(&text, "uaav.start.speed_mps", &["surface band", "Eq. 6"]);
+}
+
+#[test]
+fn target_below_the_seabed() {
+    let text = edit(
+        &static_text(),
+        "position_m = [0.0, 0.0, 30.0]",
+        "position_m = [0.0, 0.0, 3000.0]",
+    );
+    expect(&text, "target.position_m", &["below the seabed"]);
+}
+
+#[test]
+fn target_within_the_seabeds_clearance() {
+    // The seabed at the origin is 300 m deep, 295 m with the clearance.
+    let text = edit(
+        &static_text(),
+        "position_m = [0.0, 0.0, 30.0]",
+        "position_m = [0.0, 0.0, 297.0]",
+    );
+    expect(&text, "target.position_m", &["clearance"]);
+}
+
+#[test]
+fn target_inside_debris() {
+    let text = edit(
+        &static_text(),
+        "position_m = [0.0, 0.0, 30.0]",
+        "position_m = [-200.0, 120.0, 40.0]",
+    );
+    expect(&text, "target.position_m", &["inside debris[1]"]);
+}
+
+#[test]
+fn contact_distance_smaller_than_the_target() {
+    let text = edit(&static_text(), "d_com_m = 50.0", "d_com_m = 4.0");
+    expect(&text, "strike.d_com_m", &["target radius"]);
+}
+
+#[test]
+fn separation_that_no_strike_can_hit_with() {
+    let text = edit(&static_text(), "d_safe_m = 10.0", "d_safe_m = 20.0");
+    expect(&text, "strike.d_safe_m", &["no strike can hit"]);
+}
+
+#[test]
+fn phase1_time_limit_shorter_than_any_contact() {
+    // The UAAV is about 1099 m from the AUV: 10.5 s at 100 m/s to d_com.
+    let text = edit(&static_text(), "max_time_s = 60.0", "max_time_s = 10.0");
+    expect(
+        &text,
+        "phase1.max_time_s",
+        &["no feasible final time", "10.49"],
+    );
+}
+
+#[test]
+fn phase1_time_limit_just_long_enough_is_accepted() {
+    let text = edit(&static_text(), "max_time_s = 60.0", "max_time_s = 11.0");
+    Scenario::parse(&text, Path::new(FILE)).unwrap_or_else(|e| panic!("{e}"));
+}
+
+#[test]
+fn whole_final_times_shorter_than_any_contact() {
+    let text = edit(
+        &static_text(),
+        "tf_min_s = 20.0\ntf_max_s = 160.0",
+        "tf_min_s = 2.0\ntf_max_s = 8.0",
+    );
+    expect(&text, "whole.tf_max_s", &["no feasible final time"]);
+}
+
+/// Found by the fuzz test: a velocity prior of 1e300 m/s overflowed the
+/// filter's covariance and its Cholesky factorisation panicked.
+#[test]
+fn kalman_sigmas_the_filter_cannot_square() {
+    for (from, to, field) in [
+        (
+            "initial_velocity_sigma_mps = 10.0",
+            "initial_velocity_sigma_mps = 1e300",
+            "target.kalman.initial_velocity_sigma_mps",
+        ),
+        (
+            "measurement_sigma_m = 1.0",
+            "measurement_sigma_m = 1e-200",
+            "target.kalman.measurement_sigma_m",
+        ),
+        (
+            "process_accel_sigma_mps2 = 0.05",
+            "process_accel_sigma_mps2 = 1e200",
+            "target.kalman.process_accel_sigma_mps2",
+        ),
+    ] {
+        let text = edit(
+            &static_text(),
+            "knowledge = \"exact\"      # \"exact\" or \"kalman\"\n",
+            &format!("knowledge = \"kalman\"\n{}", KALMAN_TABLE.replace(from, to)),
+        );
+        expect(&text, field, &["finite"]);
     }
 }
