@@ -11,7 +11,8 @@
 //!
 //! with `r1, r2` uniform in `[0, 1)` per component, every velocity component
 //! clamped to `±velocity_clamp · (upper − lower)`, and a component that
-//! leaves the box put on the nearest bound with its velocity zeroed.
+//! leaves the box handled by [`BoundHandling`] (the paper's: put on the
+//! nearest bound with its velocity zeroed).
 //! Particles are ranked by [`fitness`], which folds the constraint
 //! violation into one number ([`ConstraintHandling`]).
 //!
@@ -20,7 +21,9 @@
 //! One ChaCha8 stream, seeded by [`Settings::seed`], supplies every random
 //! number, drawn sequentially in a fixed order: at initialisation, for each
 //! particle and each variable, the position then the velocity; at each
-//! update, for each particle and each variable, `r1` then `r2`. Only then is
+//! update, for each particle and each variable, `r1` then `r2`, then (with
+//! [`BoundHandling::Redraw`] only, when the component left its box) its
+//! new position. Only then is
 //! the swarm evaluated in parallel (rayon), and the bests are updated
 //! sequentially in index order with strict comparisons, ties keeping the
 //! lower index and the earlier iteration. The same seed therefore gives
@@ -29,7 +32,7 @@
 mod settings;
 mod swarm;
 
-pub use settings::{fitness, ConstraintHandling, Settings};
+pub use settings::{fitness, BoundHandling, ConstraintHandling, Settings};
 
 use nlp::{Error, Evaluation, Observer, Problem, Solution, Status};
 use rand::SeedableRng;
@@ -113,6 +116,7 @@ where
         initial.as_deref(),
         &mut rng,
     );
+    swarm.bound_handling = settings.bound_handling;
     swarm.evaluate(problem);
     swarm.adopt_initial_bests(settings);
     report(&swarm, 0, settings, observer);

@@ -48,6 +48,58 @@ impl FromStr for ConstraintHandling {
     }
 }
 
+/// What happens to a position component that leaves its box (SPEC §6).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum BoundHandling {
+    /// The paper's: put on the nearest bound with its velocity zeroed. The
+    /// bound then absorbs: a particle stays there until the pulls move it,
+    /// and a swarm whose best sits on a bound collapses onto it.
+    #[default]
+    Absorb,
+    /// Mirrored back into the box by the distance it overshot, its velocity
+    /// reversed; a component that overshoots by more than the range ends on
+    /// the opposite bound.
+    Reflect,
+    /// Re-drawn uniformly inside the box, its velocity zeroed. The extra
+    /// draw comes from the same stream, at the moment the component leaves,
+    /// so the draw order stays fixed by the seed alone.
+    Redraw,
+}
+
+impl BoundHandling {
+    /// The lower-case name used in configuration files and reports.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            BoundHandling::Absorb => "absorb",
+            BoundHandling::Reflect => "reflect",
+            BoundHandling::Redraw => "redraw",
+        }
+    }
+}
+
+impl fmt::Display for BoundHandling {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl FromStr for BoundHandling {
+    type Err = Error;
+
+    /// Parses `"absorb"`, `"reflect"` or `"redraw"`.
+    fn from_str(s: &str) -> Result<Self, Error> {
+        match s {
+            "absorb" => Ok(BoundHandling::Absorb),
+            "reflect" => Ok(BoundHandling::Reflect),
+            "redraw" => Ok(BoundHandling::Redraw),
+            other => Err(Error::InvalidSetting {
+                name: "bound_handling",
+                reason: format!("expected `absorb`, `reflect` or `redraw`, got `{other}`"),
+            }),
+        }
+    }
+}
+
 /// Parameters of the swarm. The defaults are those of Wu (2019), whose
 /// inertia schedule and acceleration constants follow Shi & Eberhart (1998).
 #[derive(Clone, Debug, PartialEq)]
@@ -77,6 +129,9 @@ pub struct Settings {
     pub velocity_clamp: f64,
     /// How infeasible points are scored. Default [`ConstraintHandling::Graded`].
     pub constraint_handling: ConstraintHandling,
+    /// What a component leaving its box does. Default
+    /// [`BoundHandling::Absorb`], the paper's.
+    pub bound_handling: BoundHandling,
     /// Fitness of an infeasible point before any grading (objective units,
     /// finite). It must exceed every feasible objective for feasible points
     /// to rank first. Default `1000.0`.
@@ -96,8 +151,28 @@ impl Default for Settings {
             c2: 2.0,
             velocity_clamp: 1.0,
             constraint_handling: ConstraintHandling::Graded,
+            bound_handling: BoundHandling::Absorb,
             infeasible_score: 1000.0,
             seed: 0,
+        }
+    }
+}
+
+impl Settings {
+    /// The paper's swarm (Wu 2019 after Shi & Eberhart 1998, SPEC §6):
+    /// inertia 0.9 → 0.4, c1 = c2 = 2, a velocity clamp of the full range,
+    /// components leaving the box put on the bound
+    /// ([`BoundHandling::Absorb`]). Budget, constraint handling and seed are
+    /// left as they are.
+    pub fn paper(self) -> Settings {
+        Settings {
+            inertia_start: 0.9,
+            inertia_end: 0.4,
+            c1: 2.0,
+            c2: 2.0,
+            velocity_clamp: 1.0,
+            bound_handling: BoundHandling::Absorb,
+            ..self
         }
     }
 }

@@ -1,7 +1,7 @@
 //! The swarm's state in flat, preallocated buffers (particle-major,
 //! `swarm_size × dim`), so that an iteration allocates nothing.
 
-use crate::settings::{fitness, Settings};
+use crate::settings::{fitness, BoundHandling, Settings};
 use nlp::{Evaluation, Problem};
 use rand::Rng;
 use rayon::prelude::*;
@@ -26,6 +26,8 @@ pub(crate) struct Swarm<'a> {
     best_fitness: Vec<f64>,
     /// Particle whose personal best is the global best.
     leader: usize,
+    /// What a component leaving the box does (the paper's by default).
+    pub(crate) bound_handling: BoundHandling,
 }
 
 impl<'a> Swarm<'a> {
@@ -69,6 +71,7 @@ impl<'a> Swarm<'a> {
             velocities,
             evaluations: vec![unset; swarm_size],
             best_evaluations: vec![unset; swarm_size],
+            bound_handling: BoundHandling::Absorb,
             best_fitness: vec![f64::NAN; swarm_size],
             leader: 0,
         }
@@ -120,10 +123,13 @@ impl<'a> Swarm<'a> {
     }
 
     /// Moves every particle by Eqs. 20–21 with inertia `w`. Draws, in order,
-    /// for each particle and each variable: `r1`, then `r2`.
+    /// for each particle and each variable: `r1`, then `r2`, then (only under
+    /// [`BoundHandling::Redraw`] and only if the component left its box) its
+    /// new position.
     pub(crate) fn step<R: Rng>(&mut self, w: f64, c1: f64, c2: f64, rng: &mut R) {
         let d = self.dim;
         let g = self.leader * d;
+        let handling = self.bound_handling;
         for (k, (x, v)) in self
             .positions
             .iter_mut()
@@ -137,16 +143,14 @@ impl<'a> Swarm<'a> {
                 + c2 * r2 * (self.best_positions[g + j] - *x);
             let speed = (w * *v + pull).clamp(-self.vmax[j], self.vmax[j]);
             let moved = *x + speed;
-            (*x, *v) = if moved < self.lower[j] {
-                (self.lower[j], 0.0)
-            } else if moved > self.upper[j] {
-                (self.upper[j], 0.0)
-            } else {
+            let (lo, hi) = (self.lower[j], self.upper[j]);
+            (*x, *v) = if (lo..=hi).contains(&moved) {
                 (moved, speed)
+            } else {
+                leave_box(handling, moved, speed, (lo, hi), rng)
             };
         }
     }
-
     /// Number of particles whose latest evaluation is feasible.
     pub(crate) fn feasible_particles(&self) -> usize {
         self.evaluations.iter().filter(|e| e.is_feasible()).count()
@@ -169,6 +173,26 @@ impl<'a> Swarm<'a> {
     pub(crate) fn into_final(self) -> (Vec<Vec<f64>>, Vec<Evaluation>) {
         let positions = self.positions.chunks_exact(self.dim).map(<[f64]>::to_vec);
         (positions.collect(), self.evaluations)
+    }
+}
+
+/// Position and velocity of a component that moved to `moved` outside
+/// `[lo, hi]` with velocity `speed` (see [`BoundHandling`]).
+fn leave_box<R: Rng>(
+    handling: BoundHandling,
+    moved: f64,
+    speed: f64,
+    (lo, hi): (f64, f64),
+    rng: &mut R,
+) -> (f64, f64) {
+    let nearest = moved.clamp(lo, hi);
+    match handling {
+        BoundHandling::Absorb => (nearest, 0.0),
+        BoundHandling::Reflect => ((2.0 * nearest - moved).clamp(lo, hi), -speed),
+        BoundHandling::Redraw => {
+            let x = lo + rng.random::<f64>() * (hi - lo);
+            (x.min(hi), 0.0)
+        }
     }
 }
 
@@ -252,6 +276,20 @@ mod tests {
         swarm.step(1.0, 0.0, 0.0, &mut rng);
         assert_eq!(swarm.positions, [0.0, 0.75, 1.0]);
         assert_eq!(swarm.velocities, [0.0, 0.25, 0.0]);
+    }
+
+    #[test]
+    fn reflect_mirrors_and_redraw_lands_inside_the_box() {
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let b = (0.0, 1.0);
+        assert_eq!(leave_box(BoundHandling::Absorb, 1.25, 0.5, b, &mut rng), (1.0, 0.0));
+        assert_eq!(leave_box(BoundHandling::Reflect, 1.25, 0.5, b, &mut rng), (0.75, -0.5));
+        assert_eq!(leave_box(BoundHandling::Reflect, -0.5, -0.75, b, &mut rng), (0.5, 0.75));
+        assert_eq!(leave_box(BoundHandling::Reflect, 3.0, 2.5, b, &mut rng).0, 0.0);
+        for _ in 0..100 {
+            let (x, v) = leave_box(BoundHandling::Redraw, -3.0, -4.0, b, &mut rng);
+            assert!((0.0..=1.0).contains(&x) && v == 0.0);
+        }
     }
 
     #[test]

@@ -4,7 +4,7 @@ mod common;
 
 use common::*;
 use nlp::{Evaluation, History, NoObserver};
-use pso::{solve, IterationRecord, Outcome, Settings};
+use pso::{solve, BoundHandling, IterationRecord, Outcome, Settings};
 
 fn bits(x: &[f64]) -> Vec<u64> {
     x.iter().map(|v| v.to_bits()).collect()
@@ -39,6 +39,10 @@ fn settings(seed: u64) -> Settings {
 }
 
 fn run_in_pool(threads: usize, seed: u64) -> (Outcome, Vec<IterationRecord>) {
+    run_with(threads, &settings(seed))
+}
+
+fn run_with(threads: usize, settings: &Settings) -> (Outcome, Vec<IterationRecord>) {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -46,7 +50,7 @@ fn run_in_pool(threads: usize, seed: u64) -> (Outcome, Vec<IterationRecord>) {
     let problem = shifted_sphere(vec![0.1, -0.2, 0.3, -0.4, 0.5, -0.6]);
     pool.install(|| {
         let mut history = History::default();
-        let out = solve(&problem, &settings(seed), &mut history).unwrap();
+        let out = solve(&problem, settings, &mut history).unwrap();
         (out, history.0)
     })
 }
@@ -68,6 +72,22 @@ fn thread_count_does_not_change_the_result() {
         assert_identical(&one, &five);
         assert_eq!(h1, h2);
         assert_eq!(h1, h5);
+    }
+}
+
+#[test]
+fn every_bound_handling_is_independent_of_the_thread_count() {
+    for handling in [BoundHandling::Reflect, BoundHandling::Redraw] {
+        let s = Settings {
+            bound_handling: handling,
+            ..settings(3)
+        };
+        let (one, h1) = run_with(1, &s);
+        let (three, h3) = run_with(3, &s);
+        assert_identical(&one, &three);
+        assert_eq!(h1, h3);
+        let (paper, _) = run_with(1, &settings(3));
+        assert_ne!(bits(&one.solution.x), bits(&paper.solution.x), "{handling}");
     }
 }
 
