@@ -32,6 +32,16 @@ pub struct SolveArgs {
     /// `flat` or `graded` (overrides pso.constraint_handling).
     #[arg(long)]
     pub constraint_handling: Option<pso::ConstraintHandling>,
+    /// `paper`: the paper's swarm (inertia 0.9 -> 0.4, c1 = c2 = 2, clamp 1,
+    /// `absorb`) instead of the scenario's pso.* dynamics.
+    #[arg(long, value_name = "PRESET", value_parser = ["paper"])]
+    pub pso_preset: Option<String>,
+    /// `absorb`, `reflect` or `redraw` (overrides pso.bound_handling, after a preset).
+    #[arg(long)]
+    pub bound_handling: Option<pso::BoundHandling>,
+    /// Velocity clamp as a fraction of each range (overrides pso.velocity_clamp, after a preset).
+    #[arg(long)]
+    pub velocity_clamp: Option<f64>,
     /// Worker threads (default: all cores); results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
@@ -45,6 +55,9 @@ impl SolveArgs {
             iterations: self.iterations,
             points: self.points,
             constraint_handling: self.constraint_handling,
+            paper_pso: self.pso_preset.is_some(),
+            bound_handling: self.bound_handling,
+            velocity_clamp: self.velocity_clamp,
         }
     }
 }

@@ -13,10 +13,11 @@ use uaav_auv_bench::report::{summary_markdown, trajectory_csv, write_atomic};
 use uaav_auv_bench::scenario::Scenario;
 
 /// The bundled scenarios, run when none is named.
-const BUNDLED: [&str; 3] = [
+const BUNDLED: [&str; 4] = [
     "scenarios/static.toml",
     "scenarios/moving-known.toml",
     "scenarios/moving-kalman.toml",
+    "scenarios/offset.toml",
 ];
 
 #[derive(Parser, Debug)]
@@ -65,6 +66,16 @@ struct RunArgs {
     /// `flat` or `graded` (overrides pso.constraint_handling).
     #[arg(long)]
     constraint_handling: Option<pso::ConstraintHandling>,
+    /// `paper`: the paper's swarm (inertia 0.9 -> 0.4, c1 = c2 = 2, clamp 1,
+    /// `absorb`) instead of the scenario's pso.* dynamics.
+    #[arg(long, value_name = "PRESET", value_parser = ["paper"])]
+    pso_preset: Option<String>,
+    /// `absorb`, `reflect` or `redraw` (overrides pso.bound_handling, after a preset).
+    #[arg(long)]
+    bound_handling: Option<pso::BoundHandling>,
+    /// Velocity clamp as a fraction of each range (overrides pso.velocity_clamp, after a preset).
+    #[arg(long)]
+    velocity_clamp: Option<f64>,
     /// Solver(s) to report, `pso` or `pso+sqp` (the PSO result refined by
     /// SQP on Clarabel); default both.
     #[arg(long = "solver", value_name = "SOLVER", value_parser = ["pso", "pso+sqp"])]
@@ -111,6 +122,9 @@ fn run(args: &RunArgs) -> Result<()> {
         iterations: args.iterations,
         points: args.points,
         constraint_handling: args.constraint_handling,
+        paper_pso: args.pso_preset.is_some(),
+        bound_handling: args.bound_handling,
+        velocity_clamp: args.velocity_clamp,
     };
     let wants_pso = args.solvers.is_empty() || args.solvers.iter().any(|s| s == "pso");
     let wants_sqp = args.solvers.is_empty() || args.solvers.iter().any(|s| s == "pso+sqp");

@@ -45,7 +45,9 @@ pub struct Scenario {
     #[serde(default)]
     pub debris: Vec<Sphere>,
     pub phase1: Phase1Settings,
+    #[serde(default)]
     pub phase2: FinalTimeBounds,
+    #[serde(default)]
     pub whole: FinalTimeBounds,
     pub collocation: CollocationSettings,
     pub pso: PsoSettings,
@@ -182,12 +184,18 @@ pub struct Phase1Settings {
     pub z_end_m: f64,
 }
 
-/// Bounds of a free final time (s).
-#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+/// Bounds of a free final time (s). An absent bound is derived from the
+/// physics when the transcription is built
+/// ([`crate::transcription::final_time_box`]): the lower from the earliest
+/// time both vehicles can reach the strike region, the upper a documented
+/// multiple of it.
+#[derive(Clone, Debug, Default, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct FinalTimeBounds {
-    pub tf_min_s: f64,
-    pub tf_max_s: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tf_min_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tf_max_s: Option<f64>,
 }
 
 /// Collocation (Eq. 17).
@@ -220,8 +228,21 @@ pub struct PsoSettings {
     pub c1: f64,
     /// Social coefficient c2; SPEC: 2.
     pub c2: f64,
-    /// Velocity clamp as a fraction of each variable's range; 1.
+    /// Velocity clamp as a fraction of each variable's range; the
+    /// paper's is 1.
     pub velocity_clamp: f64,
+    /// A component leaving its box: `absorb` (the paper's: on the bound,
+    /// velocity zeroed), `reflect` or `redraw` (SPEC §6). Default `absorb`.
+    #[serde(default = "absorb")]
+    pub bound_handling: String,
+    /// `paper`: the paper's swarm whatever the fields above say (inertia
+    /// 0.9 → 0.4, c1 = c2 = 2, clamp 1, `absorb`); absent: the fields.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub preset: Option<String>,
+}
+
+fn absorb() -> String {
+    "absorb".into()
 }
 
 /// The SQP refinement (SPEC §6).

@@ -60,17 +60,21 @@ fn start(field: &str, s: &Start, v_max: f64) -> Check {
     finite(&format!("{field}.phi_rad"), s.phi_rad)
 }
 
+/// Only the bounds a file sets; absent ones are derived (final_time_box).
 fn final_time(field: &str, b: &FinalTimeBounds) -> Check {
-    positive(&format!("{field}.tf_min_s"), b.tf_min_s)?;
-    positive(&format!("{field}.tf_max_s"), b.tf_max_s)?;
-    if b.tf_min_s >= b.tf_max_s {
-        return fail(
-            &format!("{field}.tf_min_s"),
-            format!(
-                "bounds reversed: tf_min_s = {} is not below tf_max_s = {}",
-                b.tf_min_s, b.tf_max_s
-            ),
-        );
+    if let Some(v) = b.tf_min_s {
+        positive(&format!("{field}.tf_min_s"), v)?;
+    }
+    if let Some(v) = b.tf_max_s {
+        positive(&format!("{field}.tf_max_s"), v)?;
+    }
+    if let (Some(lo), Some(hi)) = (b.tf_min_s, b.tf_max_s) {
+        if lo >= hi {
+            return fail(
+                &format!("{field}.tf_min_s"),
+                format!("bounds reversed: tf_min_s = {lo} is not below tf_max_s = {hi}"),
+            );
+        }
     }
     Ok(())
 }
@@ -231,5 +235,21 @@ fn pso(s: &Scenario) -> Check {
     non_negative("pso.inertia_end", p.inertia_end)?;
     positive("pso.c1", p.c1)?;
     positive("pso.c2", p.c2)?;
-    positive("pso.velocity_clamp", p.velocity_clamp)
+    positive("pso.velocity_clamp", p.velocity_clamp)?;
+    if p.bound_handling.parse::<pso::BoundHandling>().is_err() {
+        return fail(
+            "pso.bound_handling",
+            format!(
+                "must be \"absorb\", \"reflect\" or \"redraw\", got \"{}\"",
+                p.bound_handling
+            ),
+        );
+    }
+    match p.preset.as_deref() {
+        None | Some("paper") => Ok(()),
+        Some(other) => fail(
+            "pso.preset",
+            format!("must be \"paper\" or absent, got \"{other}\""),
+        ),
+    }
 }

@@ -204,7 +204,8 @@ fn phase2_cases(name: &str, s: &Scenario, seed: u64, count: usize) -> Vec<Case<P
             let problem = Phase2::new(s, points, (uaav, s.auv.start.state()), tf1, track);
             let shrink = if i % 4 < 2 { 1.0 } else { 0.3 };
             let mut x = controls(&mut rng, &problem, shrink);
-            x.push(final_time(&mut rng, s.phase2.tf_min_s, s.phase2.tf_max_s));
+            let (lo, hi) = problem.final_time_box();
+            x.push(final_time(&mut rng, lo, hi));
             Case {
                 label: format!("{name} phase 2 #{i} ({origin}, shrink {shrink})"),
                 problem,
@@ -712,7 +713,8 @@ fn no_contact_cases(count_per_scenario: usize) -> Vec<Case<Whole>> {
         let mut found = 0;
         while found < count_per_scenario {
             let mut x = controls(&mut rng, &problem, 1.0);
-            x.push(final_time(&mut rng, s.whole.tf_min_s, s.whole.tf_max_s));
+            let (lo, hi) = problem.final_time_box();
+            x.push(final_time(&mut rng, lo, hi));
             if problem.record(&x).0.contact_time.is_some() {
                 continue;
             }

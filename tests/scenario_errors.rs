@@ -286,7 +286,7 @@ fn string_where_a_table_goes() {
 
 #[test]
 fn infinite_number() {
-    let text = edit(&static_text(), "tf_max_s = 160.0", "tf_max_s = inf");
+    let text = edit(&static_text(), "[whole]\n", "[whole]\ntf_max_s = inf\n");
     expect(&text, "whole.tf_max_s", &["finite"]);
 }
 
@@ -481,10 +481,7 @@ fn phase1_z_end_above_the_uaav() {
 fn phase2_tf_bounds_reversed() {
     let text = edits(
         &static_text(),
-        &[(
-            "tf_min_s = 20.0\ntf_max_s = 70.0",
-            "tf_min_s = 70.0\ntf_max_s = 20.0",
-        )],
+        &[("[phase2]\n", "[phase2]\ntf_min_s = 70.0\ntf_max_s = 20.0\n")],
     );
     expect(&text, "phase2.tf_min_s", &["reversed"]);
 }
@@ -493,8 +490,8 @@ fn phase2_tf_bounds_reversed() {
 fn whole_tf_bounds_reversed() {
     let text = edit(
         &static_text(),
-        "tf_min_s = 20.0\ntf_max_s = 160.0",
-        "tf_min_s = 160.0\ntf_max_s = 20.0",
+        "[whole]\n",
+        "[whole]\ntf_min_s = 160.0\ntf_max_s = 20.0\n",
     );
     expect(&text, "whole.tf_min_s", &["reversed"]);
 }
@@ -503,8 +500,8 @@ fn whole_tf_bounds_reversed() {
 fn tf_bounds_equal() {
     let text = edit(
         &static_text(),
-        "tf_min_s = 20.0\ntf_max_s = 70.0",
-        "tf_min_s = 70.0\ntf_max_s = 70.0",
+        "[phase2]\n",
+        "[phase2]\ntf_min_s = 70.0\ntf_max_s = 70.0\n",
     );
     expect(&text, "phase2.tf_min_s", &["reversed"]);
 }
@@ -513,13 +510,60 @@ fn tf_bounds_equal() {
 fn tf_min_not_positive() {
     let text = edit(
         &static_text(),
-        "tf_min_s = 20.0\ntf_max_s = 160.0",
-        "tf_min_s = 0.0\ntf_max_s = 160.0",
+        "[whole]\n",
+        "[whole]\ntf_min_s = 0.0\ntf_max_s = 160.0\n",
     );
     expect(&text, "whole.tf_min_s", &["positive"]);
 }
 
+#[test]
+fn absent_tf_bounds_are_derived_and_one_bound_may_be_set() {
+    let s = Scenario::parse(&static_text(), Path::new(FILE)).unwrap();
+    assert_eq!((s.phase2.tf_min_s, s.phase2.tf_max_s), (None, None));
+    assert_eq!((s.whole.tf_min_s, s.whole.tf_max_s), (None, None));
+    let text = edit(&static_text(), "[phase2]\n", "[phase2]\ntf_max_s = 65.0\n");
+    let s = Scenario::parse(&text, Path::new(FILE)).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!((s.phase2.tf_min_s, s.phase2.tf_max_s), (None, Some(65.0)));
+}
+
 // ------------------------------------------------------ solver settings
+
+#[test]
+fn unknown_bound_handling_and_preset() {
+    let text = edit(
+        &static_text(),
+        "bound_handling = \"absorb\"",
+        "bound_handling = \"bounce\"",
+    );
+    expect(
+        &text,
+        "pso.bound_handling",
+        &["bounce", "reflect", "redraw"],
+    );
+    let text = edit(&static_text(), "# preset = \"paper\"", "preset = \"wu\"");
+    expect(&text, "pso.preset", &["wu", "paper"]);
+}
+
+#[test]
+fn the_paper_preset_and_every_bound_handling_are_accepted() {
+    for b in ["absorb", "reflect", "redraw"] {
+        let text = edits(
+            &static_text(),
+            &[
+                (
+                    "bound_handling = \"absorb\"",
+                    &format!("bound_handling = \"{b}\""),
+                ),
+                ("# preset = \"paper\"", "preset = \"paper\""),
+            ],
+        );
+        let s = Scenario::parse(&text, Path::new(FILE)).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(
+            (s.pso.bound_handling.as_str(), s.pso.preset.as_deref()),
+            (b, Some("paper"))
+        );
+    }
+}
 
 #[test]
 fn unknown_constraint_handling() {

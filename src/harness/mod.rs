@@ -49,6 +49,10 @@ pub struct Overrides {
     pub iterations: Option<usize>,
     pub points: Option<usize>,
     pub constraint_handling: Option<pso::ConstraintHandling>,
+    /// Replace the swarm's dynamics by the paper's (`pso::Settings::paper`).
+    pub paper_pso: bool,
+    pub bound_handling: Option<pso::BoundHandling>,
+    pub velocity_clamp: Option<f64>,
 }
 
 /// The settings a run actually used.
@@ -61,28 +65,37 @@ pub struct RunSettings {
 
 impl RunSettings {
     /// The scenario's settings with `overrides` applied.
+    /// The scenario's `pso.preset = "paper"` (or `overrides.paper_pso`)
+    /// replaces the swarm's dynamics by the paper's; explicit bound-handling
+    /// and clamp overrides apply on top of it.
     pub fn new(scenario: &Scenario, overrides: &Overrides) -> RunSettings {
         let p = &scenario.pso;
-        let handling = p
-            .constraint_handling
-            .parse()
-            .expect("validated with the scenario");
+        let parsed = "validated with the scenario";
         let seed = overrides.seed.unwrap_or(p.seed);
+        let mut pso = pso::Settings {
+            swarm_size: overrides.swarm_size.unwrap_or(p.swarm_size),
+            iterations: overrides.iterations.unwrap_or(p.iterations),
+            inertia_start: p.inertia_start,
+            inertia_end: p.inertia_end,
+            c1: p.c1,
+            c2: p.c2,
+            velocity_clamp: p.velocity_clamp,
+            constraint_handling: overrides
+                .constraint_handling
+                .unwrap_or(p.constraint_handling.parse().expect(parsed)),
+            bound_handling: p.bound_handling.parse().expect(parsed),
+            infeasible_score: p.infeasible_score,
+            seed,
+        };
+        if p.preset.is_some() || overrides.paper_pso {
+            pso = pso.paper();
+        }
+        pso.bound_handling = overrides.bound_handling.unwrap_or(pso.bound_handling);
+        pso.velocity_clamp = overrides.velocity_clamp.unwrap_or(pso.velocity_clamp);
         RunSettings {
             seed,
             points: overrides.points.unwrap_or(scenario.collocation.points),
-            pso: pso::Settings {
-                swarm_size: overrides.swarm_size.unwrap_or(p.swarm_size),
-                iterations: overrides.iterations.unwrap_or(p.iterations),
-                inertia_start: p.inertia_start,
-                inertia_end: p.inertia_end,
-                c1: p.c1,
-                c2: p.c2,
-                velocity_clamp: p.velocity_clamp,
-                constraint_handling: overrides.constraint_handling.unwrap_or(handling),
-                infeasible_score: p.infeasible_score,
-                seed,
-            },
+            pso,
         }
     }
 

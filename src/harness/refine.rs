@@ -2,10 +2,10 @@
 //! on the same transcription by sequential convex programming on Clarabel.
 
 use super::phase_run_refined;
-use super::two_phase::{phase2_problem, solve_phase2, two_phase_outcome};
+use super::two_phase::{phase1_failure, phase2_problem, solve_phase2, two_phase_outcome};
 use super::{PhaseRun, RunRecord, RunSettings};
 use crate::scenario::Scenario;
-use crate::transcription::{Phase1FreeTime, Transcription, Whole};
+use crate::transcription::{Phase1, Phase1FreeTime, Transcription, Whole};
 use std::time::Instant;
 
 /// What the refinement of one phase did.
@@ -61,21 +61,17 @@ pub(crate) fn refine<P: nlp::Smooth + Transcription>(
     Ok((out.solution.x, refinement))
 }
 
-/// Refines the PSO's best point and, while the result is infeasible or
-/// more than `tolerance` above `bound`, the next runners-up of its final
-/// swarm, up to `sqp.starts` starts in all: a local method stalls in the
-/// local minima of a nonconvex problem, and a few starts get past most of
-/// them. Keeps the best result by feasibility on the re-simulated
-/// transcription, then objective.
+/// Refines each of `starts` in turn (the PSO's best, then runners-up of
+/// its final swarm) until one ends feasible and within `tolerance` of
+/// `bound`: a local method stalls in the local minima of a nonconvex
+/// problem, and a few starts get past most of them. Keeps the best result
+/// by feasibility on the re-simulated transcription, then objective.
 pub(crate) fn refine_starts<P: nlp::Smooth + Transcription>(
     problem: &P,
-    run: &PhaseRun,
+    starts: &[Vec<f64>],
     scenario: &Scenario,
     bound: f64,
 ) -> Result<(Vec<f64>, Refinement), nlp::Error> {
-    let starts = std::iter::once(&run.x)
-        .chain(&run.runners_up)
-        .take(scenario.sqp.starts.max(1));
     let mut best: Option<(bool, Vec<f64>, Refinement)> = None;
     let (mut wall, mut setup, mut evaluations, mut iterations, mut count) = (0.0, 0.0, 0, 0, 0);
     for x0 in starts {
@@ -113,13 +109,25 @@ pub(crate) fn refine_starts<P: nlp::Smooth + Transcription>(
 /// A refined objective this close to its bound ends the search for starts (m).
 const START_TOLERANCE_M: f64 = 1e-4;
 
-/// The two-phase `pso+sqp` run. Phase 1 is always refined to a continuous
-/// contact time (from the PSO's integer tf1). With `sqp.chain_phase1` the
-/// mission continues from that earlier contact: phase 2 is solved again by
-/// the PSO from there, then refined. Otherwise (the default) the refined
-/// tf1 is reported beside the mission, which keeps the PSO's phase 1 and
-/// refines the PSO run's phase 2 (the README gives the measurements of
-/// both).
+/// The PSO's best point of `run`, then its runners-up, `sqp.starts` in all.
+fn swarm_starts(run: &PhaseRun, scenario: &Scenario) -> Vec<Vec<f64>> {
+    std::iter::once(&run.x)
+        .chain(&run.runners_up)
+        .take(scenario.sqp.starts.max(1))
+        .cloned()
+        .collect()
+}
+
+/// The two-phase `pso+sqp` run (issue 9: no seed lost before the
+/// refinement). Phase 1 is refined to a continuous contact time from the
+/// PSO's point, feasible or not (elastic slacks repair what they can), and
+/// from its runners-up while the result stays infeasible. A phase 1 that
+/// stays infeasible ends the run as failed, phase 2 unsolved. Otherwise,
+/// with `sqp.chain_phase1` (the default) the mission continues from the
+/// refined phase 1: phase 2 is solved by the PSO from there, then refined.
+/// Without it the PSO's phase 1 and phase 2 are kept, the refined tf1
+/// reported beside them, unless the PSO's phase 1 was infeasible (it has
+/// no phase 2 then) and the repaired one is chained.
 pub fn refine_two_phase(
     scenario: &Scenario,
     settings: &RunSettings,
@@ -127,24 +135,32 @@ pub fn refine_two_phase(
 ) -> Result<RunRecord, nlp::Error> {
     let mut record = pso.clone();
     record.solver = "pso+sqp".into();
-    let (Some(pso_tf1), [pso_run1, pso_run2]) = (pso.outcome.tf1, &pso.phases[..]) else {
+    let Some(pso_run1) = pso.phases.first() else {
         return Ok(record);
     };
-    let (refined1, refined_tf1) = refine_phase1(scenario, settings, pso_run1, pso_tf1)?;
-    let (run1, tf1, run2) = if scenario.sqp.chain_phase1 {
-        let (run2, _, _) = solve_phase2(scenario, settings, &refined1, refined_tf1)?;
-        let (run1, tf1) = (refined1, refined_tf1);
-        (run1, tf1, run2)
-    } else {
-        record.phase1_refinement = refined1.refinement;
-        (pso_run1.clone(), pso_tf1, pso_run2.clone())
+    let (refined1, refined_tf1) = refine_phase1(scenario, settings, pso_run1)?;
+    if !refined1.violations.feasible() {
+        record.outcome = phase1_failure(&refined1, Some(refined_tf1));
+        record.outcome.note = Some(PHASE1_STILL_INFEASIBLE.into());
+        record.phases = vec![refined1];
+        return Ok(record);
+    }
+    let (run1, tf1, run2) = match (&pso.phases[..], pso.outcome.tf1) {
+        ([pso_run1, pso_run2], Some(pso_tf1)) if !scenario.sqp.chain_phase1 => {
+            record.phase1_refinement = refined1.refinement;
+            (pso_run1.clone(), pso_tf1, pso_run2.clone())
+        }
+        _ => {
+            let (run2, _, _) = solve_phase2(scenario, settings, &refined1, refined_tf1)?;
+            (refined1, refined_tf1, run2)
+        }
     };
     let (phase2, planned) = phase2_problem(scenario, settings, &run1, tf1);
-    let (x, refinement) = refine_starts(&phase2, &run2, scenario, scenario.lower_bound_m())?;
+    let starts = swarm_starts(&run2, scenario);
+    let (x, refinement) = refine_starts(&phase2, &starts, scenario, scenario.lower_bound_m())?;
     let (strike, recorder) = phase2.record(&x);
     let refined = phase_run_refined(&run2, x, strike.j2(), recorder, refinement);
-    let feasible = run1.violations.feasible() && refined.violations.feasible();
-    let note = (!feasible).then_some("the refined mission is infeasible");
+    let note = (!refined.violations.feasible()).then_some("the refined phase 2 is infeasible");
     record.outcome = two_phase_outcome(
         scenario,
         (&run1, tf1),
@@ -156,23 +172,32 @@ pub fn refine_two_phase(
     Ok(record)
 }
 
-/// Phase 1 refined to a continuous contact time; the PSO's phase when the
-/// refinement cannot keep it feasible (it never returns a worse point, so
-/// that happens only if the PSO's point was infeasible to begin with).
+/// Why a `pso+sqp` two-phase run stopped after phase 1.
+pub(crate) const PHASE1_STILL_INFEASIBLE: &str =
+    "phase 1 is infeasible after refinement: phase 2 not solved from it";
+
+/// Phase 1 refined to a continuous contact time (Eq. 15 with a free tf1),
+/// from the PSO's best and then its runners-up until one ends feasible.
+/// Each start's tf1 is its own first contact, or `phase1.max_time_s` when
+/// it makes none (Eq. 7 is then the violation the slacks work on).
 fn refine_phase1(
     scenario: &Scenario,
     settings: &RunSettings,
     pso_run1: &PhaseRun,
-    pso_tf1: f64,
 ) -> Result<(PhaseRun, f64), nlp::Error> {
+    let phase1 = Phase1::new(scenario, settings.points);
     let free = Phase1FreeTime::new(scenario, settings.points);
-    let x0 = Phase1FreeTime::extend(&pso_run1.x, pso_tf1);
-    let (x, refinement) = refine(&free, &x0, scenario)?;
+    let with_tf1 = |x: &Vec<f64>| {
+        let tf1 = phase1.record(x).0.contact_time;
+        Phase1FreeTime::extend(x, tf1.unwrap_or(scenario.phase1.max_time_s))
+    };
+    let starts: Vec<Vec<f64>> = swarm_starts(pso_run1, scenario)
+        .iter()
+        .map(with_tf1)
+        .collect();
+    let (x, refinement) = refine_starts(&free, &starts, scenario, f64::INFINITY)?;
     let tf1 = x[x.len() - 1];
     let (_, recorder) = free.record(&x);
-    if !recorder.violations.feasible() {
-        return Ok((pso_run1.clone(), pso_tf1));
-    }
     Ok((
         phase_run_refined(pso_run1, x, tf1, recorder, refinement),
         tf1,

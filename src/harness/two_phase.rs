@@ -8,7 +8,11 @@ use crate::target::Track;
 use crate::transcription::phase2::Strike;
 use crate::transcription::{Phase1, Phase2, Violations};
 
-/// Runs the two-phase method with the PSO.
+/// Runs the two-phase method with the PSO. Phase 2 is solved only from a
+/// feasible phase 1 (choice, issue 9): an infeasible phase 1, such as one
+/// ending with a negative UAAV speed, leaves phase 2 no start a strike
+/// could be judged from, so the record keeps phase 1 alone, says why and
+/// counts as failed (`pso+sqp` may still repair phase 1 and go on).
 pub fn run_two_phase(scenario: &Scenario, settings: &RunSettings) -> Result<RunRecord, nlp::Error> {
     settings.validate()?;
     let phase1 = Phase1::new(scenario, settings.points);
@@ -16,20 +20,13 @@ pub fn run_two_phase(scenario: &Scenario, settings: &RunSettings) -> Result<RunR
     let (end1, recorder1) = phase1.record(&outcome.solution.x);
     let run1 = phase_run("1", &phase1, &outcome, history, wall, recorder1);
     let mut record = RunRecord::pso(scenario, Method::TwoPhase, settings);
-    record.outcome = no_strike(
-        &run1.violations,
-        "phase 1 made no contact by phase1.max_time_s",
-    );
-    let Some(tf1) = end1.contact_time else {
+    record.outcome = phase1_failure(&run1, end1.contact_time);
+    let Some(tf1) = end1.contact_time.filter(|_| run1.violations.feasible()) else {
         record.phases.push(run1);
         return Ok(record);
     };
     let (run2, strike, planned) = solve_phase2(scenario, settings, &run1, tf1)?;
-    let note = match (run1.violations.feasible(), run2.violations.feasible()) {
-        (true, true) => None,
-        (true, false) => Some("phase 2 found no feasible strike"),
-        (false, _) => Some("phase 1 is infeasible"),
-    };
+    let note = (!run2.violations.feasible()).then_some("phase 2 found no feasible strike");
     record.outcome = two_phase_outcome(
         scenario,
         (&run1, tf1),
@@ -39,6 +36,22 @@ pub fn run_two_phase(scenario: &Scenario, settings: &RunSettings) -> Result<RunR
     );
     record.phases.extend([run1, run2]);
     Ok(record)
+}
+
+/// Phase 2 is not solved from this phase 1.
+pub(crate) const PHASE1_INFEASIBLE: &str = "phase 1 is infeasible: phase 2 not solved from it";
+
+/// The outcome of a mission stopped after phase 1 (no contact by
+/// `phase1.max_time_s`, or an infeasible phase 1), keeping tf1 if any.
+pub(crate) fn phase1_failure(run1: &PhaseRun, tf1: Option<f64>) -> MissionOutcome {
+    let note = match tf1 {
+        None => "phase 1 made no contact by phase1.max_time_s",
+        Some(_) => PHASE1_INFEASIBLE,
+    };
+    MissionOutcome {
+        tf1,
+        ..no_strike(&run1.violations, note)
+    }
 }
 
 /// Phase 2 from `run1`'s end at tf1, solved by the PSO on its own stream.

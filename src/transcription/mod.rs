@@ -10,6 +10,7 @@
 
 pub mod collocation;
 pub mod derivatives;
+pub mod final_time_box;
 pub mod phase1;
 pub mod phase1_free;
 pub mod phase2;

@@ -71,7 +71,9 @@ impl Strike<f64> {
 
 impl Phase2 {
     /// Phase 2 of `scenario` starting at mission time `start_time` from the
-    /// given states, planned against `target`.
+    /// given states, planned against `target`; tf2 boxed by
+    /// [`super::final_time_box::phase2_box`] (from these states and this
+    /// track unless the scenario sets the bounds).
     pub fn new(
         scenario: &Scenario,
         points: usize,
@@ -82,8 +84,10 @@ impl Phase2 {
         let (mut lower, mut upper) = (Vec::new(), Vec::new());
         control_bounds(&scenario.uaav.water, points, &mut lower, &mut upper);
         control_bounds(&scenario.auv.limits, points, &mut lower, &mut upper);
-        lower.push(scenario.phase2.tf_min_s);
-        upper.push(scenario.phase2.tf_max_s);
+        let (tf_min, tf_max) =
+            super::final_time_box::phase2_box(scenario, (&start.0, &start.1), start_time, &target);
+        lower.push(tf_min);
+        upper.push(tf_max);
         Phase2 {
             constraints: scenario.constraints(),
             uaav0: start.0,
@@ -93,7 +97,7 @@ impl Phase2 {
             collocation: Collocation::new(points),
             dt: scenario.mission.dt_s,
             slots: row_slots(
-                (scenario.phase2.tf_max_s / scenario.mission.dt_s).ceil() as usize + 1,
+                (tf_max / scenario.mission.dt_s).ceil() as usize + 1,
                 scenario.debris.len(),
             )
             .min(scenario.sqp.constraint_rows),
@@ -101,6 +105,14 @@ impl Phase2 {
             lower,
             upper,
         }
+    }
+
+    /// The box of tf2 (s).
+    pub fn final_time_box(&self) -> (f64, f64) {
+        (
+            self.lower[self.lower.len() - 1],
+            self.upper[self.upper.len() - 1],
+        )
     }
 
     /// Mission time at which the phase starts (tf1).

@@ -41,14 +41,16 @@ pub struct WholeEnd<T> {
 
 impl Whole {
     /// The whole mission of `scenario` with `points` collocation points,
-    /// planned against `target`.
+    /// planned against `target`; tf boxed by
+    /// [`super::final_time_box::whole_box`].
     pub fn new(scenario: &Scenario, points: usize, target: Track) -> Self {
         let (mut lower, mut upper) = (Vec::new(), Vec::new());
         let uaav = envelope(&scenario.uaav.air, &scenario.uaav.water);
         control_bounds(&uaav, points, &mut lower, &mut upper);
         control_bounds(&scenario.auv.limits, points, &mut lower, &mut upper);
-        lower.push(scenario.whole.tf_min_s);
-        upper.push(scenario.whole.tf_max_s);
+        let (tf_min, tf_max) = super::final_time_box::whole_box(scenario, &target);
+        lower.push(tf_min);
+        upper.push(tf_max);
         Whole {
             constraints: scenario.constraints(),
             uaav0: scenario.uaav.start.state(),
@@ -57,7 +59,7 @@ impl Whole {
             collocation: Collocation::new(points),
             dt: scenario.mission.dt_s,
             slots: row_slots(
-                (scenario.whole.tf_max_s / scenario.mission.dt_s).ceil() as usize + 1,
+                (tf_max / scenario.mission.dt_s).ceil() as usize + 1,
                 scenario.debris.len(),
             )
             .min(scenario.sqp.constraint_rows),
@@ -65,6 +67,14 @@ impl Whole {
             lower,
             upper,
         }
+    }
+
+    /// The box of tf (s).
+    pub fn final_time_box(&self) -> (f64, f64) {
+        (
+            self.lower[self.lower.len() - 1],
+            self.upper[self.upper.len() - 1],
+        )
     }
 
     /// Simulates the mission over [0, tf], streaming every constraint into

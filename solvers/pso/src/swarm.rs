@@ -282,10 +282,22 @@ mod tests {
     fn reflect_mirrors_and_redraw_lands_inside_the_box() {
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         let b = (0.0, 1.0);
-        assert_eq!(leave_box(BoundHandling::Absorb, 1.25, 0.5, b, &mut rng), (1.0, 0.0));
-        assert_eq!(leave_box(BoundHandling::Reflect, 1.25, 0.5, b, &mut rng), (0.75, -0.5));
-        assert_eq!(leave_box(BoundHandling::Reflect, -0.5, -0.75, b, &mut rng), (0.5, 0.75));
-        assert_eq!(leave_box(BoundHandling::Reflect, 3.0, 2.5, b, &mut rng).0, 0.0);
+        assert_eq!(
+            leave_box(BoundHandling::Absorb, 1.25, 0.5, b, &mut rng),
+            (1.0, 0.0)
+        );
+        assert_eq!(
+            leave_box(BoundHandling::Reflect, 1.25, 0.5, b, &mut rng),
+            (0.75, -0.5)
+        );
+        assert_eq!(
+            leave_box(BoundHandling::Reflect, -0.5, -0.75, b, &mut rng),
+            (0.5, 0.75)
+        );
+        assert_eq!(
+            leave_box(BoundHandling::Reflect, 3.0, 2.5, b, &mut rng).0,
+            0.0
+        );
         for _ in 0..100 {
             let (x, v) = leave_box(BoundHandling::Redraw, -3.0, -4.0, b, &mut rng);
             assert!((0.0..=1.0).contains(&x) && v == 0.0);

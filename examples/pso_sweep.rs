@@ -1,0 +1,166 @@
+//! Measures the two-phase PSO over seeds for a grid of bound handlings and
+//! velocity clamps (issue 9): feasible missions, phase-2 J2 median, and
+//! how many seeds end with tf2 on a bound of its box. One Markdown row per
+//! scenario and setting.
+//!
+//! ```sh
+//! cargo run --release --example pso_sweep -- --threads 2 --seeds 30 \
+//!     --bounds absorb,reflect,redraw --clamps 1,0.5,0.3 scenarios/static.toml
+//! cargo run --release --example pso_sweep -- --paper scenarios/static.toml
+//! ```
+
+use std::path::PathBuf;
+use uaav_auv_bench::harness::{planner_track, run_two_phase, Overrides, RunRecord, RunSettings};
+use uaav_auv_bench::scenario::Scenario;
+use uaav_auv_bench::transcription::final_time_box::phase2_box;
+
+struct Args {
+    scenarios: Vec<PathBuf>,
+    seeds: u64,
+    bounds: Vec<pso::BoundHandling>,
+    clamps: Vec<f64>,
+    paper: bool,
+    iterations: Option<usize>,
+    threads: usize,
+}
+
+fn parse() -> Args {
+    let mut a = Args {
+        scenarios: Vec::new(),
+        seeds: 30,
+        bounds: vec![pso::BoundHandling::Absorb],
+        clamps: vec![1.0],
+        paper: false,
+        iterations: None,
+        threads: 2,
+    };
+    let mut it = std::env::args().skip(1);
+    while let Some(arg) = it.next() {
+        let mut value = || it.next().expect("a value after the flag");
+        match arg.as_str() {
+            "--seeds" => a.seeds = value().parse().unwrap(),
+            "--threads" => a.threads = value().parse().unwrap(),
+            "--iterations" => a.iterations = Some(value().parse().unwrap()),
+            "--paper" => a.paper = true,
+            "--bounds" => a.bounds = value().split(',').map(|b| b.parse().unwrap()).collect(),
+            "--clamps" => a.clamps = value().split(',').map(|c| c.parse().unwrap()).collect(),
+            path => a.scenarios.push(path.into()),
+        }
+    }
+    a
+}
+
+/// One run's figures: feasible, phase-2 J2, tf2 and whether it sits on
+/// the box's lower or upper end.
+struct Figures {
+    feasible: bool,
+    phase1_feasible: bool,
+    j2: Option<f64>,
+    tf2: Option<f64>,
+    on_lower: bool,
+    on_upper: bool,
+}
+
+fn figures(scenario: &Scenario, settings: &RunSettings, r: &RunRecord) -> Figures {
+    let o = &r.outcome;
+    let mut f = Figures {
+        feasible: o.feasible,
+        phase1_feasible: r.phases[0].violations.feasible() && o.tf1.is_some(),
+        j2: o.j2,
+        tf2: None,
+        on_lower: false,
+        on_upper: false,
+    };
+    if let (Some(tf1), Some(end), [run1, _]) = (o.tf1, o.strike_time, &r.phases[..]) {
+        let start = (
+            &run1.samples.last().unwrap().uaav,
+            &scenario.auv.start.state(),
+        );
+        let track = planner_track(scenario, tf1).track;
+        let (lo, hi) = phase2_box(scenario, start, tf1, &track);
+        let tf2 = end - tf1;
+        let _ = settings;
+        f.tf2 = Some(tf2);
+        f.on_lower = tf2 - lo < 1e-6;
+        f.on_upper = hi - tf2 < 1e-6;
+    }
+    f
+}
+
+fn median(mut v: Vec<f64>) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    Some(if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    })
+}
+
+fn show(x: Option<f64>) -> String {
+    x.map_or("—".into(), |v| format!("{v:.1}"))
+}
+
+fn main() {
+    let args = parse();
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads)
+        .build_global()
+        .unwrap();
+    println!(
+        "| scenario | preset | bounds | clamp | feasible | phase 1 feasible | J2 median, all with phase 2 (m) | J2 median, feasible (m) | tf2 median (s) | tf2 on lower / upper bound |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    for path in &args.scenarios {
+        let scenario = Scenario::load(path).expect("a valid scenario");
+        for &bounds in &args.bounds {
+            for &clamp in &args.clamps {
+                let rows: Vec<Figures> = (0..args.seeds)
+                    .map(|seed| {
+                        let overrides = Overrides {
+                            seed: Some(seed),
+                            iterations: args.iterations,
+                            paper_pso: args.paper,
+                            bound_handling: (!args.paper).then_some(bounds),
+                            velocity_clamp: (!args.paper).then_some(clamp),
+                            ..Overrides::default()
+                        };
+                        let settings = RunSettings::new(&scenario, &overrides);
+                        let r = run_two_phase(&scenario, &settings).expect("a run");
+                        figures(&scenario, &settings, &r)
+                    })
+                    .collect();
+                let count = |p: fn(&Figures) -> bool| rows.iter().filter(|f| p(f)).count();
+                let j2_all = median(rows.iter().filter_map(|f| f.j2).collect());
+                let j2_ok = median(
+                    rows.iter()
+                        .filter(|f| f.feasible)
+                        .filter_map(|f| f.j2)
+                        .collect(),
+                );
+                let tf2 = median(rows.iter().filter_map(|f| f.tf2).collect());
+                let (preset, b, c) = if args.paper {
+                    ("paper", "absorb".to_string(), "1".to_string())
+                } else {
+                    ("-", bounds.to_string(), format!("{clamp}"))
+                };
+                println!(
+                    "| {} | {preset} | {b} | {c} | {}/{} | {}/{} | {} | {} | {} | {} / {} |",
+                    scenario.name,
+                    count(|f| f.feasible),
+                    rows.len(),
+                    count(|f| f.phase1_feasible),
+                    rows.len(),
+                    show(j2_all),
+                    show(j2_ok),
+                    show(tf2),
+                    count(|f| f.on_lower),
+                    count(|f| f.on_upper),
+                );
+            }
+        }
+    }
+}
