@@ -1,7 +1,8 @@
 //! Measures the two-phase PSO over seeds for a grid of bound handlings and
 //! velocity clamps (issue 9): feasible missions, phase-2 J2 median, and
 //! how many seeds end with tf2 on a bound of its box. One Markdown row per
-//! scenario and setting.
+//! scenario and setting. `--bounds`/`--clamps` set both phases unless
+//! `--p1 BOUNDS:CLAMP` fixes phase 1's, when they set phase 2's only.
 //!
 //! ```sh
 //! cargo run --release --example pso_sweep -- --threads 2 --seeds 30 \
@@ -22,6 +23,7 @@ struct Args {
     paper: bool,
     iterations: Option<usize>,
     threads: usize,
+    phase1: Option<(pso::BoundHandling, f64)>,
 }
 
 fn parse() -> Args {
@@ -33,6 +35,7 @@ fn parse() -> Args {
         paper: false,
         iterations: None,
         threads: 2,
+        phase1: None,
     };
     let mut it = std::env::args().skip(1);
     while let Some(arg) = it.next() {
@@ -42,6 +45,11 @@ fn parse() -> Args {
             "--threads" => a.threads = value().parse().unwrap(),
             "--iterations" => a.iterations = Some(value().parse().unwrap()),
             "--paper" => a.paper = true,
+            "--p1" => {
+                let v = value();
+                let (b, c) = v.split_once(':').expect("BOUNDS:CLAMP");
+                a.phase1 = Some((b.parse().unwrap(), c.parse().unwrap()));
+            }
             "--bounds" => a.bounds = value().split(',').map(|b| b.parse().unwrap()).collect(),
             "--clamps" => a.clamps = value().split(',').map(|c| c.parse().unwrap()).collect(),
             path => a.scenarios.push(path.into()),
@@ -120,12 +128,15 @@ fn main() {
             for &clamp in &args.clamps {
                 let rows: Vec<Figures> = (0..args.seeds)
                     .map(|seed| {
+                        let (b1, c1) = args.phase1.unwrap_or((bounds, clamp));
                         let overrides = Overrides {
                             seed: Some(seed),
                             iterations: args.iterations,
                             paper_pso: args.paper,
-                            bound_handling: (!args.paper).then_some(bounds),
-                            velocity_clamp: (!args.paper).then_some(clamp),
+                            bound_handling: (!args.paper).then_some(b1),
+                            velocity_clamp: (!args.paper).then_some(c1),
+                            phase2_bound_handling: (!args.paper).then_some(bounds),
+                            phase2_velocity_clamp: (!args.paper).then_some(clamp),
                             ..Overrides::default()
                         };
                         let settings = RunSettings::new(&scenario, &overrides);
@@ -145,7 +156,10 @@ fn main() {
                 let (preset, b, c) = if args.paper {
                     ("paper", "absorb".to_string(), "1".to_string())
                 } else {
-                    ("-", bounds.to_string(), format!("{clamp}"))
+                    let p1 = args
+                        .phase1
+                        .map_or(String::new(), |(b, c)| format!("phase 1 {b} {c}, phase 2 "));
+                    ("-", format!("{p1}{bounds}"), format!("{clamp}"))
                 };
                 println!(
                     "| {} | {preset} | {b} | {c} | {}/{} | {}/{} | {} | {} | {} | {} / {} |",

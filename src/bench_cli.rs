@@ -42,6 +42,12 @@ pub struct SolveArgs {
     /// Velocity clamp as a fraction of each range (overrides pso.velocity_clamp, after a preset).
     #[arg(long)]
     pub velocity_clamp: Option<f64>,
+    /// Phase 2's bound handling (overrides pso.phase2.bound_handling).
+    #[arg(long)]
+    pub phase2_bound_handling: Option<pso::BoundHandling>,
+    /// Phase 2's velocity clamp (overrides pso.phase2.velocity_clamp).
+    #[arg(long)]
+    pub phase2_velocity_clamp: Option<f64>,
     /// Worker threads (default: all cores); results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
@@ -58,6 +64,8 @@ impl SolveArgs {
             paper_pso: self.pso_preset.is_some(),
             bound_handling: self.bound_handling,
             velocity_clamp: self.velocity_clamp,
+            phase2_bound_handling: self.phase2_bound_handling,
+            phase2_velocity_clamp: self.phase2_velocity_clamp,
         }
     }
 }

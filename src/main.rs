@@ -76,6 +76,12 @@ struct RunArgs {
     /// Velocity clamp as a fraction of each range (overrides pso.velocity_clamp, after a preset).
     #[arg(long)]
     velocity_clamp: Option<f64>,
+    /// Phase 2's bound handling (overrides pso.phase2.bound_handling).
+    #[arg(long)]
+    phase2_bound_handling: Option<pso::BoundHandling>,
+    /// Phase 2's velocity clamp (overrides pso.phase2.velocity_clamp).
+    #[arg(long)]
+    phase2_velocity_clamp: Option<f64>,
     /// Solver(s) to report, `pso` or `pso+sqp` (the PSO result refined by
     /// SQP on Clarabel); default both.
     #[arg(long = "solver", value_name = "SOLVER", value_parser = ["pso", "pso+sqp"])]
@@ -125,6 +131,8 @@ fn run(args: &RunArgs) -> Result<()> {
         paper_pso: args.pso_preset.is_some(),
         bound_handling: args.bound_handling,
         velocity_clamp: args.velocity_clamp,
+        phase2_bound_handling: args.phase2_bound_handling,
+        phase2_velocity_clamp: args.phase2_velocity_clamp,
     };
     let wants_pso = args.solvers.is_empty() || args.solvers.iter().any(|s| s == "pso");
     let wants_sqp = args.solvers.is_empty() || args.solvers.iter().any(|s| s == "pso+sqp");

@@ -239,6 +239,25 @@ pub struct PsoSettings {
     /// 0.9 → 0.4, c1 = c2 = 2, clamp 1, `absorb`); absent: the fields.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub preset: Option<String>,
+    /// Phase 2's own clamp and bound handling, where they differ from the
+    /// fields above (which then serve phase 1 and the whole method):
+    /// measured, phase 1 finds feasibility best with a wide clamp and
+    /// phase 2 its strike best with a narrow one (README). Ignored under
+    /// the paper preset.
+    #[serde(default)]
+    pub phase2: PsoStageSettings,
+}
+
+/// A stage's own swarm dynamics; an absent field keeps `[pso]`'s.
+#[derive(Clone, Debug, Default, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct PsoStageSettings {
+    /// Velocity clamp as a fraction of each variable's range.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity_clamp: Option<f64>,
+    /// `absorb`, `reflect` or `redraw`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bound_handling: Option<String>,
 }
 
 fn absorb() -> String {

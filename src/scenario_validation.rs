@@ -236,20 +236,28 @@ fn pso(s: &Scenario) -> Check {
     positive("pso.c1", p.c1)?;
     positive("pso.c2", p.c2)?;
     positive("pso.velocity_clamp", p.velocity_clamp)?;
-    if p.bound_handling.parse::<pso::BoundHandling>().is_err() {
-        return fail(
-            "pso.bound_handling",
-            format!(
-                "must be \"absorb\", \"reflect\" or \"redraw\", got \"{}\"",
-                p.bound_handling
-            ),
-        );
+    bound_handling("pso.bound_handling", &p.bound_handling)?;
+    if let Some(b) = &p.phase2.bound_handling {
+        bound_handling("pso.phase2.bound_handling", b)?;
+    }
+    if let Some(c) = p.phase2.velocity_clamp {
+        positive("pso.phase2.velocity_clamp", c)?;
     }
     match p.preset.as_deref() {
         None | Some("paper") => Ok(()),
         Some(other) => fail(
             "pso.preset",
             format!("must be \"paper\" or absent, got \"{other}\""),
+        ),
+    }
+}
+
+fn bound_handling(field: &str, value: &str) -> Check {
+    match value.parse::<pso::BoundHandling>() {
+        Ok(_) => Ok(()),
+        Err(_) => fail(
+            field,
+            format!("must be \"absorb\", \"reflect\" or \"redraw\", got \"{value}\""),
         ),
     }
 }

@@ -29,10 +29,69 @@ fn refined_static_strike_reaches_the_bound() {
         pso.gap().unwrap() > 100.0,
         "the PSO alone is far from the bound"
     );
-    // Phase 1 was refined to an earlier, continuous contact time beside it.
-    let p1 = refined.phase1_refinement.as_ref().expect("phase 1 refined");
+    // Phase 1 was refined to an earlier, continuous contact time, and the
+    // mission continues from it (sqp.chain_phase1, the default).
+    let p1 = refined.phases[0]
+        .refinement
+        .as_ref()
+        .expect("phase 1 refined");
     assert!(p1.objective <= p1.start_objective);
     assert_eq!(p1.start_objective, pso.outcome.tf1.unwrap());
+    assert_eq!(refined.outcome.tf1, Some(p1.objective));
+    assert!(refined.phase1_refinement.is_none());
+}
+
+/// Issue 9: a seed whose PSO phase 1 is infeasible is not lost before the
+/// refinement. The `pso` record stops after phase 1 and says why;
+/// `pso+sqp` refines that phase 1 from the PSO's point and either repairs
+/// it and goes on, or reports the run failed without solving phase 2.
+#[test]
+fn an_infeasible_phase1_is_repaired_or_reported_without_phase2() {
+    let mut s = bundled("static");
+    s.sqp.starts = 2;
+    let (settings, pso) = (0..60)
+        .map(|seed| {
+            let overrides = Overrides {
+                seed: Some(seed),
+                swarm_size: Some(30),
+                iterations: Some(30),
+                ..Overrides::default()
+            };
+            let settings = RunSettings::new(&s, &overrides);
+            let pso = run_two_phase(&s, &settings).unwrap();
+            (settings, pso)
+        })
+        .find(|(_, r)| r.outcome.tf1.is_some() && !r.phases[0].violations.feasible())
+        .expect("a seed whose PSO phase 1 makes contact but is infeasible");
+    assert_eq!(
+        pso.phases.len(),
+        1,
+        "phase 2 solved from an infeasible phase 1"
+    );
+    assert!(!pso.outcome.feasible);
+    assert!(pso
+        .outcome
+        .note
+        .as_deref()
+        .unwrap()
+        .contains("phase 2 not solved"));
+    let refined = refine_two_phase(&s, &settings, &pso).unwrap();
+    let run1 = &refined.phases[0];
+    assert!(run1.refinement.is_some(), "phase 1 was refined");
+    if run1.violations.feasible() {
+        assert_eq!(refined.phases.len(), 2);
+        assert_eq!(refined.outcome.tf1, Some(run1.objective));
+        assert!(refined.phases[1].refinement.is_some());
+    } else {
+        assert_eq!(
+            refined.phases.len(),
+            1,
+            "phase 2 refined from an infeasible phase 1"
+        );
+        assert!(!refined.outcome.feasible);
+        let note = refined.outcome.note.as_deref().unwrap();
+        assert!(note.contains("after refinement"), "{note}");
+    }
 }
 
 /// Issue target: on moving-kalman the planned J2 (against the filter's

@@ -532,8 +532,8 @@ fn absent_tf_bounds_are_derived_and_one_bound_may_be_set() {
 fn unknown_bound_handling_and_preset() {
     let text = edit(
         &static_text(),
-        "bound_handling = \"absorb\"",
-        "bound_handling = \"bounce\"",
+        "\nbound_handling = ",
+        "\nbound_handling = \"bounce\" # ",
     );
     expect(
         &text,
@@ -546,22 +546,14 @@ fn unknown_bound_handling_and_preset() {
 
 #[test]
 fn the_paper_preset_and_every_bound_handling_are_accepted() {
+    let text = edit(&static_text(), "# preset = \"paper\"", "preset = \"paper\"");
+    let bundled = Scenario::parse(&text, Path::new(FILE)).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(bundled.pso.preset.as_deref(), Some("paper"));
+    let line = format!("\nbound_handling = \"{}\"", bundled.pso.bound_handling);
     for b in ["absorb", "reflect", "redraw"] {
-        let text = edits(
-            &static_text(),
-            &[
-                (
-                    "bound_handling = \"absorb\"",
-                    &format!("bound_handling = \"{b}\""),
-                ),
-                ("# preset = \"paper\"", "preset = \"paper\""),
-            ],
-        );
+        let text = text.replacen(&line, &format!("\nbound_handling = \"{b}\""), 1);
         let s = Scenario::parse(&text, Path::new(FILE)).unwrap_or_else(|e| panic!("{e}"));
-        assert_eq!(
-            (s.pso.bound_handling.as_str(), s.pso.preset.as_deref()),
-            (b, Some("paper"))
-        );
+        assert_eq!(s.pso.bound_handling, b);
     }
 }
 

@@ -53,6 +53,9 @@ pub struct Overrides {
     pub paper_pso: bool,
     pub bound_handling: Option<pso::BoundHandling>,
     pub velocity_clamp: Option<f64>,
+    /// Phase 2's own bound handling and clamp (over `pso.phase2.*`).
+    pub phase2_bound_handling: Option<pso::BoundHandling>,
+    pub phase2_velocity_clamp: Option<f64>,
 }
 
 /// The settings a run actually used.
@@ -60,7 +63,10 @@ pub struct Overrides {
 pub struct RunSettings {
     pub seed: u64,
     pub points: usize,
+    /// The swarm of phase 1 and of the whole method.
     pub pso: pso::Settings,
+    /// Phase 2's bound handling and velocity clamp.
+    pub phase2: (pso::BoundHandling, f64),
 }
 
 impl RunSettings {
@@ -87,14 +93,28 @@ impl RunSettings {
             infeasible_score: p.infeasible_score,
             seed,
         };
-        if p.preset.is_some() || overrides.paper_pso {
+        let paper = p.preset.is_some() || overrides.paper_pso;
+        if paper {
             pso = pso.paper();
         }
         pso.bound_handling = overrides.bound_handling.unwrap_or(pso.bound_handling);
         pso.velocity_clamp = overrides.velocity_clamp.unwrap_or(pso.velocity_clamp);
+        let own = &p.phase2;
+        let (mut bounds2, mut clamp2) = (pso.bound_handling, pso.velocity_clamp);
+        if !paper {
+            bounds2 = own
+                .bound_handling
+                .as_ref()
+                .map_or(bounds2, |b| b.parse().expect(parsed));
+            clamp2 = own.velocity_clamp.unwrap_or(clamp2);
+        }
         RunSettings {
             seed,
             points: overrides.points.unwrap_or(scenario.collocation.points),
+            phase2: (
+                overrides.phase2_bound_handling.unwrap_or(bounds2),
+                overrides.phase2_velocity_clamp.unwrap_or(clamp2),
+            ),
             pso,
         }
     }
@@ -108,16 +128,22 @@ impl RunSettings {
                 reason: format!("collocation needs at least 2 points, got {}", self.points),
             });
         }
+        self.pso_for_stage(2).validate()?;
         self.pso.validate()
     }
 
-    /// PSO settings for one stage of a run: stage `k` draws from its own
-    /// random stream, derived from the run's seed.
+    /// PSO settings for one stage of a run (1: phase 1, 2: phase 2, 3: the
+    /// whole method): stage `k` draws from its own random stream, derived
+    /// from the run's seed; phase 2 has its own bound handling and clamp.
     pub fn pso_for_stage(&self, stage: u64) -> pso::Settings {
-        pso::Settings {
+        let mut settings = pso::Settings {
             seed: derive_seed(self.seed, stage),
             ..self.pso.clone()
+        };
+        if stage == 2 {
+            (settings.bound_handling, settings.velocity_clamp) = self.phase2;
         }
+        settings
     }
 }
 
