@@ -18,8 +18,8 @@ use uaav_auv_bench::transcription::final_time_box::phase2_box;
 struct Args {
     scenarios: Vec<PathBuf>,
     seeds: u64,
-    bounds: Vec<pso::BoundHandling>,
-    clamps: Vec<f64>,
+    bounds: Vec<Option<pso::BoundHandling>>,
+    clamps: Vec<Option<f64>>,
     paper: bool,
     iterations: Option<usize>,
     threads: usize,
@@ -30,8 +30,8 @@ fn parse() -> Args {
     let mut a = Args {
         scenarios: Vec::new(),
         seeds: 30,
-        bounds: vec![pso::BoundHandling::Absorb],
-        clamps: vec![1.0],
+        bounds: vec![None],
+        clamps: vec![None],
         paper: false,
         iterations: None,
         threads: 2,
@@ -50,8 +50,18 @@ fn parse() -> Args {
                 let (b, c) = v.split_once(':').expect("BOUNDS:CLAMP");
                 a.phase1 = Some((b.parse().unwrap(), c.parse().unwrap()));
             }
-            "--bounds" => a.bounds = value().split(',').map(|b| b.parse().unwrap()).collect(),
-            "--clamps" => a.clamps = value().split(',').map(|c| c.parse().unwrap()).collect(),
+            "--bounds" => {
+                a.bounds = value()
+                    .split(',')
+                    .map(|b| Some(b.parse().unwrap()))
+                    .collect()
+            }
+            "--clamps" => {
+                a.clamps = value()
+                    .split(',')
+                    .map(|c| Some(c.parse().unwrap()))
+                    .collect()
+            }
             path => a.scenarios.push(path.into()),
         }
     }
@@ -128,15 +138,18 @@ fn main() {
             for &clamp in &args.clamps {
                 let rows: Vec<Figures> = (0..args.seeds)
                     .map(|seed| {
-                        let (b1, c1) = args.phase1.unwrap_or((bounds, clamp));
+                        let (b1, c1) = args
+                            .phase1
+                            .map_or((bounds, clamp), |(b, c)| (Some(b), Some(c)));
+                        let own = !args.paper;
                         let overrides = Overrides {
                             seed: Some(seed),
                             iterations: args.iterations,
                             paper_pso: args.paper,
-                            bound_handling: (!args.paper).then_some(b1),
-                            velocity_clamp: (!args.paper).then_some(c1),
-                            phase2_bound_handling: (!args.paper).then_some(bounds),
-                            phase2_velocity_clamp: (!args.paper).then_some(clamp),
+                            bound_handling: b1.filter(|_| own),
+                            velocity_clamp: c1.filter(|_| own),
+                            phase2_bound_handling: bounds.filter(|_| own),
+                            phase2_velocity_clamp: clamp.filter(|_| own),
                             ..Overrides::default()
                         };
                         let settings = RunSettings::new(&scenario, &overrides);
@@ -159,7 +172,9 @@ fn main() {
                     let p1 = args
                         .phase1
                         .map_or(String::new(), |(b, c)| format!("phase 1 {b} {c}, phase 2 "));
-                    ("-", format!("{p1}{bounds}"), format!("{clamp}"))
+                    let b = bounds.map_or("file".into(), |b| b.to_string());
+                    let c = clamp.map_or("file".into(), |c| c.to_string());
+                    ("-", format!("{p1}{b}"), c)
                 };
                 println!(
                     "| {} | {preset} | {b} | {c} | {}/{} | {}/{} | {} | {} | {} | {} / {} |",

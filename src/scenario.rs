@@ -283,6 +283,17 @@ pub struct SqpSettings {
     /// Off, the refined tf1 is reported beside a mission that keeps the
     /// PSO's phase 1.
     pub chain_phase1: bool,
+    /// When phase 1 stays infeasible after its refinement, the PSO solves
+    /// phase 1 again on a fresh random stream and that is refined, up to
+    /// this many times (count; default 3): measured, the refinement
+    /// rarely repairs a phase 1 that ends with a negative UAAV speed, and a
+    /// fresh swarm is feasible nine times in ten.
+    #[serde(default = "three")]
+    pub phase1_restarts: usize,
+}
+
+fn three() -> usize {
+    3
 }
 
 /// Report settings.

@@ -1,8 +1,8 @@
 //! The `pso+sqp` solver (SPEC §6): the PSO's best decision vector refined
 //! on the same transcription by sequential convex programming on Clarabel.
 
-use super::phase_run_refined;
 use super::two_phase::{phase1_failure, phase2_problem, solve_phase2, two_phase_outcome};
+use super::{phase_run, phase_run_refined, solve_with_pso};
 use super::{PhaseRun, RunRecord, RunSettings};
 use crate::scenario::Scenario;
 use crate::transcription::{Phase1, Phase1FreeTime, Transcription, Whole};
@@ -122,7 +122,8 @@ fn swarm_starts(run: &PhaseRun, scenario: &Scenario) -> Vec<Vec<f64>> {
 /// refinement). Phase 1 is refined to a continuous contact time from the
 /// PSO's point, feasible or not (elastic slacks repair what they can), and
 /// from its runners-up while the result stays infeasible. A phase 1 that
-/// stays infeasible ends the run as failed, phase 2 unsolved. Otherwise,
+/// stays infeasible, also after `sqp.phase1_restarts` fresh PSO solves of
+/// phase 1 (each refined), ends the run as failed, phase 2 unsolved. Otherwise,
 /// with `sqp.chain_phase1` (the default) the mission continues from the
 /// refined phase 1: phase 2 is solved by the PSO from there, then refined.
 /// Without it the PSO's phase 1 and phase 2 are kept, the refined tf1
@@ -138,7 +139,7 @@ pub fn refine_two_phase(
     let Some(pso_run1) = pso.phases.first() else {
         return Ok(record);
     };
-    let (refined1, refined_tf1) = refine_phase1(scenario, settings, pso_run1)?;
+    let (refined1, refined_tf1) = repaired_phase1(scenario, settings, pso_run1)?;
     if !refined1.violations.feasible() {
         record.outcome = phase1_failure(&refined1, Some(refined_tf1));
         record.outcome.note = Some(PHASE1_STILL_INFEASIBLE.into());
@@ -175,6 +176,36 @@ pub fn refine_two_phase(
 /// Why a `pso+sqp` two-phase run stopped after phase 1.
 pub(crate) const PHASE1_STILL_INFEASIBLE: &str =
     "phase 1 is infeasible after refinement: phase 2 not solved from it";
+
+/// Phase 1 refined ([`refine_phase1`]); while it stays infeasible, phase 1
+/// solved again by the PSO on a fresh stream (stage 4, 5, …) and refined,
+/// up to `sqp.phase1_restarts` times. The wall time and evaluations of
+/// every attempt are charged to the phase returned.
+fn repaired_phase1(
+    scenario: &Scenario,
+    settings: &RunSettings,
+    pso_run1: &PhaseRun,
+) -> Result<(PhaseRun, f64), nlp::Error> {
+    let (mut run, mut tf1) = refine_phase1(scenario, settings, pso_run1)?;
+    let phase1 = Phase1::new(scenario, settings.points);
+    for k in 0..scenario.sqp.phase1_restarts as u64 {
+        if run.violations.feasible() {
+            break;
+        }
+        let stage = settings.pso_for_stage(PHASE1_RESTART_STAGE + k);
+        let (outcome, history, wall) = solve_with_pso(&phase1, &stage)?;
+        let recorder = phase1.record(&outcome.solution.x).1;
+        let fresh = phase_run("1", &phase1, &outcome, history, wall, recorder);
+        let (spent_wall, spent_evaluations) = (run.wall_time_s, run.evaluations);
+        (run, tf1) = refine_phase1(scenario, settings, &fresh)?;
+        run.wall_time_s += spent_wall;
+        run.evaluations += spent_evaluations;
+    }
+    Ok((run, tf1))
+}
+
+/// The random stream of the first phase-1 restart; later ones count up.
+const PHASE1_RESTART_STAGE: u64 = 4;
 
 /// Phase 1 refined to a continuous contact time (Eq. 15 with a free tf1),
 /// from the PSO's best and then its runners-up until one ends feasible.
