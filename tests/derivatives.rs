@@ -73,7 +73,14 @@ fn scenario(name: &str, rows: Option<usize>) -> Scenario {
         assert!(text.contains(from), "{path} has no `{from}`");
         text = text.replacen(from, &format!("constraint_rows = {rows}"), 1);
     }
-    Scenario::parse(&text, Path::new(&path)).expect("edited scenario is valid")
+    let mut s = Scenario::parse(&text, Path::new(&path)).expect("edited scenario is valid");
+    // The fixed final times and the kink tallies below were chosen for the
+    // former hand-set boxes; derivatives do not depend on the box.
+    s.phase2.tf_min_s = Some(20.0);
+    s.phase2.tf_max_s = Some(70.0);
+    s.whole.tf_min_s = Some(20.0);
+    s.whole.tf_max_s = Some(160.0);
+    s
 }
 
 /// Every constraint row of a plain f64 simulation, with its family.
@@ -885,11 +892,13 @@ fn smooth_region_boxes_the_final_time_to_its_sampling_interval() {
     let path = "scenarios/static.toml";
     let text = std::fs::read_to_string(path).unwrap();
     assert!(text.contains("dt_s = 1.0"));
-    let half = Scenario::parse(
+    let mut half = Scenario::parse(
         &text.replacen("dt_s = 1.0", "dt_s = 0.5", 1),
         Path::new(path),
     )
     .expect("dt 0.5 is valid");
+    (half.phase2.tf_min_s, half.phase2.tf_max_s) = (Some(20.0), Some(70.0));
+    (half.whole.tf_min_s, half.whole.tf_max_s) = (Some(20.0), Some(160.0));
     let fine = [
         (37.3, 37.0, 37.5),
         (37.7, 37.5, 38.0),

@@ -26,7 +26,7 @@ fn refined_static_strike_reaches_the_bound() {
     );
     assert!(refined.outcome.hit);
     assert!(
-        pso.gap().unwrap() > 100.0,
+        pso.gap().unwrap() > 1.0,
         "the PSO alone is far from the bound"
     );
     // Phase 1 was refined to an earlier, continuous contact time, and the

@@ -848,10 +848,10 @@ fn independent_checks_catch_the_surface_loophole() {
 fn corrupted_trajectories_are_caught() {
     // A feasible two-phase run, then one state or one control changed.
     let sc = load("static");
-    let record = small_run(&sc, 1, false);
+    let record = small_run(&sc, 6, false);
     assert!(
         record.outcome.feasible,
-        "static two-phase seed 1 was feasible"
+        "static two-phase seed 6 was feasible"
     );
     let phases = parse_csv(&trajectory_csv(&record).unwrap()).unwrap();
     assert!(check_phases(&sc, &record, false, &phases)
@@ -900,7 +900,7 @@ fn trajectories_resimulate_and_verdicts_hold() {
     let mut feasible_whole = 0usize;
     let mut feasible_independent = 0usize;
     let files = scenario_files();
-    assert_eq!(files.len(), 3, "bundled scenarios: {files:?}");
+    assert_eq!(files.len(), 4, "bundled scenarios: {files:?}");
     for file in &files {
         let sc = Scenario::load(file).expect("bundled scenario");
         for seed in SEEDS {

@@ -1150,21 +1150,26 @@ mod tests {
         (s, pso, refined)
     }
 
-    /// A small run, shared by the tests. Seed 2 is one whose 10 × 5 swarm
-    /// makes contact, so that both phases and the refinement are drawn.
+    /// A small run, shared by the tests. Seed 34 is one whose 20 × 10 swarm
+    /// ends phase 1 feasible (phase 2 is solved only from a feasible phase
+    /// 1), so that both phases and the refinement are drawn.
     fn runs() -> &'static (Scenario, RunRecord, RunRecord) {
         static RUNS: OnceLock<(Scenario, RunRecord, RunRecord)> = OnceLock::new();
         RUNS.get_or_init(|| {
             let runs = solve(
                 "static",
                 &Overrides {
-                    seed: Some(2),
-                    swarm_size: Some(10),
-                    iterations: Some(5),
+                    seed: Some(34),
+                    swarm_size: Some(20),
+                    iterations: Some(10),
                     ..Overrides::default()
                 },
             );
-            assert_eq!(runs.1.phases.len(), 2, "the small run made contact");
+            assert_eq!(
+                runs.1.phases.len(),
+                2,
+                "the small run's phase 1 is feasible"
+            );
             runs
         })
     }
