@@ -240,12 +240,16 @@ pub struct PsoSettings {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub preset: Option<String>,
     /// Phase 2's own clamp and bound handling, where they differ from the
-    /// fields above (which then serve phase 1 and the whole method):
+    /// fields above (which then serve phase 1):
     /// measured, phase 1 finds feasibility best with a wide clamp and
     /// phase 2 its strike best with a narrow one (README). Ignored under
     /// the paper preset.
     #[serde(default)]
     pub phase2: PsoStageSettings,
+    /// The whole method's own clamp and bound handling, likewise (the
+    /// fields above where absent).
+    #[serde(default)]
+    pub whole: PsoStageSettings,
 }
 
 /// A stage's own swarm dynamics; an absent field keeps `[pso]`'s.

@@ -237,11 +237,13 @@ fn pso(s: &Scenario) -> Check {
     positive("pso.c2", p.c2)?;
     positive("pso.velocity_clamp", p.velocity_clamp)?;
     bound_handling("pso.bound_handling", &p.bound_handling)?;
-    if let Some(b) = &p.phase2.bound_handling {
-        bound_handling("pso.phase2.bound_handling", b)?;
-    }
-    if let Some(c) = p.phase2.velocity_clamp {
-        positive("pso.phase2.velocity_clamp", c)?;
+    for (name, stage) in [("phase2", &p.phase2), ("whole", &p.whole)] {
+        if let Some(b) = &stage.bound_handling {
+            bound_handling(&format!("pso.{name}.bound_handling"), b)?;
+        }
+        if let Some(c) = stage.velocity_clamp {
+            positive(&format!("pso.{name}.velocity_clamp"), c)?;
+        }
     }
     match p.preset.as_deref() {
         None | Some("paper") => Ok(()),

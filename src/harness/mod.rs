@@ -67,6 +67,8 @@ pub struct RunSettings {
     pub pso: pso::Settings,
     /// Phase 2's bound handling and velocity clamp.
     pub phase2: (pso::BoundHandling, f64),
+    /// The whole method's bound handling and velocity clamp.
+    pub whole: (pso::BoundHandling, f64),
 }
 
 impl RunSettings {
@@ -99,15 +101,18 @@ impl RunSettings {
         }
         pso.bound_handling = overrides.bound_handling.unwrap_or(pso.bound_handling);
         pso.velocity_clamp = overrides.velocity_clamp.unwrap_or(pso.velocity_clamp);
-        let own = &p.phase2;
-        let (mut bounds2, mut clamp2) = (pso.bound_handling, pso.velocity_clamp);
-        if !paper {
-            bounds2 = own
-                .bound_handling
-                .as_ref()
-                .map_or(bounds2, |b| b.parse().expect(parsed));
-            clamp2 = own.velocity_clamp.unwrap_or(clamp2);
-        }
+        let stage = |own: &crate::scenario::PsoStageSettings| {
+            let (bounds, clamp) = (pso.bound_handling, pso.velocity_clamp);
+            if paper {
+                return (bounds, clamp);
+            }
+            let parse = |b: &String| b.parse().expect(parsed);
+            (
+                own.bound_handling.as_ref().map_or(bounds, parse),
+                own.velocity_clamp.unwrap_or(clamp),
+            )
+        };
+        let (bounds2, clamp2) = stage(&p.phase2);
         RunSettings {
             seed,
             points: overrides.points.unwrap_or(scenario.collocation.points),
@@ -115,6 +120,7 @@ impl RunSettings {
                 overrides.phase2_bound_handling.unwrap_or(bounds2),
                 overrides.phase2_velocity_clamp.unwrap_or(clamp2),
             ),
+            whole: stage(&p.whole),
             pso,
         }
     }
@@ -129,19 +135,23 @@ impl RunSettings {
             });
         }
         self.pso_for_stage(2).validate()?;
+        self.pso_for_stage(3).validate()?;
         self.pso.validate()
     }
 
     /// PSO settings for one stage of a run (1: phase 1, 2: phase 2, 3: the
     /// whole method): stage `k` draws from its own random stream, derived
-    /// from the run's seed; phase 2 has its own bound handling and clamp.
+    /// from the run's seed; phase 2 and the whole method have their own
+    /// bound handling and clamp.
     pub fn pso_for_stage(&self, stage: u64) -> pso::Settings {
         let mut settings = pso::Settings {
             seed: derive_seed(self.seed, stage),
             ..self.pso.clone()
         };
-        if stage == 2 {
-            (settings.bound_handling, settings.velocity_clamp) = self.phase2;
+        match stage {
+            2 => (settings.bound_handling, settings.velocity_clamp) = self.phase2,
+            3 => (settings.bound_handling, settings.velocity_clamp) = self.whole,
+            _ => {}
         }
         settings
     }
