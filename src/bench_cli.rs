@@ -84,8 +84,9 @@ pub struct BenchRunArgs {
     /// Method(s): `two-phase`, `whole`; default both.
     #[arg(long = "method", value_parser = ["two-phase", "whole"])]
     pub methods: Vec<String>,
-    /// Solver(s): `pso`, `pso+sqp`; default both.
-    #[arg(long = "solver", value_parser = ["pso", "pso+sqp"])]
+    /// Solver(s): `pso`, `pso-paper` (the paper's swarm in every stage),
+    /// `pso+sqp`; default all three.
+    #[arg(long = "solver", value_parser = ["pso", "pso-paper", "pso+sqp"])]
     pub solvers: Vec<String>,
     /// Run only the K-th of N slices of the matrix (e.g. 3/8), for a batch scheduler.
     #[arg(long, value_name = "K/N")]
@@ -154,7 +155,7 @@ pub fn bench_run(
             .collect()
     };
     let solvers = if args.solvers.is_empty() {
-        vec!["pso".into(), "pso+sqp".into()]
+        vec!["pso".into(), "pso-paper".into(), "pso+sqp".into()]
     } else {
         args.solvers.clone()
     };

@@ -144,7 +144,13 @@ impl Matrix {
     }
 }
 
-/// The PSO run of a unit and, when asked for, its refinement.
+/// The PSO with the paper's swarm in every stage (`RunSettings::paper`),
+/// a solver of its own in the run matrix so that reports show it beside
+/// the default `pso`.
+pub const PAPER_SOLVER: &str = "pso-paper";
+
+/// The PSO run of a unit and, when asked for, its refinement and the
+/// paper's swarm.
 fn solve_unit(
     scenario: &Scenario,
     method: Method,
@@ -161,6 +167,15 @@ fn solve_unit(
             Method::TwoPhase => refine_two_phase(scenario, settings, &pso)?,
             Method::Whole => refine_whole(scenario, settings, &pso)?,
         });
+    }
+    if solvers.iter().any(|s| s == PAPER_SOLVER) {
+        let paper = settings.paper();
+        let mut record = match method {
+            Method::TwoPhase => run_two_phase(scenario, &paper)?,
+            Method::Whole => run_whole(scenario, &paper)?,
+        };
+        record.solver = PAPER_SOLVER.into();
+        records.insert(0, record);
     }
     if solvers.iter().any(|s| s == "pso") {
         records.insert(0, pso);

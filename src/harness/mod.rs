@@ -125,6 +125,19 @@ impl RunSettings {
         }
     }
 
+    /// The same run with the paper's swarm in every stage (SPEC §6): the
+    /// `pso-paper` solver of the benchmark, reported beside `pso`.
+    pub fn paper(&self) -> RunSettings {
+        let pso = self.pso.clone().paper();
+        let stage = (pso.bound_handling, pso.velocity_clamp);
+        RunSettings {
+            pso,
+            phase2: stage,
+            whole: stage,
+            ..self.clone()
+        }
+    }
+
     /// Checks what the overrides may have put out of range (the scenario's
     /// own values were validated with the file).
     pub fn validate(&self) -> Result<(), nlp::Error> {
