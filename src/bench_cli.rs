@@ -33,6 +33,22 @@ pub struct SolveArgs {
     /// `flat` or `graded` (overrides pso.constraint_handling).
     #[arg(long)]
     pub constraint_handling: Option<pso::ConstraintHandling>,
+    /// `paper`: the paper's swarm (inertia 0.9 -> 0.4, c1 = c2 = 2, clamp 1,
+    /// `absorb`) instead of the scenario's pso.* dynamics.
+    #[arg(long, value_name = "PRESET", value_parser = ["paper"])]
+    pub pso_preset: Option<String>,
+    /// `absorb`, `reflect` or `redraw` (overrides pso.bound_handling, after a preset).
+    #[arg(long)]
+    pub bound_handling: Option<pso::BoundHandling>,
+    /// Velocity clamp as a fraction of each range (overrides pso.velocity_clamp, after a preset).
+    #[arg(long)]
+    pub velocity_clamp: Option<f64>,
+    /// Phase 2's bound handling (overrides pso.phase2.bound_handling).
+    #[arg(long)]
+    pub phase2_bound_handling: Option<pso::BoundHandling>,
+    /// Phase 2's velocity clamp (overrides pso.phase2.velocity_clamp).
+    #[arg(long)]
+    pub phase2_velocity_clamp: Option<f64>,
     /// Worker threads (default: all cores); results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
@@ -50,6 +66,11 @@ impl SolveArgs {
             iterations: self.iterations,
             points: self.points,
             constraint_handling: self.constraint_handling,
+            paper_pso: self.pso_preset.is_some(),
+            bound_handling: self.bound_handling,
+            velocity_clamp: self.velocity_clamp,
+            phase2_bound_handling: self.phase2_bound_handling,
+            phase2_velocity_clamp: self.phase2_velocity_clamp,
         }
     }
 }
@@ -68,8 +89,9 @@ pub struct BenchRunArgs {
     /// Method(s): `two-phase`, `whole`; default both.
     #[arg(long = "method", value_parser = ["two-phase", "whole"])]
     pub methods: Vec<String>,
-    /// Solver(s): `pso`, `pso+sqp`; default both.
-    #[arg(long = "solver", value_parser = ["pso", "pso+sqp"])]
+    /// Solver(s): `pso`, `pso-paper` (the paper's swarm in every stage),
+    /// `pso+sqp`; default all three.
+    #[arg(long = "solver", value_parser = ["pso", "pso-paper", "pso+sqp"])]
     pub solvers: Vec<String>,
     /// Run only the K-th of N slices of the matrix (e.g. 3/8), for a batch scheduler.
     #[arg(long, value_name = "K/N")]
@@ -143,7 +165,7 @@ pub fn bench_run(
             .collect()
     };
     let solvers = if args.solvers.is_empty() {
-        vec!["pso".into(), "pso+sqp".into()]
+        vec!["pso".into(), "pso-paper".into(), "pso+sqp".into()]
     } else {
         args.solvers.clone()
     };

@@ -234,14 +234,29 @@ fn steps(s: &Scenario, o: &Overrides, l: &WorkLimits) -> Result<(), Refusal> {
 fn horizons(s: &Scenario) -> Vec<(&'static str, f64)> {
     let mut h = vec![
         ("phase1.max_time_s", s.phase1.max_time_s),
-        ("phase2.tf_max_s", s.phase2.tf_max_s),
-        ("whole.tf_max_s", s.whole.tf_max_s),
+        ("phase2.tf_max_s", phase2_horizon(s)),
+        ("whole.tf_max_s", whole_horizon(s)),
     ];
     if let Some(k) = &s.target.kalman {
         // Measurements run from -window_s up to the planning time.
         h.push(("target.kalman.window_s", k.window_s + s.phase1.max_time_s));
     }
     h
+}
+
+/// The whole method's latest final time: the scenario's, else the derived
+/// box's upper end (`transcription::final_time_box`).
+fn whole_horizon(s: &Scenario) -> f64 {
+    s.whole
+        .tf_max_s
+        .unwrap_or_else(|| crate::transcription::final_time_box::whole_box(s, &s.true_track()).1)
+}
+
+/// Phase 2's latest final time: the scenario's, else an estimate from the
+/// whole method's derived box (phase 2's own box depends on where phase 1
+/// ends, which is not known before solving).
+fn phase2_horizon(s: &Scenario) -> f64 {
+    s.phase2.tf_max_s.unwrap_or_else(|| whole_horizon(s))
 }
 
 /// Sampling moments of a horizon (its start included).
@@ -252,8 +267,8 @@ fn samples(horizon: f64, dt: f64) -> f64 {
 /// The longest trajectory (sampling moments) of a run.
 fn longest_steps(s: &Scenario) -> f64 {
     let dt = s.mission.dt_s;
-    (samples(s.phase1.max_time_s, dt) + samples(s.phase2.tf_max_s, dt))
-        .max(samples(s.whole.tf_max_s, dt))
+    (samples(s.phase1.max_time_s, dt) + samples(phase2_horizon(s), dt))
+        .max(samples(whole_horizon(s), dt))
 }
 
 /// Cost of one sampling step relative to a bare RK4 step: each debris
@@ -268,8 +283,8 @@ fn stage_steps(s: &Scenario) -> [f64; 3] {
     let dt = s.mission.dt_s;
     [
         samples(s.phase1.max_time_s, dt),
-        2.0 * samples(s.phase2.tf_max_s, dt),
-        2.0 * samples(s.whole.tf_max_s, dt),
+        2.0 * samples(phase2_horizon(s), dt),
+        2.0 * samples(whole_horizon(s), dt),
     ]
 }
 

@@ -45,7 +45,9 @@ pub struct Scenario {
     #[serde(default)]
     pub debris: Vec<Sphere>,
     pub phase1: Phase1Settings,
+    #[serde(default)]
     pub phase2: FinalTimeBounds,
+    #[serde(default)]
     pub whole: FinalTimeBounds,
     pub collocation: CollocationSettings,
     pub pso: PsoSettings,
@@ -182,12 +184,18 @@ pub struct Phase1Settings {
     pub z_end_m: f64,
 }
 
-/// Bounds of a free final time (s).
-#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+/// Bounds of a free final time (s). An absent bound is derived from the
+/// physics when the transcription is built
+/// ([`crate::transcription::final_time_box`]): the lower from the earliest
+/// time both vehicles can reach the strike region, the upper a documented
+/// multiple of it.
+#[derive(Clone, Debug, Default, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct FinalTimeBounds {
-    pub tf_min_s: f64,
-    pub tf_max_s: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tf_min_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tf_max_s: Option<f64>,
 }
 
 /// Collocation (Eq. 17).
@@ -220,8 +228,44 @@ pub struct PsoSettings {
     pub c1: f64,
     /// Social coefficient c2; SPEC: 2.
     pub c2: f64,
-    /// Velocity clamp as a fraction of each variable's range; 1.
+    /// Velocity clamp as a fraction of each variable's range; the
+    /// paper's is 1.
     pub velocity_clamp: f64,
+    /// A component leaving its box: `absorb` (the paper's: on the bound,
+    /// velocity zeroed), `reflect` or `redraw` (SPEC §6). Default `absorb`.
+    #[serde(default = "absorb")]
+    pub bound_handling: String,
+    /// `paper`: the paper's swarm whatever the fields above say (inertia
+    /// 0.9 → 0.4, c1 = c2 = 2, clamp 1, `absorb`); absent: the fields.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub preset: Option<String>,
+    /// Phase 2's own clamp and bound handling, where they differ from the
+    /// fields above (which then serve phase 1):
+    /// measured, phase 1 finds feasibility best with a wide clamp and
+    /// phase 2 its strike best with a narrow one (README). Ignored under
+    /// the paper preset.
+    #[serde(default)]
+    pub phase2: PsoStageSettings,
+    /// The whole method's own clamp and bound handling, likewise (the
+    /// fields above where absent).
+    #[serde(default)]
+    pub whole: PsoStageSettings,
+}
+
+/// A stage's own swarm dynamics; an absent field keeps `[pso]`'s.
+#[derive(Clone, Debug, Default, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct PsoStageSettings {
+    /// Velocity clamp as a fraction of each variable's range.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub velocity_clamp: Option<f64>,
+    /// `absorb`, `reflect` or `redraw`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bound_handling: Option<String>,
+}
+
+fn absorb() -> String {
+    "absorb".into()
 }
 
 /// The SQP refinement (SPEC §6).
@@ -243,6 +287,13 @@ pub struct SqpSettings {
     /// Off, the refined tf1 is reported beside a mission that keeps the
     /// PSO's phase 1.
     pub chain_phase1: bool,
+    /// When phase 1 stays infeasible after its refinement, the PSO solves
+    /// phase 1 again on a fresh random stream and that is refined, up to
+    /// this many times (count; default 3): measured, the refinement
+    /// rarely repairs a phase 1 that ends with a negative UAAV speed, and a
+    /// fresh swarm is feasible nine times in ten.
+    #[serde(default = "three")]
+    pub phase1_restarts: usize,
     /// Which SQP refines phases 1 and 2 (the whole method always uses the
     /// first-order one, having no lifted form yet). Default `second-order`.
     #[serde(default)]
@@ -260,6 +311,10 @@ pub enum RefinementMethod {
     /// Single shooting, the most nearly active rows, a diagonal
     /// quasi-Newton curvature ([`sqp::solve`]).
     FirstOrder,
+}
+
+fn three() -> usize {
+    3
 }
 
 /// Report settings.

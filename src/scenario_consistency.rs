@@ -153,10 +153,11 @@ fn contact_time(s: &Scenario) -> Check {
     let shortest = shortest_contact_s(s);
     let dt = s.mission.dt_s;
     let first_moment = (shortest / dt - 1e-9).ceil() * dt;
-    for (field, limit) in [
-        ("phase1.max_time_s", s.phase1.max_time_s),
-        ("whole.tf_max_s", s.whole.tf_max_s),
-    ] {
+    let limits = [
+        Some(("phase1.max_time_s", s.phase1.max_time_s)),
+        s.whole.tf_max_s.map(|t| ("whole.tf_max_s", t)),
+    ];
+    for (field, limit) in limits.into_iter().flatten() {
         let moment = if field == "whole.tf_max_s" {
             shortest
         } else {

@@ -60,17 +60,21 @@ fn start(field: &str, s: &Start, v_max: f64) -> Check {
     finite(&format!("{field}.phi_rad"), s.phi_rad)
 }
 
+/// Only the bounds a file sets; absent ones are derived (final_time_box).
 fn final_time(field: &str, b: &FinalTimeBounds) -> Check {
-    positive(&format!("{field}.tf_min_s"), b.tf_min_s)?;
-    positive(&format!("{field}.tf_max_s"), b.tf_max_s)?;
-    if b.tf_min_s >= b.tf_max_s {
-        return fail(
-            &format!("{field}.tf_min_s"),
-            format!(
-                "bounds reversed: tf_min_s = {} is not below tf_max_s = {}",
-                b.tf_min_s, b.tf_max_s
-            ),
-        );
+    if let Some(v) = b.tf_min_s {
+        positive(&format!("{field}.tf_min_s"), v)?;
+    }
+    if let Some(v) = b.tf_max_s {
+        positive(&format!("{field}.tf_max_s"), v)?;
+    }
+    if let (Some(lo), Some(hi)) = (b.tf_min_s, b.tf_max_s) {
+        if lo >= hi {
+            return fail(
+                &format!("{field}.tf_min_s"),
+                format!("bounds reversed: tf_min_s = {lo} is not below tf_max_s = {hi}"),
+            );
+        }
     }
     Ok(())
 }
@@ -255,7 +259,33 @@ fn pso(s: &Scenario) -> Check {
     non_negative("pso.inertia_end", p.inertia_end)?;
     positive("pso.c1", p.c1)?;
     positive("pso.c2", p.c2)?;
-    positive("pso.velocity_clamp", p.velocity_clamp)
+    positive("pso.velocity_clamp", p.velocity_clamp)?;
+    bound_handling("pso.bound_handling", &p.bound_handling)?;
+    for (name, stage) in [("phase2", &p.phase2), ("whole", &p.whole)] {
+        if let Some(b) = &stage.bound_handling {
+            bound_handling(&format!("pso.{name}.bound_handling"), b)?;
+        }
+        if let Some(c) = stage.velocity_clamp {
+            positive(&format!("pso.{name}.velocity_clamp"), c)?;
+        }
+    }
+    match p.preset.as_deref() {
+        None | Some("paper") => Ok(()),
+        Some(other) => fail(
+            "pso.preset",
+            format!("must be \"paper\" or absent, got \"{other}\""),
+        ),
+    }
+}
+
+fn bound_handling(field: &str, value: &str) -> Check {
+    match value.parse::<pso::BoundHandling>() {
+        Ok(_) => Ok(()),
+        Err(_) => fail(
+            field,
+            format!("must be \"absorb\", \"reflect\" or \"redraw\", got \"{value}\""),
+        ),
+    }
 }
 
 /// The field and reason of a deserialisation error. serde names the table

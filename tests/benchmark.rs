@@ -34,6 +34,10 @@ fn without_timings(rows: &[RunRow]) -> Vec<RunRow> {
             time_pso_s: 0.0,
             time_sqp_s: 0.0,
             time_sqp_setup_s: 0.0,
+            time_sqp_phase1_s: None,
+            time_sqp_phase2_s: None,
+            time_sqp_model_s: 0.0,
+            time_sqp_clarabel_s: 0.0,
             time_total_s: 0.0,
             cpu: String::new(),
             ..r.clone()

@@ -252,7 +252,7 @@ fn tiny() -> Overrides {
         swarm_size: Some(4),
         iterations: Some(2),
         points: Some(4),
-        constraint_handling: None,
+        ..Overrides::default()
     }
 }
 

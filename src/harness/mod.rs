@@ -50,6 +50,13 @@ pub struct Overrides {
     pub iterations: Option<usize>,
     pub points: Option<usize>,
     pub constraint_handling: Option<pso::ConstraintHandling>,
+    /// Replace the swarm's dynamics by the paper's (`pso::Settings::paper`).
+    pub paper_pso: bool,
+    pub bound_handling: Option<pso::BoundHandling>,
+    pub velocity_clamp: Option<f64>,
+    /// Phase 2's own bound handling and clamp (over `pso.phase2.*`).
+    pub phase2_bound_handling: Option<pso::BoundHandling>,
+    pub phase2_velocity_clamp: Option<f64>,
 }
 
 /// The settings a run actually used.
@@ -57,33 +64,78 @@ pub struct Overrides {
 pub struct RunSettings {
     pub seed: u64,
     pub points: usize,
+    /// The swarm of phase 1 and of the whole method.
     pub pso: pso::Settings,
+    /// Phase 2's bound handling and velocity clamp.
+    pub phase2: (pso::BoundHandling, f64),
+    /// The whole method's bound handling and velocity clamp.
+    pub whole: (pso::BoundHandling, f64),
 }
 
 impl RunSettings {
     /// The scenario's settings with `overrides` applied.
+    /// The scenario's `pso.preset = "paper"` (or `overrides.paper_pso`)
+    /// replaces the swarm's dynamics by the paper's; explicit bound-handling
+    /// and clamp overrides apply on top of it.
     pub fn new(scenario: &Scenario, overrides: &Overrides) -> RunSettings {
         let p = &scenario.pso;
-        let handling = p
-            .constraint_handling
-            .parse()
-            .expect("validated with the scenario");
+        let parsed = "validated with the scenario";
         let seed = overrides.seed.unwrap_or(p.seed);
+        let mut pso = pso::Settings {
+            swarm_size: overrides.swarm_size.unwrap_or(p.swarm_size),
+            iterations: overrides.iterations.unwrap_or(p.iterations),
+            inertia_start: p.inertia_start,
+            inertia_end: p.inertia_end,
+            c1: p.c1,
+            c2: p.c2,
+            velocity_clamp: p.velocity_clamp,
+            constraint_handling: overrides
+                .constraint_handling
+                .unwrap_or(p.constraint_handling.parse().expect(parsed)),
+            bound_handling: p.bound_handling.parse().expect(parsed),
+            infeasible_score: p.infeasible_score,
+            seed,
+        };
+        let paper = p.preset.is_some() || overrides.paper_pso;
+        if paper {
+            pso = pso.paper();
+        }
+        pso.bound_handling = overrides.bound_handling.unwrap_or(pso.bound_handling);
+        pso.velocity_clamp = overrides.velocity_clamp.unwrap_or(pso.velocity_clamp);
+        let stage = |own: &crate::scenario::PsoStageSettings| {
+            let (bounds, clamp) = (pso.bound_handling, pso.velocity_clamp);
+            if paper {
+                return (bounds, clamp);
+            }
+            let parse = |b: &String| b.parse().expect(parsed);
+            (
+                own.bound_handling.as_ref().map_or(bounds, parse),
+                own.velocity_clamp.unwrap_or(clamp),
+            )
+        };
+        let (bounds2, clamp2) = stage(&p.phase2);
         RunSettings {
             seed,
             points: overrides.points.unwrap_or(scenario.collocation.points),
-            pso: pso::Settings {
-                swarm_size: overrides.swarm_size.unwrap_or(p.swarm_size),
-                iterations: overrides.iterations.unwrap_or(p.iterations),
-                inertia_start: p.inertia_start,
-                inertia_end: p.inertia_end,
-                c1: p.c1,
-                c2: p.c2,
-                velocity_clamp: p.velocity_clamp,
-                constraint_handling: overrides.constraint_handling.unwrap_or(handling),
-                infeasible_score: p.infeasible_score,
-                seed,
-            },
+            phase2: (
+                overrides.phase2_bound_handling.unwrap_or(bounds2),
+                overrides.phase2_velocity_clamp.unwrap_or(clamp2),
+            ),
+            whole: stage(&p.whole),
+            pso,
+        }
+    }
+
+    /// The same run with the paper's swarm in every stage (SPEC §6): the
+    /// `pso-paper` solver of the benchmark, reported beside `pso`.
+    pub fn paper(&self) -> RunSettings {
+        let pso = self.pso.clone().paper();
+        let stage = (pso.bound_handling, pso.velocity_clamp);
+        RunSettings {
+            pso,
+            phase2: stage,
+            whole: stage,
+            ..self.clone()
         }
     }
 
@@ -96,16 +148,26 @@ impl RunSettings {
                 reason: format!("collocation needs at least 2 points, got {}", self.points),
             });
         }
+        self.pso_for_stage(2).validate()?;
+        self.pso_for_stage(3).validate()?;
         self.pso.validate()
     }
 
-    /// PSO settings for one stage of a run: stage `k` draws from its own
-    /// random stream, derived from the run's seed.
+    /// PSO settings for one stage of a run (1: phase 1, 2: phase 2, 3: the
+    /// whole method): stage `k` draws from its own random stream, derived
+    /// from the run's seed; phase 2 and the whole method have their own
+    /// bound handling and clamp.
     pub fn pso_for_stage(&self, stage: u64) -> pso::Settings {
-        pso::Settings {
+        let mut settings = pso::Settings {
             seed: derive_seed(self.seed, stage),
             ..self.pso.clone()
+        };
+        match stage {
+            2 => (settings.bound_handling, settings.velocity_clamp) = self.phase2,
+            3 => (settings.bound_handling, settings.velocity_clamp) = self.whole,
+            _ => {}
         }
+        settings
     }
 }
 

@@ -10,6 +10,7 @@
 
 pub mod collocation;
 pub mod derivatives;
+pub mod final_time_box;
 pub mod lifted;
 pub mod phase1;
 pub mod phase1_free;
