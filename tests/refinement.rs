@@ -112,11 +112,13 @@ fn refined_kalman_strike_reaches_the_bound_it_planned_for() {
     assert!((o.j2.unwrap() - planned).abs() <= error + 1e-9);
 }
 
-/// From random points of the static phase 2, a short refinement never
-/// returns a point that the true transcription finds less feasible or,
-/// equally feasible, worse.
-#[test]
-fn refinement_is_never_worse_than_its_start() {
+/// From random points of the static phase 2, a short refinement by
+/// `solve` never returns a point that the true transcription finds less
+/// feasible or, equally feasible, worse.
+fn never_worse_from_random_points(
+    seed: u64,
+    solve: impl Fn(&Phase2, &[f64], &sqp::Settings) -> sqp::Outcome,
+) {
     let s = bundled("static");
     let settings = RunSettings::new(&s, &Overrides::default());
     let pso = run_two_phase(&s, &settings).unwrap();
@@ -130,7 +132,7 @@ fn refinement_is_never_worse_than_its_start() {
         max_iterations: 8,
         ..sqp::Settings::default()
     };
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let mut improved = 0;
     for _ in 0..8 {
         let x0: Vec<f64> = p2
@@ -139,7 +141,7 @@ fn refinement_is_never_worse_than_its_start() {
             .zip(p2.upper())
             .map(|(l, u)| rng.random_range(*l..=*u))
             .collect();
-        let out = sqp::solve(&p2, &x0, &sqp_settings, &mut nlp::NoObserver).unwrap();
+        let out = solve(&p2, &x0, &sqp_settings);
         let (v0, v1) = (
             p2.violations(&x0).max_violation(),
             p2.violations(&out.solution.x).max_violation(),
@@ -163,54 +165,18 @@ fn refinement_is_never_worse_than_its_start() {
     );
 }
 
-/// The same for the default second-order refinement, on random points of
-/// the static phase 2: never less feasible and, equally feasible, never
-/// worse, judged by the true transcription.
+#[test]
+fn first_order_refinement_is_never_worse_than_its_start() {
+    never_worse_from_random_points(11, |p, x0, s| {
+        sqp::solve(p, x0, s, &mut nlp::NoObserver).unwrap()
+    });
+}
+
 #[test]
 fn second_order_refinement_is_never_worse_than_its_start() {
-    let s = bundled("static");
-    let settings = RunSettings::new(&s, &Overrides::default());
-    let pso = run_two_phase(&s, &settings).unwrap();
-    let tf1 = pso.outcome.tf1.unwrap();
-    let start = (
-        pso.phases[0].samples.last().unwrap().uaav,
-        s.auv.start.state(),
-    );
-    let p2 = Phase2::new(&s, settings.points, start, tf1, s.true_track());
-    let sqp_settings = sqp::Settings {
-        max_iterations: 8,
-        ..sqp::Settings::default()
-    };
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
-    let mut improved = 0;
-    for _ in 0..8 {
-        let x0: Vec<f64> = p2
-            .lower()
-            .iter()
-            .zip(p2.upper())
-            .map(|(l, u)| rng.random_range(*l..=*u))
-            .collect();
-        let out = sqp::solve_lifted(&p2, &x0, &sqp_settings, &mut nlp::NoObserver).unwrap();
-        let (v0, v1) = (
-            p2.violations(&x0).max_violation(),
-            p2.violations(&out.solution.x).max_violation(),
-        );
-        let (j0, j1) = (
-            p2.evaluate(&x0).objective,
-            p2.evaluate(&out.solution.x).objective,
-        );
-        assert!(v1 <= v0.max(2e-6) + 1e-9, "less feasible: {v0} -> {v1}");
-        if v0 <= 2e-6 && v1 <= 2e-6 {
-            assert!(j1 <= j0 + 1e-9, "worse: {j0} -> {j1}");
-        }
-        if v1 < v0 || j1 < j0 {
-            improved += 1;
-        }
-    }
-    assert!(
-        improved >= 4,
-        "a random start should usually improve ({improved}/8)"
-    );
+    never_worse_from_random_points(12, |p, x0, s| {
+        sqp::solve_lifted(p, x0, s, &mut nlp::NoObserver).unwrap()
+    });
 }
 
 /// A seed fixes the refined mission whatever the thread count.

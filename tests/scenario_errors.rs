@@ -893,10 +893,11 @@ fn phase1_time_limit_just_long_enough_is_accepted() {
 
 #[test]
 fn whole_final_times_shorter_than_any_contact() {
+    // The bundled files leave the box to be derived; this one sets it.
     let text = edit(
         &static_text(),
-        "tf_min_s = 20.0\ntf_max_s = 160.0",
-        "tf_min_s = 2.0\ntf_max_s = 8.0",
+        "[whole]\n",
+        "[whole]\ntf_min_s = 2.0\ntf_max_s = 8.0\n",
     );
     expect(&text, "whole.tf_max_s", &["no feasible final time"]);
 }

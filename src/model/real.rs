@@ -77,6 +77,29 @@ impl Real for f64 {
     }
 }
 
+/// Implements [`Real`] for num-dual scalars (each has `from_re` and a
+/// public real part `re`), so that every dual number the transcriptions
+/// differentiate with runs the same model code.
+macro_rules! impl_real_for_dual {
+    ($($dual:ty),* $(,)?) => {$(
+        impl $crate::model::Real for $dual {
+            fn cst(value: f64) -> Self {
+                <$dual>::from_re(value)
+            }
+            fn re(self) -> f64 {
+                self.re
+            }
+            fn sin_cos(self) -> (Self, Self) {
+                num_dual::DualNum::sin_cos(&self)
+            }
+            fn sqrt(self) -> Self {
+                num_dual::DualNum::sqrt(&self)
+            }
+        }
+    )*};
+}
+pub(crate) use impl_real_for_dual;
+
 /// Euclidean norm of a 3-vector.
 pub fn norm3<T: Real>(v: [T; 3]) -> T {
     (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()

@@ -8,9 +8,9 @@
 //! the chunks are stitched into the dense Jacobians of
 //! [`nlp::Linearization`]. Finite differences appear only in tests.
 
-use crate::model::{Family, Real, Sink};
+use crate::model::{Family, Sink};
 use nalgebra::{Const, U1};
-use num_dual::{DualNum, DualSVec64};
+use num_dual::DualSVec64;
 
 /// Directions differentiated per pass of the simulation.
 pub const CHUNK: usize = 8;
@@ -18,20 +18,7 @@ pub const CHUNK: usize = 8;
 /// The scalar of a derivative pass.
 pub type Dual = DualSVec64<CHUNK>;
 
-impl Real for Dual {
-    fn cst(value: f64) -> Self {
-        Dual::from_re(value)
-    }
-    fn re(self) -> f64 {
-        self.re
-    }
-    fn sin_cos(self) -> (Self, Self) {
-        DualNum::sin_cos(&self)
-    }
-    fn sqrt(self) -> Self {
-        DualNum::sqrt(&self)
-    }
-}
+crate::model::real::impl_real_for_dual!(Dual);
 
 /// The gradient part of a dual number (zeros when it has none).
 fn gradient(d: &Dual) -> [f64; CHUNK] {

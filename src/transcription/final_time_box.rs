@@ -86,7 +86,10 @@ pub fn earliest_arrival(mover: &Mover, goal: &Track, from_s: f64, slack_m: f64) 
         reach_m(mover.state.speed, &mover.limits, t - mover.depart_s) - d + slack_m
     };
     let mut t = from_s.max(mover.depart_s);
-    while t <= from_s + HORIZON_S {
+    for _ in 0..MAX_STEPS {
+        if t > from_s + HORIZON_S || !t.is_finite() {
+            return None;
+        }
         let g = gap(t);
         if g >= -1e-9 {
             return Some(t);
@@ -95,6 +98,12 @@ pub fn earliest_arrival(mover: &Mover, goal: &Track, from_s: f64, slack_m: f64) 
     }
     None
 }
+
+/// Most steps of the search for an arrival: the steps shrink only near a
+/// root, so this bounds the work on hostile inputs (a vehicle that can
+/// barely move takes steps of the 1e-9 s floor) without cutting off any
+/// arrival a real scenario has.
+const MAX_STEPS: usize = 100_000;
 
 /// The tf2 box of a phase 2 starting at mission time `start_time` from
 /// `start` (UAAV, AUV), planned against `track`: the scenario's

@@ -16,7 +16,7 @@
 
 use crate::model::{Family, Real, Sink, State};
 use nalgebra::{Const, U1};
-use num_dual::{Dual2SVec64, DualNum, DualSVec64};
+use num_dual::{Dual2SVec64, DualSVec64};
 
 /// Most inputs a block may have.
 pub const LOCAL: usize = 13;
@@ -26,35 +26,7 @@ type Dual1 = DualSVec64<LOCAL>;
 /// Second-order scalar of a model pass.
 type Dual2 = Dual2SVec64<LOCAL>;
 
-impl Real for Dual1 {
-    fn cst(value: f64) -> Self {
-        Dual1::from_re(value)
-    }
-    fn re(self) -> f64 {
-        self.re
-    }
-    fn sin_cos(self) -> (Self, Self) {
-        DualNum::sin_cos(&self)
-    }
-    fn sqrt(self) -> Self {
-        DualNum::sqrt(&self)
-    }
-}
-
-impl Real for Dual2 {
-    fn cst(value: f64) -> Self {
-        Dual2::from_re(value)
-    }
-    fn re(self) -> f64 {
-        self.re
-    }
-    fn sin_cos(self) -> (Self, Self) {
-        DualNum::sin_cos(&self)
-    }
-    fn sqrt(self) -> Self {
-        DualNum::sqrt(&self)
-    }
-}
+crate::model::real::impl_real_for_dual!(Dual1, Dual2);
 
 /// One input of a block.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -186,7 +158,7 @@ impl Layout {
         for t in trajectories {
             offsets.push(dim + aux.len());
             for s in &t[1..] {
-                aux.extend(state_values(s));
+                aux.extend(components(s));
             }
         }
         (Layout { offsets }, aux)
@@ -194,17 +166,6 @@ impl Layout {
     fn column(&self, vehicle: usize, moment: usize) -> usize {
         self.offsets[vehicle] + 6 * (moment - 1)
     }
-}
-
-fn state_values(s: &State<f64>) -> [f64; 6] {
-    [
-        s.position[0],
-        s.position[1],
-        s.position[2],
-        s.speed,
-        s.theta,
-        s.phi,
-    ]
 }
 
 fn state_of<T: Copy>(v: &[T]) -> State<T> {
@@ -257,7 +218,7 @@ fn seed_inputs<T: Seeded>(
         match *input {
             Input::Decision(j) => seeded(x[j], Some(j), &mut values),
             Input::State { vehicle, moment } => {
-                let s = state_values(&trajectories[vehicle][moment]);
+                let s = components(&trajectories[vehicle][moment]);
                 for (i, v) in s.into_iter().enumerate() {
                     let column = (moment > 0).then(|| layout.column(vehicle, moment) + i);
                     seeded(v, column, &mut values);
@@ -429,7 +390,7 @@ fn scatter_block<P: Blocks, T: Seeded>(
     }
     for (vehicle, moment, state) in &emitted.defects {
         let column = layout.column(*vehicle, *moment);
-        let lifted = state_values(&trajectories[*vehicle][*moment]);
+        let lifted = components(&trajectories[*vehicle][*moment]);
         for (i, value) in components(state).iter().enumerate() {
             let row = out.equalities.len();
             value.add_hessian(weights.get(|m| &m.equalities, row), hessian);

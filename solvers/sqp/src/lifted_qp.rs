@@ -23,9 +23,7 @@
 
 use crate::model::term_ranges;
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-};
+use clarabel::solver::{DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use nalgebra::{DMatrix, SymmetricEigen};
 use nlp::{Error, HessianBlock, Multipliers, SparseModel, Triplets};
 use std::time::Instant;
@@ -130,22 +128,6 @@ pub(crate) fn quadratic_form(blocks: &[HessianBlock], d: &[f64]) -> f64 {
         .sum()
 }
 
-fn clarabel_settings(settings: &crate::Settings) -> Result<DefaultSettings<f64>, Error> {
-    DefaultSettingsBuilder::default()
-        .verbose(false)
-        .direct_solve_method("faer".to_string())
-        .max_iter(settings.subproblem_max_iterations)
-        .tol_gap_abs(settings.subproblem_tolerance)
-        .tol_gap_rel(settings.subproblem_tolerance)
-        .tol_feas(settings.subproblem_tolerance)
-        .max_threads(settings.subproblem_threads)
-        .build()
-        .map_err(|e| Error::InvalidSetting {
-            name: "subproblem",
-            reason: e.to_string(),
-        })
-}
-
 /// Appends `M S` (rows shifted by `offset`, signed by `sign`) to `a`.
 fn push_scaled(a: &mut Triplets, m: &Triplets, scale: &[f64], offset: usize, sign: f64) {
     for ((&r, &c), &v) in m.rows.iter().zip(&m.cols).zip(&m.values) {
@@ -237,8 +219,15 @@ pub(crate) fn solve_qp(
     );
     let a = CscMatrix::new_from_triplets(n_rows, columns + 2, a.rows, a.cols, a.values);
     let p = CscMatrix::new_from_triplets(columns + 2, columns + 2, p.rows, p.cols, p.values);
-    let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, clarabel_settings(settings)?)
-        .map_err(|e| Error::InvalidProblem(format!("building the Clarabel subproblem: {e}")))?;
+    let mut solver = DefaultSolver::new(
+        &p,
+        &q,
+        &a,
+        &b,
+        &cones,
+        crate::subproblem::clarabel_settings(settings, false)?,
+    )
+    .map_err(|e| Error::InvalidProblem(format!("building the Clarabel subproblem: {e}")))?;
     let setup_time_s = clock.elapsed().as_secs_f64();
     let clock = Instant::now();
     solver.solve();

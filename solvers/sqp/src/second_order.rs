@@ -342,14 +342,7 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
                 (self.penalty * self.settings.penalty_growth).min(self.settings.penalty_max);
         }
         if accepted {
-            self.current = point_at(
-                self.problem,
-                &x,
-                Some(&qp.multipliers),
-                &self.dims,
-                &mut self.timing,
-            );
-            self.models += 1;
+            self.move_to(&x, &qp.multipliers);
         }
         let status = (self.radius < self.settings.trust_radius_min).then_some(Status::Stalled);
         Ok((self.record(k, radius, accepted, ratio, &qp), status))
@@ -413,16 +406,22 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
         self.crossings += 1;
         let accepted = trial.is_finite() && self.crossings <= MAX_CROSSINGS;
         if accepted {
-            self.current = point_at(
-                self.problem,
-                &x,
-                Some(&qp.multipliers),
-                &self.dims,
-                &mut self.timing,
-            );
-            self.models += 1;
+            self.move_to(&x, &qp.multipliers);
         }
         self.record(k, radius, accepted, f64::NAN, qp)
+    }
+
+    /// Makes `x` the current point, modelled with the subproblem's
+    /// multipliers.
+    fn move_to(&mut self, x: &[f64], multipliers: &Multipliers) {
+        self.current = point_at(
+            self.problem,
+            x,
+            Some(multipliers),
+            &self.dims,
+            &mut self.timing,
+        );
+        self.models += 1;
     }
 
     /// `φ(x) − m(d)`: the merit against its model after the lifted step `d`.
@@ -544,19 +543,9 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
         }
     }
 
-    /// SCvx trust-region rule (as the first-order solver's).
     fn next_radius(&self, ratio: f64, taken: f64, binding: bool) -> f64 {
-        let s = self.settings;
-        let radius = if ratio < s.ratio_reject {
-            s.shrink_factor * self.radius.min(taken)
-        } else if ratio < s.ratio_shrink {
-            s.shrink_factor * self.radius
-        } else if ratio > s.ratio_grow && binding {
-            s.grow_factor * self.radius
-        } else {
-            self.radius
-        };
-        radius.min(s.trust_radius_max)
+        self.settings
+            .next_radius(self.radius, ratio, taken, binding)
     }
 
     fn record(

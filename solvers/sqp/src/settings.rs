@@ -146,6 +146,22 @@ fn positive(name: &'static str, value: f64) -> Result<(), Error> {
 }
 
 impl Settings {
+    /// The SCvx trust-region rule of both solvers: reject and shrink below
+    /// the step actually taken (so the next step differs), shrink, grow
+    /// when the step reached the boundary, capped at the maximum.
+    pub(crate) fn next_radius(&self, radius: f64, ratio: f64, taken: f64, binding: bool) -> f64 {
+        let next = if ratio < self.ratio_reject {
+            self.shrink_factor * radius.min(taken)
+        } else if ratio < self.ratio_shrink {
+            self.shrink_factor * radius
+        } else if ratio > self.ratio_grow && binding {
+            self.grow_factor * radius
+        } else {
+            radius
+        };
+        next.min(self.trust_radius_max)
+    }
+
     /// Checks every field against its documented range.
     pub fn validate(&self) -> Result<(), Error> {
         self.validate_trust_region()?;

@@ -473,20 +473,10 @@ impl<'a, P: Smooth + ?Sized> Run<'a, P> {
         self.hessian.update(&s, &y);
     }
 
-    /// SCvx trust-region rule. A rejected step shrinks the radius below the
-    /// step actually taken, so the next step differs.
     fn next_radius(&self, ratio: f64, taken: f64, binding: bool) -> f64 {
-        let s = self.ctx.settings;
-        let radius = if ratio < s.ratio_reject {
-            s.shrink_factor * self.radius.min(taken)
-        } else if ratio < s.ratio_shrink {
-            s.shrink_factor * self.radius
-        } else if ratio > s.ratio_grow && binding {
-            s.grow_factor * self.radius
-        } else {
-            self.radius
-        };
-        radius.min(s.trust_radius_max)
+        self.ctx
+            .settings
+            .next_radius(self.radius, ratio, taken, binding)
     }
 
     /// Raises μ when the model leaves a constraint violated although the
@@ -538,8 +528,9 @@ impl<'a, P: Smooth + ?Sized> Run<'a, P> {
             start_max_violation: self.start.max_violation,
             setup_time_s,
             solve_time_s,
+            // Only Clarabel's own solve times are known apart here; the set-up
+            // time mixes the first linearisation and Clarabel's set-up.
             timing: crate::Timing {
-                subproblem_setup_s: setup_time_s,
                 subproblem_solve_s: self.log.iter().map(|r| r.subproblem_time_s).sum(),
                 total_s: setup_time_s + solve_time_s,
                 ..Default::default()

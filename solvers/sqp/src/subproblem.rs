@@ -167,11 +167,17 @@ pub(crate) struct Subproblem {
     solver: DefaultSolver<f64>,
 }
 
-fn clarabel_settings(settings: &crate::Settings) -> Result<DefaultSettings<f64>, Error> {
+/// Clarabel's settings from ours (faer, quiet, our tolerances, iteration
+/// limit and threads, explicit zeros kept); `in_place` turns off what
+/// in-place updates forbid (presolve, and equilibration computed once).
+pub(crate) fn clarabel_settings(
+    settings: &crate::Settings,
+    in_place: bool,
+) -> Result<DefaultSettings<f64>, Error> {
     DefaultSettingsBuilder::default()
         .verbose(false)
-        .presolve_enable(false)
-        .equilibrate_enable(false)
+        .presolve_enable(!in_place)
+        .equilibrate_enable(!in_place)
         .input_sparse_dropzeros(false)
         .direct_solve_method("faer".to_string())
         .max_iter(settings.subproblem_max_iterations)
@@ -220,7 +226,7 @@ impl Subproblem {
             &a,
             &buffers.b,
             &layout.cones(),
-            clarabel_settings(settings)?,
+            clarabel_settings(settings, true)?,
         )
         .map_err(|e| internal("building the Clarabel subproblem", e))?;
         Ok(Subproblem {
