@@ -88,10 +88,7 @@ impl Collocation {
     /// the lifted model must read the segment whose inputs it was given.
     pub fn segment<T: Real>(&self, index: usize, u: T) -> Segment<T> {
         let ur = u.re();
-        if ur <= 0.0 || ur.is_nan() {
-            return self.locate(u);
-        }
-        if ur >= 1.0 {
+        if ur <= 0.0 || ur >= 1.0 || ur.is_nan() {
             return self.locate(u);
         }
         let width = self.nodes[index + 1] - self.nodes[index];

@@ -168,7 +168,8 @@ impl Layout {
     }
 }
 
-fn state_of<T: Copy>(v: &[T]) -> State<T> {
+/// The state of a block input as a [`State`], from six local values.
+pub fn local_state<T: Copy>(v: &[T]) -> State<T> {
     State {
         position: [v[0], v[1], v[2]],
         speed: v[3],
@@ -291,17 +292,24 @@ pub fn model_at<P: Blocks>(
         aux,
         ..Default::default()
     };
-    let fits = multipliers.filter(|m| fits(problem, &blocks, &trajectories, x, m));
-    let weights = Weights { multipliers: fits };
-    for block in &blocks {
-        let local = seed_inputs::<Dual2>(&block.inputs, x, &trajectories, &layout);
-        let mut emitted = BlockOut::default();
-        problem.evaluate_block(&block.kind, &local.values, &mut emitted);
+    let evaluated: Vec<(Local<Dual2>, BlockOut<Dual2>)> = blocks
+        .iter()
+        .map(|block| {
+            let local = seed_inputs::<Dual2>(&block.inputs, x, &trajectories, &layout);
+            let mut emitted = BlockOut::default();
+            problem.evaluate_block(&block.kind, &local.values, &mut emitted);
+            (local, emitted)
+        })
+        .collect();
+    let weights = Weights {
+        multipliers: multipliers.filter(|m| fits(&evaluated, m)),
+    };
+    for (local, emitted) in &evaluated {
         let mut hessian = vec![0.0; LOCAL * LOCAL];
         scatter_block(
             problem,
-            &local,
-            &emitted,
+            local,
+            emitted,
             &layout,
             &trajectories,
             &weights,
@@ -317,50 +325,18 @@ fn set_states(trajectories: &mut [Vec<State<f64>>], aux: &[f64]) {
     let mut values = aux.chunks_exact(6);
     for t in trajectories.iter_mut() {
         for s in &mut t[1..] {
-            *s = state_of(values.next().expect("one state per lifted moment"));
+            *s = local_state(values.next().expect("one state per lifted moment"));
         }
     }
 }
 
-/// The multipliers were computed for rows of the same counts.
-fn fits<P: Blocks>(
-    problem: &P,
-    blocks: &[Block<P::Kind>],
-    trajectories: &[Vec<State<f64>>],
-    x: &[f64],
-    m: &nlp::Multipliers,
-) -> bool {
-    let (rows, defects, terms) = counts(problem, blocks, trajectories, x);
-    m.inequalities.len() == rows && m.equalities.len() == defects && m.terms.len() == terms
-}
-
-/// Row counts of a point, from a cheap values pass.
-fn counts<P: Blocks>(
-    problem: &P,
-    blocks: &[Block<P::Kind>],
-    trajectories: &[Vec<State<f64>>],
-    x: &[f64],
-) -> (usize, usize, usize) {
-    let (layout, _) = Layout::new(x.len(), trajectories);
-    let mut totals = (0, 0, 0);
-    for block in blocks {
-        let local = seed_inputs::<f64>(&block.inputs, x, trajectories, &layout);
-        let mut emitted = BlockOut::default();
-        problem.evaluate_block(&block.kind, &local.values, &mut emitted);
-        totals.0 += emitted.rows.len();
-        totals.1 += 6 * emitted.defects.len();
-        totals.2 += emitted.terms.len();
-    }
-    totals
-}
-
-impl Seeded for f64 {
-    fn seed(value: f64, _direction: Option<usize>) -> Self {
-        value
-    }
-    fn gradient(&self) -> [f64; LOCAL] {
-        [0.0; LOCAL]
-    }
+/// The multipliers were computed for rows of the same counts as these
+/// evaluated blocks have.
+fn fits<T>(evaluated: &[(Local<T>, BlockOut<T>)], m: &nlp::Multipliers) -> bool {
+    let count = |f: fn(&BlockOut<T>) -> usize| evaluated.iter().map(|(_, e)| f(e)).sum::<usize>();
+    m.inequalities.len() == count(|e| e.rows.len())
+        && m.equalities.len() == count(|e| 6 * e.defects.len())
+        && m.terms.len() == count(|e| e.terms.len())
 }
 
 /// Writes one block's rows into `out` and accumulates its weighted Hessian.
@@ -460,9 +436,4 @@ pub fn values<P: Blocks>(problem: &P, x: &[f64], out: &mut nlp::RowValues) {
         }
         out.terms.extend(emitted.terms.iter().map(|t| t.re()));
     }
-}
-
-/// The state of a block input as a [`State`], from six local values.
-pub fn local_state<T: Copy>(local: &[T]) -> State<T> {
-    state_of(local)
 }
