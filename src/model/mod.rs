@@ -8,7 +8,7 @@ pub mod real;
 pub mod vehicle;
 
 pub use constraints::{ConstraintSet, Family, Sink, FAMILY_COUNT};
-pub use dynamics::rk4_step;
+pub use dynamics::{rk4_step, rk4_step_from, Attitude, Integrator};
 pub use environment::{Seabed, Sphere};
 pub use real::Real;
 pub use vehicle::{Control, Limits, State};

@@ -36,6 +36,15 @@ pub trait Real:
     /// Square root.
     fn sqrt(self) -> Self;
 
+    /// `(sin x, cos x)` of an angle that is usually small (an RK4
+    /// half-step's turn, `|x| ≤ 0.1` rad in SPEC §7). The default is
+    /// [`Real::sin_cos`], which keeps a dual number's derivatives those of
+    /// the library functions; `f64` uses a polynomial where it is as
+    /// accurate as the library.
+    fn sin_cos_small(self) -> (Self, Self) {
+        self.sin_cos()
+    }
+
     /// Absolute value (derivative sign taken from the real part).
     fn abs(self) -> Self {
         if self.re() < 0.0 {
@@ -75,6 +84,51 @@ impl Real for f64 {
     fn sqrt(self) -> Self {
         f64::sqrt(self)
     }
+    /// Taylor polynomials up to x¹³ (sine) and x¹² (cosine) for
+    /// `|x| ≤ SMALL_ANGLE_RAD`, where the first omitted terms are below
+    /// 1e-17 of the value; the library functions elsewhere.
+    #[inline]
+    fn sin_cos_small(self) -> (Self, Self) {
+        if self.abs() > SMALL_ANGLE_RAD {
+            return f64::sin_cos(self);
+        }
+        let x2 = self * self;
+        let sin = self * horner(x2, &SIN_TAYLOR);
+        (sin, horner(x2, &COS_TAYLOR))
+    }
+}
+
+/// Largest angle (rad) whose sine and cosine `f64::sin_cos_small` takes
+/// from its polynomials.
+pub const SMALL_ANGLE_RAD: f64 = 0.25;
+
+/// `(−1)^k / (2k + 1)!`, k = 0..6: the sine's Taylor series divided by x,
+/// in powers of x².
+const SIN_TAYLOR: [f64; 7] = [
+    1.0,
+    -1.0 / 6.0,
+    1.0 / 120.0,
+    -1.0 / 5040.0,
+    1.0 / 362_880.0,
+    -1.0 / 39_916_800.0,
+    1.0 / 6_227_020_800.0,
+];
+
+/// `(−1)^k / (2k)!`, k = 0..6: the cosine's Taylor series in powers of x².
+const COS_TAYLOR: [f64; 7] = [
+    1.0,
+    -1.0 / 2.0,
+    1.0 / 24.0,
+    -1.0 / 720.0,
+    1.0 / 40_320.0,
+    -1.0 / 3_628_800.0,
+    1.0 / 479_001_600.0,
+];
+
+/// `Σ c_k y^k` by Horner's rule.
+#[inline]
+fn horner(y: f64, c: &[f64; 7]) -> f64 {
+    c.iter().rev().fold(0.0, |acc, &ck| acc * y + ck)
 }
 
 /// Implements [`Real`] for num-dual scalars (each has `from_re` and a
@@ -108,4 +162,28 @@ pub fn norm3<T: Real>(v: [T; 3]) -> T {
 /// `a − b` for 3-vectors.
 pub fn sub3<T: Real>(a: [T; 3], b: [T; 3]) -> [T; 3] {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The polynomials agree with the library to within an ulp or so on
+    /// the whole interval where they are used, and the library takes over
+    /// beyond it.
+    #[test]
+    fn small_angle_sin_cos_matches_the_library() {
+        let n = 100_000;
+        for i in -n..=n {
+            let x = SMALL_ANGLE_RAD * i as f64 / n as f64;
+            let (s, c) = x.sin_cos_small();
+            let (s0, c0) = f64::sin_cos(x);
+            assert!((s - s0).abs() <= 2.0 * f64::EPSILON * s0.abs(), "sin {x}");
+            assert!((c - c0).abs() <= 2.0 * f64::EPSILON, "cos {x}");
+        }
+        for x in [0.2500001, -0.3, 1.0, 100.0] {
+            assert_eq!(x.sin_cos_small(), f64::sin_cos(x));
+        }
+        assert_eq!(0.0f64.sin_cos_small(), (0.0, 1.0));
+    }
 }

@@ -71,7 +71,7 @@ impl Collocation {
                 weight: T::cst(1.0),
             };
         }
-        let right = self.nodes.partition_point(|&node| node <= ur).min(last);
+        let right = self.nodes_at_or_below(ur).min(last);
         let index = right - 1;
         let width = self.nodes[right] - self.nodes[index];
         Segment {
@@ -82,6 +82,19 @@ impl Collocation {
 }
 
 impl Collocation {
+    /// How many nodes lie at or below `u`: the partition point of the
+    /// ascending nodes. A branch-free count for the usual few dozen nodes
+    /// (the compiler vectorises it; a binary search stalls on its chain of
+    /// dependent loads), a binary search for long collocations.
+    #[inline]
+    fn nodes_at_or_below(&self, u: f64) -> usize {
+        if self.nodes.len() <= 64 {
+            self.nodes.iter().map(|&node| usize::from(node <= u)).sum()
+        } else {
+            self.nodes.partition_point(|&node| node <= u)
+        }
+    }
+
     /// Like [`Collocation::locate`], but on segment `index`, chosen
     /// beforehand from the plain value of `u`: a dual number's division can
     /// round its real part one unit away from the plain one, and a block of
@@ -152,6 +165,22 @@ mod tests {
         }
         let mid = 0.5 * (c.nodes()[1] + c.nodes()[2]);
         assert!((c.locate(mid).interpolate(&values) - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn counting_nodes_agrees_with_a_binary_search() {
+        for points in [2, 5, 20, 64, 65, 200] {
+            let c = Collocation::new(points);
+            for i in 0..=1000 {
+                let u = i as f64 / 1000.0;
+                let expected = c.nodes().partition_point(|&node| node <= u);
+                assert_eq!(c.nodes_at_or_below(u), expected, "D = {points}, u = {u}");
+            }
+            for &node in c.nodes() {
+                let expected = c.nodes().partition_point(|&n| n <= node);
+                assert_eq!(c.nodes_at_or_below(node), expected);
+            }
+        }
     }
 
     #[test]

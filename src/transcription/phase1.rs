@@ -6,7 +6,7 @@
 use super::{
     control_at, control_bounds, envelope, split_final_time, Collocation, Recorder, Violations,
 };
-use crate::model::{rk4_step, ConstraintSet, Control, Family, Real, Sink, State};
+use crate::model::{ConstraintSet, Control, Family, Integrator, Real, Sink, State};
 use crate::scenario::Scenario;
 
 /// The phase-1 transcription.
@@ -77,6 +77,7 @@ impl Phase1 {
         let still = Control::zero();
         self.constraints.auv_sample(sink, &auv, Some(&still));
         let mut s = self.uaav0.lift::<T>();
+        let mut rk4 = Integrator::new(&s);
         let mut miss = f64::INFINITY;
         let mut k = 0usize;
         loop {
@@ -102,7 +103,7 @@ impl Phase1 {
                     uaav: s,
                 };
             }
-            let next = rk4_step(&s, &u, T::cst(self.dt));
+            let next = rk4.step(&s, &u, T::cst(self.dt));
             self.constraints.surface_interval(sink, &s, &next);
             s = next;
             k += 1;
@@ -125,12 +126,13 @@ impl Phase1 {
         self.constraints.auv_sample(sink, &auv, Some(&still));
         let (whole, last) = split_final_time(tf, self.dt);
         let mut s = self.uaav0.lift::<T>();
+        let mut rk4 = Integrator::new(&s);
         for k in 0..=whole {
             let u = self.control(x, s.z());
             sink.sample(T::cst(k as f64 * self.dt), (&s, &u), (&auv, &still));
             self.constraints.uaav_sample(sink, &s, Some(&u));
             let h = if k == whole { last } else { T::cst(self.dt) };
-            let next = rk4_step(&s, &u, h);
+            let next = rk4.step(&s, &u, h);
             self.constraints.surface_interval(sink, &s, &next);
             s = next;
         }

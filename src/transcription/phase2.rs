@@ -12,7 +12,7 @@ use super::{
 };
 use super::{Collocation, Recorder, Violations};
 use crate::model::real::{norm3, sub3};
-use crate::model::{rk4_step, ConstraintSet, Real, Sink, State};
+use crate::model::{rk4_step, ConstraintSet, Integrator, Real, Sink, State};
 use crate::scenario::Scenario;
 use crate::target::Track;
 
@@ -130,6 +130,7 @@ impl Phase2 {
         let (whole, remainder) = split_final_time(tf, self.dt);
         let mut uaav = self.uaav0.lift::<T>();
         let mut auv = self.auv0.lift::<T>();
+        let (mut uaav_rk4, mut auv_rk4) = (Integrator::new(&uaav), Integrator::new(&auv));
         let c = &self.constraints;
         for k in 0..=whole {
             let t = k as f64 * self.dt;
@@ -144,10 +145,10 @@ impl Phase2 {
             } else {
                 T::cst(self.dt)
             };
-            let next = rk4_step(&uaav, &uu, h);
+            let next = uaav_rk4.step(&uaav, &uu, h);
             c.surface_interval(sink, &uaav, &next);
             uaav = next;
-            auv = rk4_step(&auv, &ua, h);
+            auv = auv_rk4.step(&auv, &ua, h);
         }
         let segment = self.collocation.locate(T::cst(1.0));
         let (uu, ua) = (control_at(&segment, x, d, 0), control_at(&segment, x, d, 3));

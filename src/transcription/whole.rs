@@ -11,7 +11,7 @@ use super::{
     control_at, control_bounds, envelope, split_final_time, Collocation, Recorder, Violations,
 };
 use super::{final_time_cell, final_time_region, row_slots, smooth_cell};
-use crate::model::{rk4_step, ConstraintSet, Control, Family, Real, Sink, State};
+use crate::model::{ConstraintSet, Control, Family, Integrator, Real, Sink, State};
 use crate::scenario::Scenario;
 use crate::target::Track;
 
@@ -88,6 +88,7 @@ impl Whole {
         let steps = whole + 1;
         let c = &self.constraints;
         let (mut uaav, mut auv) = (self.uaav0.lift::<T>(), self.auv0.lift::<T>());
+        let (mut uaav_rk4, mut auv_rk4) = (Integrator::new(&uaav), Integrator::new(&auv));
         let mut contact: Option<f64> = None;
         let mut miss: Option<T> = None;
         for k in 0..=steps {
@@ -121,11 +122,11 @@ impl Whole {
             } else {
                 T::cst(self.dt)
             };
-            let next = rk4_step(&uaav, &uu, h);
+            let next = uaav_rk4.step(&uaav, &uu, h);
             c.surface_interval(sink, &uaav, &next);
             uaav = next;
             if contact.is_some() {
-                auv = rk4_step(&auv, &ua, h);
+                auv = auv_rk4.step(&auv, &ua, h);
             }
         }
         if contact.is_none() {
