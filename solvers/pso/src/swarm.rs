@@ -130,25 +130,27 @@ impl<'a> Swarm<'a> {
         let d = self.dim;
         let g = self.leader * d;
         let handling = self.bound_handling;
-        for (k, (x, v)) in self
+        let gbest = &self.best_positions[g..g + d];
+        let particles = self
             .positions
-            .iter_mut()
-            .zip(self.velocities.iter_mut())
-            .enumerate()
-        {
-            let j = k % d;
-            let r1: f64 = rng.random();
-            let r2: f64 = rng.random();
-            let pull = c1 * r1 * (self.best_positions[k] - *x)
-                + c2 * r2 * (self.best_positions[g + j] - *x);
-            let speed = (w * *v + pull).clamp(-self.vmax[j], self.vmax[j]);
-            let moved = *x + speed;
-            let (lo, hi) = (self.lower[j], self.upper[j]);
-            (*x, *v) = if (lo..=hi).contains(&moved) {
-                (moved, speed)
-            } else {
-                leave_box(handling, moved, speed, (lo, hi), rng)
-            };
+            .chunks_exact_mut(d)
+            .zip(self.velocities.chunks_exact_mut(d))
+            .zip(self.best_positions.chunks_exact(d));
+        for ((xs, vs), pbest) in particles {
+            for j in 0..d {
+                let (x, v) = (&mut xs[j], &mut vs[j]);
+                let r1: f64 = rng.random();
+                let r2: f64 = rng.random();
+                let pull = c1 * r1 * (pbest[j] - *x) + c2 * r2 * (gbest[j] - *x);
+                let speed = (w * *v + pull).clamp(-self.vmax[j], self.vmax[j]);
+                let moved = *x + speed;
+                let (lo, hi) = (self.lower[j], self.upper[j]);
+                (*x, *v) = if (lo..=hi).contains(&moved) {
+                    (moved, speed)
+                } else {
+                    leave_box(handling, moved, speed, (lo, hi), rng)
+                };
+            }
         }
     }
     /// Number of particles whose latest evaluation is feasible.
