@@ -86,8 +86,7 @@ pub fn rk4_step_from<T: Real>(
     h: T,
 ) -> (State<T>, Attitude<T>) {
     let half = h * 0.5;
-    let pitch = (u.q * half).sin_cos_small();
-    let yaw = (u.r * half).sin_cos_small();
+    let (pitch, yaw) = T::sin_cos_small_pair(u.q * half, u.r * half);
     let mid = start.turned(pitch, yaw);
     let end = mid.turned(pitch, yaw);
     let w0 = start.velocity(s.speed);

@@ -45,6 +45,12 @@ pub trait Real:
         self.sin_cos()
     }
 
+    /// [`Real::sin_cos_small`] of two angles at once (an RK4 step's pitch
+    /// and yaw turns), so that `f64` can evaluate both in one pass.
+    fn sin_cos_small_pair(a: Self, b: Self) -> ((Self, Self), (Self, Self)) {
+        (a.sin_cos_small(), b.sin_cos_small())
+    }
+
     /// Absolute value (derivative sign taken from the real part).
     fn abs(self) -> Self {
         if self.re() < 0.0 {
@@ -84,50 +90,56 @@ impl Real for f64 {
     fn sqrt(self) -> Self {
         f64::sqrt(self)
     }
-    /// Taylor polynomials up to x¹³ (sine) and x¹² (cosine) for
-    /// `|x| ≤ SMALL_ANGLE_RAD`, where the first omitted terms are below
-    /// 1e-17 of the value; the library functions elsewhere.
+    /// For `|x| ≤ SMALL_ANGLE_RAD`: the sine from its Taylor polynomial up
+    /// to x¹¹ (the first omitted term is below 1e-17 of the value), the
+    /// cosine as `√(1 − sin²)` (positive there); the library functions
+    /// elsewhere. Both agree with the library to about an ulp.
     #[inline]
     fn sin_cos_small(self) -> (Self, Self) {
         if self.abs() > SMALL_ANGLE_RAD {
             return f64::sin_cos(self);
         }
-        let x2 = self * self;
-        let sin = self * horner(x2, &SIN_TAYLOR);
-        (sin, horner(x2, &COS_TAYLOR))
+        let sin = self * horner(self * self, &SIN_TAYLOR);
+        (sin, (1.0 - sin * sin).sqrt())
+    }
+    /// Both polynomials side by side, in lanes the compiler can pack.
+    #[inline]
+    fn sin_cos_small_pair(a: f64, b: f64) -> ((f64, f64), (f64, f64)) {
+        if a.abs() > SMALL_ANGLE_RAD || b.abs() > SMALL_ANGLE_RAD {
+            return (a.sin_cos_small(), b.sin_cos_small());
+        }
+        let x2 = [a * a, b * b];
+        let mut p = [0.0; 2];
+        for &c in SIN_TAYLOR.iter().rev() {
+            p = [p[0] * x2[0] + c, p[1] * x2[1] + c];
+        }
+        let sin = [a * p[0], b * p[1]];
+        let cos = [
+            (1.0 - sin[0] * sin[0]).sqrt(),
+            (1.0 - sin[1] * sin[1]).sqrt(),
+        ];
+        ((sin[0], cos[0]), (sin[1], cos[1]))
     }
 }
 
 /// Largest angle (rad) whose sine and cosine `f64::sin_cos_small` takes
-/// from its polynomials.
+/// from its polynomial.
 pub const SMALL_ANGLE_RAD: f64 = 0.25;
 
-/// `(−1)^k / (2k + 1)!`, k = 0..6: the sine's Taylor series divided by x,
+/// `(−1)^k / (2k + 1)!`, k = 0..5: the sine's Taylor series divided by x,
 /// in powers of x².
-const SIN_TAYLOR: [f64; 7] = [
+const SIN_TAYLOR: [f64; 6] = [
     1.0,
     -1.0 / 6.0,
     1.0 / 120.0,
     -1.0 / 5040.0,
     1.0 / 362_880.0,
     -1.0 / 39_916_800.0,
-    1.0 / 6_227_020_800.0,
-];
-
-/// `(−1)^k / (2k)!`, k = 0..6: the cosine's Taylor series in powers of x².
-const COS_TAYLOR: [f64; 7] = [
-    1.0,
-    -1.0 / 2.0,
-    1.0 / 24.0,
-    -1.0 / 720.0,
-    1.0 / 40_320.0,
-    -1.0 / 3_628_800.0,
-    1.0 / 479_001_600.0,
 ];
 
 /// `Σ c_k y^k` by Horner's rule.
 #[inline]
-fn horner(y: f64, c: &[f64; 7]) -> f64 {
+fn horner<const N: usize>(y: f64, c: &[f64; N]) -> f64 {
     c.iter().rev().fold(0.0, |acc, &ck| acc * y + ck)
 }
 
@@ -185,5 +197,11 @@ mod tests {
             assert_eq!(x.sin_cos_small(), f64::sin_cos(x));
         }
         assert_eq!(0.0f64.sin_cos_small(), (0.0, 1.0));
+        for (a, b) in [(0.01, -0.2), (0.3, 0.1), (-0.1, 2.0)] {
+            assert_eq!(
+                f64::sin_cos_small_pair(a, b),
+                (a.sin_cos_small(), b.sin_cos_small())
+            );
+        }
     }
 }
