@@ -1,5 +1,7 @@
 //! Cost of the fitness evaluation (SPEC §2, §5): one RK4 step of one
-//! vehicle, one evaluation of each transcription (phase 1, phase 2, the
+//! vehicle (from its angles, as the first step of a simulation; with the
+//! attitude carried from the previous step, as every later step; and the
+//! textbook form for reference), one evaluation of each transcription (phase 1, phase 2, the
 //! whole method) on the static scenario,
 //! and one swarm iteration of phase 2 (100 evaluations on one core).
 //!
@@ -12,18 +14,22 @@
 //! vehicles' steps), so criterion prints vehicle-steps per second. Divide
 //! the time per iteration by the vector count for the time per evaluation.
 //!
+//! The last target, `quiet_core`, prints the same figures as the fastest
+//! of many short runs, which a shared machine's other work cannot slow.
+//!
 //! Run with `cargo bench --bench evaluation`.
 
 use std::hint::black_box;
 use std::path::Path;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use nlp::Problem;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use uaav_auv_bench::harness::planner_track;
-use uaav_auv_bench::model::{rk4_step, Control, State};
+use uaav_auv_bench::model::dynamics::textbook_rk4_step;
+use uaav_auv_bench::model::{rk4_step, rk4_step_from, Attitude, Control, State};
 use uaav_auv_bench::scenario::Scenario;
 use uaav_auv_bench::transcription::{Phase1, Phase2, Whole};
 
@@ -100,10 +106,24 @@ fn bench_rk4(c: &mut Criterion) {
         r: -0.15,
         a: 4.0,
     };
+    let attitude = Attitude::of(&s);
     let mut group = c.benchmark_group("rk4_step");
     group.throughput(Throughput::Elements(1));
     group.bench_function("one vehicle", |b| {
         b.iter(|| rk4_step(black_box(&s), black_box(&u), black_box(1.0)))
+    });
+    group.bench_function("carried attitude", |b| {
+        b.iter(|| {
+            rk4_step_from(
+                black_box(&s),
+                black_box(&attitude),
+                black_box(&u),
+                black_box(1.0),
+            )
+        })
+    });
+    group.bench_function("textbook", |b| {
+        b.iter(|| textbook_rk4_step(black_box(&s), black_box(&u), black_box(1.0)))
     });
     group.finish();
 }
@@ -202,6 +222,123 @@ fn bench_whole(c: &mut Criterion) {
     group.finish();
 }
 
+/// The fastest of `repetitions` timed runs of `f` (s). On a machine shared
+/// with other work, a run short enough to fit in one time slice is either
+/// undisturbed or slower, so the fastest is the quiet-core time.
+fn fastest(repetitions: usize, mut f: impl FnMut()) -> f64 {
+    (0..repetitions)
+        .map(|_| {
+            let start = Instant::now();
+            f();
+            start.elapsed().as_secs_f64()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Quiet-core figures beside criterion's means: each measure is the
+/// fastest of 2000 runs of about 10–100 µs (see [`fastest`]), printed per
+/// RK4 step and in M vehicle-steps/s.
+fn quiet_core(_c: &mut Criterion) {
+    const REPETITIONS: usize = 2000;
+    const STEPS: usize = 1000;
+    let s = State {
+        position: [-2000.0, 500.0, -200.0],
+        speed: 100.0,
+        theta: 0.3,
+        phi: -1.2,
+    };
+    let u = Control {
+        q: 0.07,
+        r: -0.15,
+        a: 4.0,
+    };
+    let attitude = Attitude::of(&s);
+    let per_step = |t: f64| 1e9 * t / STEPS as f64;
+    let first = fastest(REPETITIONS, || {
+        for _ in 0..STEPS {
+            black_box(rk4_step(black_box(&s), black_box(&u), black_box(1.0)));
+        }
+    });
+    let carried = fastest(REPETITIONS, || {
+        for _ in 0..STEPS {
+            black_box(rk4_step_from(
+                black_box(&s),
+                black_box(&attitude),
+                black_box(&u),
+                black_box(1.0),
+            ));
+        }
+    });
+    let textbook = fastest(REPETITIONS, || {
+        for _ in 0..STEPS {
+            black_box(textbook_rk4_step(
+                black_box(&s),
+                black_box(&u),
+                black_box(1.0),
+            ));
+        }
+    });
+    eprintln!(
+        "quiet core: RK4 step {:.1} ns (from the angles), {:.1} ns (carried attitude), \
+         {:.1} ns (textbook)",
+        per_step(first),
+        per_step(carried),
+        per_step(textbook)
+    );
+
+    let scenario = static_scenario();
+    let phase1 = Phase1::new(&scenario, scenario.collocation.points);
+    let phase2 = phase2_from_contact(&scenario, &phase1);
+    let whole = Whole::new(
+        &scenario,
+        scenario.collocation.points,
+        planner_track(&scenario, 0.0).track,
+    );
+    let mut rng = ChaCha8Rng::seed_from_u64(SEED);
+    let xs1 = draws(&phase1, &mut rng, VECTORS);
+    let mut rng = ChaCha8Rng::seed_from_u64(SEED ^ 2);
+    let xs2 = draws(&phase2, &mut rng, VECTORS);
+    let swarm = draws(&phase2, &mut rng, SWARM);
+    let mut rng = ChaCha8Rng::seed_from_u64(SEED ^ 3);
+    let xs3 = draws(&whole, &mut rng, VECTORS);
+    let rate = |steps: u64, t: f64| steps as f64 / t / 1e6;
+    let report = |label: &str, steps: u64, t: f64| {
+        eprintln!(
+            "quiet core: {label}: {:.1} M vehicle-steps/s ({:.1} us per pass)",
+            rate(steps, t),
+            1e6 * t
+        )
+    };
+    let steps1: u64 = xs1.iter().map(|x| phase1_steps(&phase1, x)).sum();
+    let t = fastest(REPETITIONS, || {
+        xs1.iter().for_each(|x| {
+            black_box(phase1.evaluate(black_box(x)));
+        })
+    });
+    report("phase1_evaluate", steps1, t);
+    let steps2: u64 = xs2.iter().map(|x| phase2_steps(&phase2, x)).sum();
+    let t = fastest(REPETITIONS, || {
+        xs2.iter().for_each(|x| {
+            black_box(phase2.evaluate(black_box(x)));
+        })
+    });
+    report("phase2_evaluate", steps2, t);
+    let steps_swarm: u64 = swarm.iter().map(|x| phase2_steps(&phase2, x)).sum();
+    let t = fastest(REPETITIONS / 10, || {
+        swarm.iter().for_each(|x| {
+            black_box(phase2.evaluate(black_box(x)));
+        })
+    });
+    report("phase2_evaluate_swarm", steps_swarm, t);
+    let steps3: u64 = xs3.iter().map(|x| whole_steps(&whole, x)).sum();
+    let t = fastest(REPETITIONS, || {
+        xs3.iter().for_each(|x| {
+            black_box(whole.evaluate(black_box(x)));
+        })
+    });
+    report("whole_evaluate", steps3, t);
+}
+
 fn config() -> Criterion {
     Criterion::default()
         .sample_size(30)
@@ -212,6 +349,6 @@ fn config() -> Criterion {
 criterion_group! {
     name = benches;
     config = config();
-    targets = bench_rk4, bench_phase1, bench_phase2, bench_whole
+    targets = bench_rk4, bench_phase1, bench_phase2, bench_whole, quiet_core
 }
 criterion_main!(benches);

@@ -10,8 +10,12 @@
 //!   set-up), with the scenario's SQP settings built as the `pso+sqp`
 //!   harness builds them: `phase2` and `phase1` (free tf1) by the default
 //!   second-order `sqp::solve_lifted`, `phase2_first_order` by `sqp::solve`.
-//! - `pso_phase2_points` and `pso_phase2_swarm`: scaling groups, see
-//!   [`bench_points`] and [`bench_swarm`].
+//! - `pso_solve_one_core`: the same three solves on a one-thread pool.
+//! - Scaling groups, each printing the exponent `p` of `time ∝ x^p` fitted
+//!   to its mean times: `pso_phase2_points` (D = 10–80),
+//!   `pso_phase2_swarm` and `pso_phase2_iterations` (N = 50–400), on one
+//!   core; `sqp_phase2_points` and `sqp_phase2_swarm`, the refinement
+//!   against D and against the swarm size of the PSO that started it.
 //!
 //! Settings and seeds are the scenario's (`RunSettings::new`, per-stage
 //! seeds of `RunSettings::pso_for_stage`), so each solve is the harness's
@@ -23,6 +27,8 @@
 //! sampling and few samples to keep the whole run short.
 //!
 //! Run with `cargo bench --bench solvers`.
+
+mod common;
 
 use std::hint::black_box;
 use std::path::Path;
@@ -43,10 +49,11 @@ use uaav_auv_bench::transcription::{Phase1, Phase1FreeTime, Phase2, Whole};
 const STAGE_PHASE1: u64 = 1;
 const STAGE_PHASE2: u64 = 2;
 const STAGE_WHOLE: u64 = 3;
-/// Collocation points of the `pso_phase2_points` group.
+/// Collocation points D of the `*_points` groups.
 const POINTS: [usize; 4] = [10, 20, 40, 80];
-/// Swarm sizes of the `pso_phase2_swarm` group.
-const SWARMS: [usize; 3] = [50, 100, 200];
+/// Swarm sizes (and iteration counts) N of the `*_swarm` and
+/// `pso_phase2_iterations` groups.
+const SIZES: [usize; 4] = [50, 100, 200, 400];
 /// Reduced budget of the scaling groups (the paper's is N = 100 and 100
 /// iterations).
 const SCALING_SWARM: usize = 50;
@@ -191,6 +198,20 @@ fn bench_pso_solves(c: &mut Criterion) {
         b.iter(|| pso::solve(black_box(&whole), &s3, &mut nlp::NoObserver).unwrap())
     });
     group.finish();
+
+    let mut group = c.benchmark_group("pso_solve_one_core");
+    group.sampling_mode(SamplingMode::Flat);
+    group.throughput(Throughput::Elements(evaluations(&run.pso)));
+    group.bench_function("phase1", |b| {
+        b.iter(|| on_one_core(|| pso::solve(black_box(&phase1), &s1, &mut nlp::NoObserver)))
+    });
+    group.bench_function("phase2", |b| {
+        b.iter(|| on_one_core(|| pso::solve(black_box(&phase2), &s2, &mut nlp::NoObserver)))
+    });
+    group.bench_function("whole", |b| {
+        b.iter(|| on_one_core(|| pso::solve(black_box(&whole), &s3, &mut nlp::NoObserver)))
+    });
+    group.finish();
 }
 
 fn bench_sqp(c: &mut Criterion) {
@@ -286,67 +307,160 @@ fn describe_refinement(label: &str, out: &sqp::Outcome) {
     );
 }
 
-/// A phase-2 PSO solve against the number of collocation points D, at a
-/// reduced budget (N = 50, 20 iterations, 1000 evaluations) so that the
-/// group stays short; phase 2 starts from the same phase-1 contact (solved
-/// at D = 20) for every D. What grows with D is the dimension (3 controls
-/// per vehicle per point, plus tf2) and the interpolation of the controls;
-/// the RK4 steps of an evaluation follow the particle's own tf2, so they
-/// differ between the D (the swarms take different paths). Set-up prints
-/// each solve's exact step count so that the time can also be read per
-/// vehicle-step.
-fn bench_points(c: &mut Criterion) {
-    let scenario = static_scenario();
-    let contact = phase1_contact(&scenario);
-    let mut group = c.benchmark_group("pso_phase2_points");
-    group.sampling_mode(SamplingMode::Flat);
-    for points in POINTS {
-        let run = settings(
-            &scenario,
-            Overrides {
-                swarm_size: Some(SCALING_SWARM),
-                iterations: Some(SCALING_ITERATIONS),
-                points: Some(points),
-                ..Overrides::default()
-            },
-        );
-        let problem = phase2(&scenario, &contact, points);
-        let pso = run.pso_for_stage(STAGE_PHASE2);
-        describe(&format!("pso_phase2_points/{points}"), &problem, &pso);
-        group.throughput(Throughput::Elements(evaluations(&pso)));
-        group.bench_with_input(BenchmarkId::from_parameter(points), &problem, |b, p| {
-            b.iter(|| pso::solve(black_box(p), &pso, &mut nlp::NoObserver).unwrap())
-        });
-    }
-    group.finish();
+/// Runs `f` on a pool of one worker thread: the PSO's parallel evaluation
+/// then uses one core, whatever the machine has.
+fn on_one_core<R: Send>(f: impl FnOnce() -> R + Send) -> R {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("a one-thread pool")
+        .install(f)
 }
 
-/// A phase-2 PSO solve (D = 20) against the swarm size N, at a fixed 20
-/// iterations, from the same phase-1 contact for every N. Set-up prints
-/// each solve's exact RK4 step count, as for [`bench_points`].
-fn bench_swarm(c: &mut Criterion) {
+/// The scenario's settings at a scaling budget: `swarm` particles,
+/// `iterations` iterations, `points` collocation points.
+fn scaled(scenario: &Scenario, swarm: usize, iterations: usize, points: usize) -> RunSettings {
+    settings(
+        scenario,
+        Overrides {
+            swarm_size: Some(swarm),
+            iterations: Some(iterations),
+            points: Some(points),
+            ..Overrides::default()
+        },
+    )
+}
+
+/// One scaling group of phase-2 PSO solves on one core: one solve per
+/// `(parameter, budget)`, each from the same phase-1 contact (solved at
+/// D = 20). Set-up prints each solve's exact RK4 step count, so that the
+/// time can also be read per vehicle-step (the steps of an evaluation
+/// follow the particle's own tf2, so they differ between budgets); the
+/// end prints the exponent fitted to the mean times.
+fn pso_scaling(c: &mut Criterion, group_name: &str, budgets: &[(usize, RunSettings)]) {
     let scenario = static_scenario();
     let contact = phase1_contact(&scenario);
-    let problem = phase2(&scenario, &contact, scenario.collocation.points);
-    let mut group = c.benchmark_group("pso_phase2_swarm");
+    let mut group = c.benchmark_group(group_name);
     group.sampling_mode(SamplingMode::Flat);
-    for swarm in SWARMS {
-        let run = settings(
-            &scenario,
-            Overrides {
-                swarm_size: Some(swarm),
-                iterations: Some(SCALING_ITERATIONS),
-                ..Overrides::default()
-            },
-        );
+    for (parameter, run) in budgets {
+        let problem = phase2(&scenario, &contact, run.points);
         let pso = run.pso_for_stage(STAGE_PHASE2);
-        describe(&format!("pso_phase2_swarm/{swarm}"), &problem, &pso);
+        describe(&format!("{group_name}/{parameter}"), &problem, &pso);
         group.throughput(Throughput::Elements(evaluations(&pso)));
-        group.bench_with_input(BenchmarkId::from_parameter(swarm), &problem, |b, p| {
-            b.iter(|| pso::solve(black_box(p), &pso, &mut nlp::NoObserver).unwrap())
+        group.bench_with_input(BenchmarkId::from_parameter(parameter), &problem, |b, p| {
+            b.iter(|| on_one_core(|| pso::solve(black_box(p), &pso, &mut nlp::NoObserver).unwrap()))
         });
     }
     group.finish();
+    let parameters: Vec<usize> = budgets.iter().map(|b| b.0).collect();
+    common::report_growth(group_name, &parameters);
+}
+
+/// A phase-2 PSO solve against the number of collocation points D (N = 50,
+/// 20 iterations): what grows with D is the dimension (3 controls per
+/// vehicle per point, plus tf2) and the interpolation of the controls.
+fn bench_points(c: &mut Criterion) {
+    let scenario = static_scenario();
+    let budgets: Vec<(usize, RunSettings)> = POINTS
+        .iter()
+        .map(|&d| (d, scaled(&scenario, SCALING_SWARM, SCALING_ITERATIONS, d)))
+        .collect();
+    pso_scaling(c, "pso_phase2_points", &budgets);
+}
+
+/// A phase-2 PSO solve (D = 20) against the swarm size N, at 20 iterations.
+fn bench_swarm(c: &mut Criterion) {
+    let scenario = static_scenario();
+    let d = scenario.collocation.points;
+    let budgets: Vec<(usize, RunSettings)> = SIZES
+        .iter()
+        .map(|&n| (n, scaled(&scenario, n, SCALING_ITERATIONS, d)))
+        .collect();
+    pso_scaling(c, "pso_phase2_swarm", &budgets);
+}
+
+/// A phase-2 PSO solve (D = 20) against the number of iterations, with
+/// N = 50 particles.
+fn bench_iterations(c: &mut Criterion) {
+    let scenario = static_scenario();
+    let d = scenario.collocation.points;
+    let budgets: Vec<(usize, RunSettings)> = SIZES
+        .iter()
+        .map(|&n| (n, scaled(&scenario, SCALING_SWARM, n, d)))
+        .collect();
+    pso_scaling(c, "pso_phase2_iterations", &budgets);
+}
+
+/// One scaling group of phase-2 refinements (the default second-order
+/// SQP, settings as `harness::refine` builds them), each from the PSO
+/// point of its own `(parameter, budget)` (solved in set-up), from the
+/// same phase-1 contact; the end prints the fitted exponent.
+fn sqp_scaling(c: &mut Criterion, group_name: &str, budgets: &[(usize, RunSettings)]) {
+    let scenario = static_scenario();
+    let contact = phase1_contact(&scenario);
+    let sqp_settings = sqp::Settings {
+        max_iterations: scenario.sqp.max_iterations,
+        feasibility_tolerance: scenario.sqp.feasibility_tolerance,
+        ..sqp::Settings::default()
+    };
+    let mut group = c.benchmark_group(group_name);
+    group.sampling_mode(SamplingMode::Flat);
+    group.sample_size(10);
+    group.warm_up_time(Duration::from_millis(500));
+    group.measurement_time(Duration::from_secs(2));
+    for (parameter, run) in budgets {
+        let problem = phase2(&scenario, &contact, run.points);
+        let x0 = pso::solve(
+            &problem,
+            &run.pso_for_stage(STAGE_PHASE2),
+            &mut nlp::NoObserver,
+        )
+        .expect("phase 2 solves")
+        .solution
+        .x;
+        let out = sqp::solve_lifted(&problem, &x0, &sqp_settings, &mut nlp::NoObserver)
+            .expect("sqp solves");
+        describe_refinement(&format!("{group_name}/{parameter}"), &out);
+        group.bench_with_input(BenchmarkId::from_parameter(parameter), &problem, |b, p| {
+            b.iter(|| {
+                sqp::solve_lifted(
+                    black_box(p),
+                    black_box(&x0),
+                    &sqp_settings,
+                    &mut nlp::NoObserver,
+                )
+                .unwrap()
+            })
+        });
+    }
+    group.finish();
+    let parameters: Vec<usize> = budgets.iter().map(|b| b.0).collect();
+    common::report_growth(group_name, &parameters);
+}
+
+/// A phase-2 refinement against the number of collocation points D, each
+/// from a PSO point at the scenario's budget and that D.
+fn bench_sqp_points(c: &mut Criterion) {
+    let scenario = static_scenario();
+    let (n, iterations) = (scenario.pso.swarm_size, scenario.pso.iterations);
+    let budgets: Vec<(usize, RunSettings)> = POINTS
+        .iter()
+        .map(|&d| (d, scaled(&scenario, n, iterations, d)))
+        .collect();
+    sqp_scaling(c, "sqp_phase2_points", &budgets);
+}
+
+/// A phase-2 refinement (D = 20) against the swarm size N of the PSO that
+/// found its start (the scenario's iterations): its cost does not depend
+/// on N directly, only through how good a start the swarm hands it.
+fn bench_sqp_swarm(c: &mut Criterion) {
+    let scenario = static_scenario();
+    let (d, iterations) = (scenario.collocation.points, scenario.pso.iterations);
+    let budgets: Vec<(usize, RunSettings)> = SIZES
+        .iter()
+        .map(|&n| (n, scaled(&scenario, n, iterations, d)))
+        .collect();
+    sqp_scaling(c, "sqp_phase2_swarm", &budgets);
 }
 
 fn config() -> Criterion {
@@ -359,6 +473,7 @@ fn config() -> Criterion {
 criterion_group! {
     name = benches;
     config = config();
-    targets = bench_pso_solves, bench_sqp, bench_points, bench_swarm
+    targets = bench_pso_solves, bench_sqp, bench_points, bench_swarm, bench_iterations,
+        bench_sqp_points, bench_sqp_swarm
 }
 criterion_main!(benches);
