@@ -4,12 +4,11 @@
 //! for the two-phase and the whole method, scored against the triangle
 //! bound. See `SPEC.md` for the model and README.md for the layout.
 
+pub mod bench;
 pub mod harness;
 pub mod limits;
 pub mod model;
 pub mod report;
 pub mod scenario;
-mod scenario_consistency;
-mod scenario_validation;
 pub mod target;
 pub mod transcription;

@@ -5,8 +5,8 @@ mod common;
 
 use common::bundled;
 use std::path::Path;
-use uaav_auv_bench::harness::gate::{judge, GateConfig};
-use uaav_auv_bench::harness::matrix::{merge, Matrix, Shard};
+use uaav_auv_bench::bench::gate::{judge, GateConfig};
+use uaav_auv_bench::bench::matrix::{merge, Matrix, Shard};
 use uaav_auv_bench::harness::{Method, Overrides};
 use uaav_auv_bench::report::readme::{readme_markdown, ReadmeInputs};
 use uaav_auv_bench::report::runs_csv::{read_csv, to_csv, RunRow};

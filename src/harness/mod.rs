@@ -2,9 +2,7 @@
 //! reports need: per-phase results, trajectories, timings, evaluations,
 //! and the verdict (feasibility per family, J2, gap to the bound, hit).
 
-pub mod gate;
 mod knowledge;
-pub mod matrix;
 mod record;
 mod refine;
 mod subgrid;

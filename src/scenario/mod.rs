@@ -2,6 +2,9 @@
 //! with unknown fields refused, then validated so that a bad file is
 //! refused with the file, the field and the reason.
 
+mod consistency;
+mod validation;
+
 use crate::model::{ConstraintSet, Limits, Seabed, Sphere, State};
 use crate::target::{KalmanSettings, Track};
 use serde::{Deserialize, Serialize};
@@ -345,7 +348,7 @@ impl Scenario {
         let deserializer = toml::Deserializer::parse(text)
             .map_err(|e| invalid("(document)".into(), one_line(&e.to_string())))?;
         let scenario: Scenario = serde_path_to_error::deserialize(deserializer).map_err(|e| {
-            let (field, reason) = crate::scenario_validation::field_of_error(
+            let (field, reason) = validation::field_of_error(
                 &e.path().to_string(),
                 e.inner().message(),
                 &one_line(&e.inner().to_string()),
@@ -400,7 +403,7 @@ impl Scenario {
 
     /// Range checks after parsing: `Err((field, reason))`.
     fn validate(&self) -> Result<(), (String, String)> {
-        crate::scenario_validation::validate(self)
+        validation::validate(self)
     }
 }
 

@@ -4,7 +4,7 @@
 //! recorded as failed and the others go on. A unit's result depends on
 //! its seed only, never on the thread count or on the other units.
 
-use super::{
+use crate::harness::{
     refine_two_phase, refine_whole, run_two_phase, run_whole, Method, Overrides, RunRecord,
     RunSettings,
 };

@@ -90,7 +90,7 @@ pub fn validate(s: &Scenario) -> Check {
     environment(s)?;
     transcription(s)?;
     pso(s)?;
-    crate::scenario_consistency::consistent(s)
+    super::consistency::consistent(s)
 }
 
 fn mission(s: &Scenario) -> Check {
