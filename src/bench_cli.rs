@@ -7,7 +7,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use uaav_auv_bench::bench::gate::{judge, GateConfig};
 use uaav_auv_bench::bench::matrix::{merge, Matrix, Shard, Unit};
-use uaav_auv_bench::harness::{Method, Overrides};
+use uaav_auv_bench::harness::{Method, Overrides, Solver};
 use uaav_auv_bench::report::journal::{read_finished_rows, Journal, OutputLock};
 use uaav_auv_bench::report::lockfile::crate_versions;
 use uaav_auv_bench::report::readme::{readme_markdown, ReadmeInputs};
@@ -18,7 +18,7 @@ use uaav_auv_bench::scenario::Scenario;
 /// Settings shared by the solving commands.
 #[derive(Args, Debug, Clone)]
 pub struct SolveArgs {
-    /// Scenario file(s); default: the three bundled scenarios.
+    /// Scenario file(s); default: the bundled scenarios.
     #[arg(long = "scenario", value_name = "FILE")]
     pub scenarios: Vec<PathBuf>,
     /// Particles per swarm (overrides pso.swarm_size).
@@ -35,8 +35,8 @@ pub struct SolveArgs {
     pub constraint_handling: Option<pso::ConstraintHandling>,
     /// `paper`: the paper's swarm (inertia 0.9 -> 0.4, c1 = c2 = 2, clamp 1,
     /// `absorb`) instead of the scenario's pso.* dynamics.
-    #[arg(long, value_name = "PRESET", value_parser = ["paper"])]
-    pub pso_preset: Option<String>,
+    #[arg(long, value_name = "PRESET")]
+    pub pso_preset: Option<PsoPreset>,
     /// `absorb`, `reflect` or `redraw` (overrides pso.bound_handling, after a preset).
     #[arg(long)]
     pub bound_handling: Option<pso::BoundHandling>,
@@ -53,15 +53,23 @@ pub struct SolveArgs {
     #[arg(long)]
     pub threads: Option<usize>,
     /// Run settings beyond the work and memory limits anyway (see
-    /// `uaav_auv_bench::limits`).
+    /// `uaav_auv_bench::limits`); a long run shows its progress on stderr.
     #[arg(long)]
     pub allow_large: bool,
 }
 
+/// A named swarm configuration replacing the scenario's `pso.*` dynamics.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PsoPreset {
+    /// The paper's swarm (`pso::Settings::paper`).
+    Paper,
+}
+
 impl SolveArgs {
-    fn overrides(&self) -> Overrides {
+    /// The flags as overrides of the scenario's settings, with `seed`.
+    pub(crate) fn overrides(&self, seed: Option<u64>) -> Overrides {
         Overrides {
-            seed: None,
+            seed,
             swarm_size: self.swarm_size,
             iterations: self.iterations,
             points: self.points,
@@ -87,12 +95,12 @@ pub struct BenchRunArgs {
     #[arg(long, default_value_t = 0)]
     pub first_seed: u64,
     /// Method(s): `two-phase`, `whole`; default both.
-    #[arg(long = "method", value_parser = ["two-phase", "whole"])]
-    pub methods: Vec<String>,
+    #[arg(long = "method", value_name = "METHOD")]
+    pub methods: Vec<Method>,
     /// Solver(s): `pso`, `pso-paper` (the paper's swarm in every stage),
     /// `pso+sqp`; default all three.
-    #[arg(long = "solver", value_parser = ["pso", "pso-paper", "pso+sqp"])]
-    pub solvers: Vec<String>,
+    #[arg(long = "solver", value_name = "SOLVER")]
+    pub solvers: Vec<Solver>,
     /// Run only the K-th of N slices of the matrix (e.g. 3/8), for a batch scheduler.
     #[arg(long, value_name = "K/N")]
     pub shard: Option<Shard>,
@@ -145,37 +153,32 @@ pub struct GateArgs {
     pub threads: Option<usize>,
 }
 
+/// The chosen values, or every value when none was chosen, without repeats.
+pub(crate) fn or_all<T: Copy + Ord>(chosen: &[T], all: &[T]) -> Vec<T> {
+    let mut values = if chosen.is_empty() {
+        all.to_vec()
+    } else {
+        chosen.to_vec()
+    };
+    values.sort_unstable();
+    values.dedup();
+    values
+}
+
 /// Runs the matrix (or one shard of it) and writes its rows.
 pub fn bench_run(
     args: &BenchRunArgs,
     load: impl Fn(&[PathBuf]) -> Result<Vec<Scenario>>,
 ) -> Result<()> {
-    let methods: Vec<Method> = if args.methods.is_empty() {
-        vec![Method::TwoPhase, Method::Whole]
-    } else {
-        args.methods
-            .iter()
-            .map(|m| {
-                if m == "whole" {
-                    Method::Whole
-                } else {
-                    Method::TwoPhase
-                }
-            })
-            .collect()
-    };
-    let solvers = if args.solvers.is_empty() {
-        vec!["pso".into(), "pso-paper".into(), "pso+sqp".into()]
-    } else {
-        args.solvers.clone()
-    };
+    let methods = or_all(&args.methods, &Method::ALL);
+    let solvers = or_all(&args.solvers, &Solver::ALL);
     let scenarios = load(&args.solve.scenarios)?;
-    let overrides = args.solve.overrides();
+    let overrides = args.solve.overrides(None);
     super::check_limits(
         &super::scenario_paths(&args.solve.scenarios),
         &scenarios,
         &overrides,
-        solvers.iter().any(|s| s == "pso+sqp"),
+        solvers.contains(&Solver::PsoSqp),
         args.solve.allow_large,
     )?;
     let matrix = Matrix {
@@ -361,14 +364,14 @@ pub fn report(args: &ReportArgs) -> Result<()> {
 
 /// One gap-across-seeds plot per scenario and method, a series per solver.
 fn write_gap_plots(dir: &Path, rows: &[RunRow]) -> Result<()> {
-    let mut groups: Vec<(String, String)> = rows
+    let mut groups: Vec<(String, Method)> = rows
         .iter()
-        .map(|r| (r.scenario.clone(), r.method.clone()))
+        .map(|r| (r.scenario.clone(), r.method))
         .collect();
     groups.sort();
     groups.dedup();
     for (scenario, method) in groups {
-        let mut solvers: Vec<String> = rows.iter().map(|r| r.solver.clone()).collect();
+        let mut solvers: Vec<Solver> = rows.iter().map(|r| r.solver).collect();
         solvers.sort();
         solvers.dedup();
         let series: Vec<(String, Vec<f64>)> = solvers
@@ -385,7 +388,7 @@ fn write_gap_plots(dir: &Path, rows: &[RunRow]) -> Result<()> {
                         }
                     })
                     .collect();
-                (solver, gaps)
+                (solver.name().to_string(), gaps)
             })
             .collect();
         let svg = uaav_auv_bench::report::plots::gap_across_seeds_svg(&series)
@@ -446,7 +449,7 @@ pub fn gate(args: &GateArgs, load: impl Fn(&[PathBuf]) -> Result<Vec<Scenario>>)
         let matrix = Matrix {
             scenarios: load(std::slice::from_ref(&runs.scenario))?,
             methods: vec![Method::TwoPhase],
-            solvers: vec!["pso".into(), "pso+sqp".into()],
+            solvers: vec![Solver::Pso, Solver::PsoSqp],
             seeds: runs.seeds.clone(),
             overrides: Overrides::default(),
         };

@@ -7,8 +7,8 @@ use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use uaav_auv_bench::harness::{refine_two_phase, refine_whole, run_two_phase, run_whole};
-use uaav_auv_bench::harness::{Overrides, RunRecord, RunSettings};
+use uaav_auv_bench::bench::matrix::solve_unit;
+use uaav_auv_bench::harness::{Method, Overrides, RunRecord, RunSettings, Solver};
 use uaav_auv_bench::limits::{self, Estimate};
 use uaav_auv_bench::report::{summary_markdown, trajectory_csv, write_atomic};
 use uaav_auv_bench::scenario::Scenario;
@@ -47,56 +47,22 @@ enum Command {
     Gate(bench_cli::GateArgs),
 }
 
+/// `run`: the bundled (or named) scenarios, both methods, into reports/.
 #[derive(Args, Debug, Clone)]
 struct RunArgs {
-    /// Scenario file(s) to run; default: the three bundled scenarios.
-    #[arg(long = "scenario", value_name = "FILE")]
-    scenarios: Vec<PathBuf>,
+    #[command(flatten)]
+    solve: bench_cli::SolveArgs,
     /// Seed of every random draw (overrides the scenario's pso.seed).
     #[arg(long)]
     seed: Option<u64>,
-    /// Particles per swarm (overrides pso.swarm_size).
-    #[arg(long)]
-    swarm_size: Option<usize>,
-    /// Swarm iterations (overrides pso.iterations).
-    #[arg(long)]
-    iterations: Option<usize>,
-    /// Collocation points per control channel (overrides collocation.points).
-    #[arg(long)]
-    points: Option<usize>,
-    /// `flat` or `graded` (overrides pso.constraint_handling).
-    #[arg(long)]
-    constraint_handling: Option<pso::ConstraintHandling>,
-    /// `paper`: the paper's swarm (inertia 0.9 -> 0.4, c1 = c2 = 2, clamp 1,
-    /// `absorb`) instead of the scenario's pso.* dynamics.
-    #[arg(long, value_name = "PRESET", value_parser = ["paper"])]
-    pso_preset: Option<String>,
-    /// `absorb`, `reflect` or `redraw` (overrides pso.bound_handling, after a preset).
-    #[arg(long)]
-    bound_handling: Option<pso::BoundHandling>,
-    /// Velocity clamp as a fraction of each range (overrides pso.velocity_clamp, after a preset).
-    #[arg(long)]
-    velocity_clamp: Option<f64>,
-    /// Phase 2's bound handling (overrides pso.phase2.bound_handling).
-    #[arg(long)]
-    phase2_bound_handling: Option<pso::BoundHandling>,
-    /// Phase 2's velocity clamp (overrides pso.phase2.velocity_clamp).
-    #[arg(long)]
-    phase2_velocity_clamp: Option<f64>,
-    /// Solver(s) to report, `pso` or `pso+sqp` (the PSO result refined by
-    /// SQP on Clarabel); default both.
-    #[arg(long = "solver", value_name = "SOLVER", value_parser = ["pso", "pso+sqp"])]
-    solvers: Vec<String>,
+    /// Solver(s) to report: `pso`, `pso-paper` (the paper's swarm in every
+    /// stage), `pso+sqp` (the PSO result refined by SQP on Clarabel);
+    /// default `pso` and `pso+sqp`.
+    #[arg(long = "solver", value_name = "SOLVER")]
+    solvers: Vec<Solver>,
     /// Folder the reports are written to.
     #[arg(long, default_value = "reports")]
     out_dir: PathBuf,
-    /// Worker threads (default: all cores); results do not depend on it.
-    #[arg(long)]
-    threads: Option<usize>,
-    /// Run settings beyond the work and memory limits anyway (see
-    /// `uaav_auv_bench::limits`); a long run shows its progress on stderr.
-    #[arg(long)]
-    allow_large: bool,
 }
 
 fn main() -> ExitCode {
@@ -125,29 +91,19 @@ fn main() -> ExitCode {
 }
 
 fn run(args: &RunArgs) -> Result<()> {
-    configure_threads(args.threads)?;
-    let scenarios = load_scenarios(&args.scenarios)?;
-    let overrides = Overrides {
-        seed: args.seed,
-        swarm_size: args.swarm_size,
-        iterations: args.iterations,
-        points: args.points,
-        constraint_handling: args.constraint_handling,
-        paper_pso: args.pso_preset.is_some(),
-        bound_handling: args.bound_handling,
-        velocity_clamp: args.velocity_clamp,
-        phase2_bound_handling: args.phase2_bound_handling,
-        phase2_velocity_clamp: args.phase2_velocity_clamp,
-    };
-    let wants_pso = args.solvers.is_empty() || args.solvers.iter().any(|s| s == "pso");
-    let wants_sqp = args.solvers.is_empty() || args.solvers.iter().any(|s| s == "pso+sqp");
-    let paths = scenario_paths(&args.scenarios);
-    let estimate = check_limits(&paths, &scenarios, &overrides, wants_sqp, args.allow_large)?;
+    let solve = &args.solve;
+    configure_threads(solve.threads)?;
+    let scenarios = load_scenarios(&solve.scenarios)?;
+    let overrides = solve.overrides(args.seed);
+    let solvers = bench_cli::or_all(&args.solvers, &[Solver::Pso, Solver::PsoSqp]);
+    let paths = scenario_paths(&solve.scenarios);
+    let with_sqp = solvers.contains(&Solver::PsoSqp);
+    let estimate = check_limits(&paths, &scenarios, &overrides, with_sqp, solve.allow_large)?;
     use rayon::prelude::*;
     let solved: Vec<Result<Vec<RunRecord>>> = with_progress(&estimate, || {
         scenarios
             .par_iter()
-            .map(|scenario| solve_scenario(scenario, &overrides, wants_pso, wants_sqp))
+            .map(|scenario| solve_scenario(scenario, &overrides, &solvers))
             .collect()
     });
     let mut records = Vec::new();
@@ -170,39 +126,19 @@ fn run(args: &RunArgs) -> Result<()> {
     Ok(())
 }
 
-/// Both methods on one scenario, the PSO then (when asked for) its
-/// refinement; the two methods run side by side.
+/// Both methods on one scenario with `solvers`; the two methods run side
+/// by side.
 fn solve_scenario(
     scenario: &Scenario,
     overrides: &Overrides,
-    wants_pso: bool,
-    wants_sqp: bool,
+    solvers: &[Solver],
 ) -> Result<Vec<RunRecord>> {
     let settings = RunSettings::new(scenario, overrides);
-    let context = || format!("solving scenario {}", scenario.name);
-    let keep = |pso: RunRecord, refined: Option<RunRecord>| -> Vec<RunRecord> {
-        [wants_pso.then_some(pso), refined]
-            .into_iter()
-            .flatten()
-            .collect()
+    let solve = |method| {
+        solve_unit(scenario, method, &settings, solvers)
+            .with_context(|| format!("solving scenario {}", scenario.name))
     };
-    let two_phase = || -> Result<Vec<RunRecord>> {
-        let pso = run_two_phase(scenario, &settings).with_context(context)?;
-        let refined = wants_sqp
-            .then(|| refine_two_phase(scenario, &settings, &pso))
-            .transpose()
-            .with_context(context)?;
-        Ok(keep(pso, refined))
-    };
-    let whole = || -> Result<Vec<RunRecord>> {
-        let pso = run_whole(scenario, &settings).with_context(context)?;
-        let refined = wants_sqp
-            .then(|| refine_whole(scenario, &settings, &pso))
-            .transpose()
-            .with_context(context)?;
-        Ok(keep(pso, refined))
-    };
-    let (two, whole) = rayon::join(two_phase, whole);
+    let (two, whole) = rayon::join(|| solve(Method::TwoPhase), || solve(Method::Whole));
     Ok(two?.into_iter().chain(whole?).collect())
 }
 

@@ -7,15 +7,15 @@ use common::bundled;
 use std::path::Path;
 use uaav_auv_bench::bench::gate::{judge, GateConfig};
 use uaav_auv_bench::bench::matrix::{merge, Matrix, Shard};
-use uaav_auv_bench::harness::{Method, Overrides};
+use uaav_auv_bench::harness::{Method, Overrides, Solver};
 use uaav_auv_bench::report::readme::{readme_markdown, ReadmeInputs};
 use uaav_auv_bench::report::runs_csv::{read_csv, to_csv, RunRow};
 
-fn small_matrix(solvers: &[&str], seeds: std::ops::Range<u64>) -> Matrix {
+fn small_matrix(solvers: &[Solver], seeds: std::ops::Range<u64>) -> Matrix {
     Matrix {
         scenarios: vec![bundled("static"), bundled("moving-kalman")],
         methods: vec![Method::TwoPhase, Method::Whole],
-        solvers: solvers.iter().map(|s| s.to_string()).collect(),
+        solvers: solvers.to_vec(),
         seeds: seeds.collect(),
         overrides: Overrides {
             swarm_size: Some(12),
@@ -49,7 +49,7 @@ fn without_timings(rows: &[RunRow]) -> Vec<RunRow> {
 /// rows survive a round trip through the CSV file.
 #[test]
 fn shards_merge_into_the_single_run() {
-    let m = small_matrix(&["pso"], 0..3);
+    let m = small_matrix(&[Solver::Pso], 0..3);
     let all = m.run(&m.units(), &|| {});
     assert_eq!(all.len(), 2 * 2 * 3);
     let mut pieces = Vec::new();
@@ -67,7 +67,7 @@ fn shards_merge_into_the_single_run() {
 /// A unit that errors is recorded as failed; the others go on.
 #[test]
 fn a_failing_run_is_recorded_and_the_others_go_on() {
-    let mut m = small_matrix(&["pso"], 0..1);
+    let mut m = small_matrix(&[Solver::Pso], 0..1);
     m.scenarios.truncate(1);
     m.overrides.points = Some(1);
     let rows = m.run(&m.units(), &|| {});
@@ -93,7 +93,7 @@ fn shard_specifications_are_checked() {
 /// rewrite the snapshot after an intended change.
 #[test]
 fn the_readme_matches_its_snapshot() {
-    let mut m = small_matrix(&["pso"], 0..2);
+    let mut m = small_matrix(&[Solver::Pso], 0..2);
     m.overrides.swarm_size = Some(40);
     m.overrides.iterations = Some(40);
     let rows = m.run(&m.units(), &|| {});
@@ -114,7 +114,7 @@ fn the_readme_matches_its_snapshot() {
     assert!(md.contains("| static | two-phase | pso | 2 |"));
 }
 
-fn row(solver: &str, seed: u64, feasible: bool, hit: bool, gap: f64) -> RunRow {
+fn row(solver: Solver, seed: u64, feasible: bool, hit: bool, gap: f64) -> RunRow {
     let mut r = RunRow::failed(
         ("static", Method::TwoPhase, solver, seed),
         "",
@@ -142,10 +142,10 @@ fn row(solver: &str, seed: u64, feasible: bool, hit: bool, gap: f64) -> RunRow {
 fn the_gate_judges_against_its_thresholds() {
     let cfg = GateConfig::load(Path::new("gate.toml")).expect("the committed gate file loads");
     let rows = vec![
-        row("pso", 0, true, false, 300.0),
-        row("pso", 1, true, false, 400.0),
-        row("pso+sqp", 0, true, true, 1e-6),
-        row("pso+sqp", 1, true, true, 2e-6),
+        row(Solver::Pso, 0, true, false, 300.0),
+        row(Solver::Pso, 1, true, false, 400.0),
+        row(Solver::PsoSqp, 0, true, true, 1e-6),
+        row(Solver::PsoSqp, 1, true, true, 2e-6),
     ];
     assert!(judge(&rows, &cfg).passed);
     let tight = GateConfig {
@@ -168,11 +168,11 @@ fn the_gate_judges_against_its_thresholds() {
     };
     assert!(!judge(&rows, &tight_pso).passed);
     let mut missing = rows.clone();
-    missing[3] = row("pso+sqp", 1, true, false, 2.0);
+    missing[3] = row(Solver::PsoSqp, 1, true, false, 2.0);
     assert!(!judge(&missing, &cfg).passed);
     // An estimated target: judged on the gap it planned for, not on a hit.
     let mut estimated = rows.clone();
-    estimated[3] = row("pso+sqp", 1, true, false, 2.5);
+    estimated[3] = row(Solver::PsoSqp, 1, true, false, 2.5);
     estimated[3].j2_planned = Some(5.0 + 1e-6);
     assert!(judge(&estimated, &cfg).passed);
     estimated[3].j2_planned = Some(5.1);

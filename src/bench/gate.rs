@@ -7,6 +7,7 @@
 //! prediction otherwise), or a solver's median (planned) gap exceeds its
 //! threshold.
 
+use crate::harness::{Method, Solver};
 use crate::report::runs_csv::RunRow;
 use crate::report::stats::quantile;
 use serde::Deserialize;
@@ -91,14 +92,14 @@ fn refined_success(r: &RunRow, tolerance: f64) -> bool {
 }
 
 pub fn judge(rows: &[RunRow], cfg: &GateConfig) -> GateVerdict {
-    let two = |solver: &str| -> Vec<&RunRow> {
+    let two = |solver: Solver| -> Vec<&RunRow> {
         rows.iter()
-            .filter(|r| r.method == "two-phase" && r.solver == solver)
+            .filter(|r| r.method == Method::TwoPhase && r.solver == solver)
             .collect()
     };
     let mut lines = Vec::new();
     let mut passed = true;
-    let refined = two("pso+sqp");
+    let refined = two(Solver::PsoSqp);
     let bad: Vec<String> = refined
         .iter()
         .filter(|r| !refined_success(r, cfg.pso_sqp_median_gap_m))
@@ -128,8 +129,8 @@ pub fn judge(rows: &[RunRow], cfg: &GateConfig) -> GateVerdict {
         }
     ));
     for (solver, threshold) in [
-        ("pso+sqp", cfg.pso_sqp_median_gap_m),
-        ("pso", cfg.pso_median_gap_m),
+        (Solver::PsoSqp, cfg.pso_sqp_median_gap_m),
+        (Solver::Pso, cfg.pso_median_gap_m),
     ] {
         let group = two(solver);
         let mut gaps: Vec<f64> = group

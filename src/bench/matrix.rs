@@ -6,15 +6,12 @@
 
 use crate::harness::{
     refine_two_phase, refine_whole, run_two_phase, run_whole, Method, Overrides, RunRecord,
-    RunSettings,
+    RunSettings, Solver,
 };
 use crate::report::runs_csv::{Provenance, RowSettings, RunRow};
 use crate::scenario::Scenario;
 use rayon::prelude::*;
 use std::panic::{catch_unwind, AssertUnwindSafe};
-
-/// The solvers of the matrix.
-pub const SOLVERS: [&str; 2] = ["pso", "pso+sqp"];
 
 /// One unit of work: a scenario, a method and a seed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -29,7 +26,7 @@ pub struct Unit {
 pub struct Matrix {
     pub scenarios: Vec<Scenario>,
     pub methods: Vec<Method>,
-    pub solvers: Vec<String>,
+    pub solvers: Vec<Solver>,
     pub seeds: Vec<u64>,
     pub overrides: Overrides,
 }
@@ -125,18 +122,11 @@ impl Matrix {
 
     /// The row keys (scenario, method, seed, solver) of a unit, as
     /// [`RunRow::sort_key`] has them.
-    pub fn unit_keys(&self, unit: &Unit) -> Vec<(String, String, u64, String)> {
+    pub fn unit_keys(&self, unit: &Unit) -> Vec<(String, Method, u64, Solver)> {
         let name = &self.scenarios[unit.scenario].name;
         self.solvers
             .iter()
-            .map(|s| {
-                (
-                    name.clone(),
-                    unit.method.name().to_string(),
-                    unit.seed,
-                    s.clone(),
-                )
-            })
+            .map(|&s| (name.clone(), unit.method, unit.seed, s))
             .collect()
     }
 
@@ -167,7 +157,7 @@ impl Matrix {
         };
         self.solvers
             .iter()
-            .map(|s| {
+            .map(|&s| {
                 RunRow::failed(
                     (&scenario.name, unit.method, s, unit.seed),
                     &reason,
@@ -179,40 +169,36 @@ impl Matrix {
     }
 }
 
-/// The PSO with the paper's swarm in every stage (`RunSettings::paper`),
-/// a solver of its own in the run matrix so that reports show it beside
-/// the default `pso`.
-pub const PAPER_SOLVER: &str = "pso-paper";
-
 /// The PSO run of a unit and, when asked for, its refinement and the
-/// paper's swarm.
-fn solve_unit(
+/// paper's swarm (`Solver::PsoPaper`, a solver of its own so that reports
+/// show it beside the default `pso`).
+pub fn solve_unit(
     scenario: &Scenario,
     method: Method,
     settings: &RunSettings,
-    solvers: &[String],
+    solvers: &[Solver],
 ) -> Result<Vec<RunRecord>, nlp::Error> {
     let pso = match method {
         Method::TwoPhase => run_two_phase(scenario, settings)?,
         Method::Whole => run_whole(scenario, settings)?,
     };
     let mut records = Vec::new();
-    if solvers.iter().any(|s| s == "pso+sqp") {
+    if solvers.contains(&Solver::PsoSqp) {
         records.push(match method {
             Method::TwoPhase => refine_two_phase(scenario, settings, &pso)?,
             Method::Whole => refine_whole(scenario, settings, &pso)?,
         });
     }
-    if solvers.iter().any(|s| s == PAPER_SOLVER) {
+    if solvers.contains(&Solver::PsoPaper) {
         let paper = settings.paper();
         let mut record = match method {
             Method::TwoPhase => run_two_phase(scenario, &paper)?,
             Method::Whole => run_whole(scenario, &paper)?,
         };
-        record.solver = PAPER_SOLVER.into();
+        record.solver = Solver::PsoPaper;
         records.insert(0, record);
     }
-    if solvers.iter().any(|s| s == "pso") {
+    if solvers.contains(&Solver::Pso) {
         records.insert(0, pso);
     }
     Ok(records)

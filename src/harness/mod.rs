@@ -2,6 +2,7 @@
 //! reports need: per-phase results, trajectories, timings, evaluations,
 //! and the verdict (feasibility per family, J2, gap to the bound, hit).
 
+mod choice;
 mod knowledge;
 mod record;
 mod refine;
@@ -9,6 +10,7 @@ mod subgrid;
 mod two_phase;
 mod whole;
 
+pub use choice::{Method, Solver};
 pub use knowledge::{planner_track, PlannerTrack};
 pub use record::{MissionOutcome, PhaseRun, RunRecord, SwarmCensus};
 pub use refine::{refine_two_phase, refine_whole, Refinement};
@@ -20,25 +22,6 @@ use crate::scenario::Scenario;
 use crate::transcription::{Recorder, Sample, Transcription, Violations};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
-
-/// The planning methods of SPEC §1.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum Method {
-    /// Phase 1, then phase 2 from phase 1's end.
-    TwoPhase,
-    /// The mission as one process.
-    Whole,
-}
-
-impl Method {
-    /// Name used in files and tables.
-    pub fn name(self) -> &'static str {
-        match self {
-            Method::TwoPhase => "two-phase",
-            Method::Whole => "whole",
-        }
-    }
-}
 
 /// Settings of one run: the scenario's own unless overridden.
 #[derive(Clone, Debug, Default, PartialEq)]

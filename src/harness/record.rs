@@ -1,6 +1,6 @@
 //! What one run leaves behind.
 
-use super::Method;
+use super::{Method, Solver};
 use crate::model::{Family, State, FAMILY_COUNT};
 use crate::target::Track;
 use crate::transcription::{Sample, Violations};
@@ -103,7 +103,7 @@ pub struct MissionOutcome {
 pub struct RunRecord {
     pub scenario: String,
     pub method: Method,
-    pub solver: String,
+    pub solver: Solver,
     pub seed: u64,
     pub constraint_handling: pso::ConstraintHandling,
     /// The triangle bound d_safe / 2 (m).
@@ -125,7 +125,7 @@ impl RunRecord {
         RunRecord {
             scenario: scenario.name.clone(),
             method,
-            solver: "pso".into(),
+            solver: Solver::Pso,
             seed: settings.seed,
             constraint_handling: settings.pso.constraint_handling,
             lower_bound_m: scenario.lower_bound_m(),

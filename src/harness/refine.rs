@@ -3,7 +3,7 @@
 
 use super::two_phase::{phase1_failure, phase2_problem, solve_phase2, two_phase_outcome};
 use super::{phase_run, phase_run_refined, solve_with_pso};
-use super::{PhaseRun, RunRecord, RunSettings};
+use super::{PhaseRun, RunRecord, RunSettings, Solver};
 use crate::scenario::{RefinementMethod, Scenario};
 use crate::transcription::{Phase1, Phase1FreeTime, Transcription, Whole};
 use std::time::Instant;
@@ -182,7 +182,7 @@ pub fn refine_two_phase(
     pso: &RunRecord,
 ) -> Result<RunRecord, nlp::Error> {
     let mut record = pso.clone();
-    record.solver = "pso+sqp".into();
+    record.solver = Solver::PsoSqp;
     let Some(pso_run1) = pso.phases.first() else {
         return Ok(record);
     };
@@ -291,7 +291,7 @@ pub fn refine_whole(
     pso: &RunRecord,
 ) -> Result<RunRecord, nlp::Error> {
     let mut record = pso.clone();
-    record.solver = "pso+sqp".into();
+    record.solver = Solver::PsoSqp;
     let planned = super::planner_track(scenario, 0.0);
     let problem = Whole::new(scenario, settings.points, planned.track);
     let run = &pso.phases[0];

@@ -4,7 +4,7 @@
 use super::paper::paper_figure;
 use super::runs_csv::RunRow;
 use super::stats::{gap_ecdf, group_stats, GroupStats, GAP_TARGETS_M, TIME_SHIFT_S};
-use crate::harness::Method;
+use crate::harness::{Method, Solver};
 use crate::model::Family;
 use std::fmt::Write;
 
@@ -135,11 +135,6 @@ fn comparison(md: &mut String, stats: &[GroupStats], inputs: &ReadmeInputs) {
             .iter()
             .map(|&n| format!("{:.0}%", 100.0 * n as f64 / s.runs.max(1) as f64))
             .collect();
-        let method = if s.method == "whole" {
-            Method::Whole
-        } else {
-            Method::TwoPhase
-        };
         let _ = writeln!(
             md,
             "| {} | {} | {} | {} | {:.0}% | {:.0}% | {} | {} [{}, {}] | {} | {} | {} | {} | {} | {:.0} | {} |",
@@ -159,7 +154,7 @@ fn comparison(md: &mut String, stats: &[GroupStats], inputs: &ReadmeInputs) {
             time(s.time_sgm_s, inputs),
             time(s.solve_time_sgm_s, inputs),
             s.evaluations_median,
-            paper_figure(&s.scenario, method)
+            paper_figure(&s.scenario, s.method)
         );
     }
     let failed: usize = stats.iter().map(|s| s.failed_runs).sum();
@@ -173,11 +168,10 @@ fn comparison(md: &mut String, stats: &[GroupStats], inputs: &ReadmeInputs) {
 
 fn methods_verdict(md: &mut String, stats: &[GroupStats]) {
     let _ = writeln!(md, "\n## Two-phase against whole\n");
-    for two in stats.iter().filter(|s| s.method == "two-phase") {
-        let Some(whole) = stats
-            .iter()
-            .find(|w| w.method == "whole" && w.scenario == two.scenario && w.solver == two.solver)
-        else {
+    for two in stats.iter().filter(|s| s.method == Method::TwoPhase) {
+        let Some(whole) = stats.iter().find(|w| {
+            w.method == Method::Whole && w.scenario == two.scenario && w.solver == two.solver
+        }) else {
             continue;
         };
         let verdict = match two.success_rate().partial_cmp(&whole.success_rate()) {
@@ -206,7 +200,7 @@ fn methods_verdict(md: &mut String, stats: &[GroupStats]) {
 fn refinement_cost(md: &mut String, rows: &[RunRow], inputs: &ReadmeInputs) {
     let refined: Vec<&RunRow> = rows
         .iter()
-        .filter(|r| r.solver == "pso+sqp" && r.status == "ok")
+        .filter(|r| r.solver == Solver::PsoSqp && r.status == "ok")
         .collect();
     if refined.is_empty() {
         return;
@@ -225,16 +219,16 @@ fn refinement_cost(md: &mut String, rows: &[RunRow], inputs: &ReadmeInputs) {
          phase 2 time (median / p95) | phase 2 iterations | linearisation share | Clarabel share |"
     );
     let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
-    let mut keys: Vec<(&str, &str)> = refined
+    let mut keys: Vec<(&str, Method)> = refined
         .iter()
-        .map(|r| (r.scenario.as_str(), r.method.as_str()))
+        .map(|r| (r.scenario.as_str(), r.method))
         .collect();
     keys.sort_unstable();
     keys.dedup();
     for key in keys {
         let group: Vec<&&RunRow> = refined
             .iter()
-            .filter(|r| (r.scenario.as_str(), r.method.as_str()) == key)
+            .filter(|r| (r.scenario.as_str(), r.method) == key)
             .collect();
         let sorted = |f: &dyn Fn(&RunRow) -> Option<f64>| {
             let mut v: Vec<f64> = group.iter().filter_map(|r| f(r)).collect();
@@ -306,16 +300,16 @@ fn planned_against_realised(md: &mut String, rows: &[RunRow]) {
         "| scenario | method | solver | runs | planned gap | realised gap |"
     );
     let _ = writeln!(md, "|---|---|---|---|---|---|");
-    let mut keys: Vec<(&str, &str, &str)> = estimated
+    let mut keys: Vec<(&str, Method, Solver)> = estimated
         .iter()
-        .map(|r| (r.scenario.as_str(), r.method.as_str(), r.solver.as_str()))
+        .map(|r| (r.scenario.as_str(), r.method, r.solver))
         .collect();
     keys.sort_unstable();
     keys.dedup();
     for key in keys {
         let group: Vec<&&RunRow> = estimated
             .iter()
-            .filter(|r| (r.scenario.as_str(), r.method.as_str(), r.solver.as_str()) == key)
+            .filter(|r| (r.scenario.as_str(), r.method, r.solver) == key)
             .collect();
         let median = |f: &dyn Fn(&RunRow) -> Option<f64>| {
             let mut v: Vec<f64> = group.iter().filter_map(|r| f(r)).collect();

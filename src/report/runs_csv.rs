@@ -1,7 +1,7 @@
 //! `reports/runs.csv`: one flat row per run of the benchmark matrix, the
 //! raw record every statistic and table of `reports/README.md` is made from.
 
-use crate::harness::{Method, RunRecord};
+use crate::harness::{Method, RunRecord, Solver};
 use crate::model::{Family, FAMILY_COUNT};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -12,8 +12,8 @@ use std::path::Path;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunRow {
     pub scenario: String,
-    pub method: String,
-    pub solver: String,
+    pub method: Method,
+    pub solver: Solver,
     pub seed: u64,
     /// `ok`, or `failed: <reason>` for a run that errored or panicked.
     pub status: String,
@@ -207,8 +207,8 @@ impl RunRow {
         let refinements = Refinements::of(r);
         RunRow {
             scenario: r.scenario.clone(),
-            method: r.method.name().into(),
-            solver: r.solver.clone(),
+            method: r.method,
+            solver: r.solver,
             seed: r.seed,
             status: "ok".into(),
             solver_status: last_status,
@@ -271,15 +271,15 @@ impl RunRow {
 
     /// The row of a run that errored or panicked.
     pub fn failed(
-        key: (&str, Method, &str, u64),
+        key: (&str, Method, Solver, u64),
         reason: &str,
         settings: &RowSettings,
         provenance: &Provenance,
     ) -> RunRow {
         RunRow {
             scenario: key.0.into(),
-            method: key.1.name().into(),
-            solver: key.2.into(),
+            method: key.1,
+            solver: key.2,
             seed: key.3,
             status: format!("failed: {}", reason.replace(['\n', '\r'], " ")),
             solver_status: "failed".into(),
@@ -348,13 +348,8 @@ impl RunRow {
     }
 
     /// The order rows are written in: scenario, method, seed, solver.
-    pub fn sort_key(&self) -> (String, String, u64, String) {
-        (
-            self.scenario.clone(),
-            self.method.clone(),
-            self.seed,
-            self.solver.clone(),
-        )
+    pub fn sort_key(&self) -> (String, Method, u64, Solver) {
+        (self.scenario.clone(), self.method, self.seed, self.solver)
     }
 }
 

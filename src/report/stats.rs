@@ -3,6 +3,7 @@
 //! re-simulated trajectory (feasible and hit), never a solver's status.
 
 use super::runs_csv::RunRow;
+use crate::harness::{Method, Solver};
 
 /// Gap targets (m) whose attainment is counted.
 pub const GAP_TARGETS_M: [f64; 4] = [1e-1, 1e-2, 1e-3, 1e-4];
@@ -14,8 +15,8 @@ pub const TIME_SHIFT_S: f64 = 1.0;
 #[derive(Clone, Debug, PartialEq)]
 pub struct GroupStats {
     pub scenario: String,
-    pub method: String,
-    pub solver: String,
+    pub method: Method,
+    pub solver: Solver,
     pub runs: usize,
     pub failed_runs: usize,
     /// Verified feasible and hit.
@@ -80,9 +81,9 @@ pub fn shifted_geometric_mean(times: &[f64], shift: f64) -> f64 {
 /// appearance) and computes their statistics; a failed or unsuccessful run
 /// is charged `time_limit_s`.
 pub fn group_stats(rows: &[RunRow], time_limit_s: f64) -> Vec<GroupStats> {
-    let mut keys: Vec<(String, String, String)> = Vec::new();
+    let mut keys: Vec<(String, Method, Solver)> = Vec::new();
     for r in rows {
-        let key = (r.scenario.clone(), r.method.clone(), r.solver.clone());
+        let key = (r.scenario.clone(), r.method, r.solver);
         if !keys.contains(&key) {
             keys.push(key);
         }
@@ -98,7 +99,7 @@ pub fn group_stats(rows: &[RunRow], time_limit_s: f64) -> Vec<GroupStats> {
         .collect()
 }
 
-fn stats_of(key: (String, String, String), group: &[&RunRow], time_limit_s: f64) -> GroupStats {
+fn stats_of(key: (String, Method, Solver), group: &[&RunRow], time_limit_s: f64) -> GroupStats {
     let success = |r: &RunRow| r.status == "ok" && r.feasible && r.hit;
     let mut gaps: Vec<f64> = group
         .iter()

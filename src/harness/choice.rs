@@ -1,0 +1,128 @@
+//! The typed choices of a run: the method (SPEC §1) and the solver. They
+//! are parsed from the command line (clap) and read from and written to
+//! runs CSVs (serde) under one spelling each, `name()`.
+
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// How the mission is decomposed (SPEC §1).
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    PartialOrd,
+    Ord,
+    Hash,
+    Serialize,
+    Deserialize,
+    clap::ValueEnum,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// Phase 1, then phase 2 from phase 1's end.
+    TwoPhase,
+    /// The mission as one process.
+    Whole,
+}
+
+impl Method {
+    /// Both methods, in report order.
+    pub const ALL: [Method; 2] = [Method::TwoPhase, Method::Whole];
+
+    /// Name used in files and tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::TwoPhase => "two-phase",
+            Method::Whole => "whole",
+        }
+    }
+}
+
+/// Who produced a run's result. The variants are declared in the byte
+/// order of their names, so rows sort as they did when solvers were
+/// strings.
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    PartialOrd,
+    Ord,
+    Hash,
+    Serialize,
+    Deserialize,
+    clap::ValueEnum,
+)]
+pub enum Solver {
+    /// The PSO with the scenario's swarm settings.
+    #[serde(rename = "pso")]
+    #[value(name = "pso")]
+    Pso,
+    /// The PSO's result refined by the SQP on Clarabel.
+    #[serde(rename = "pso+sqp")]
+    #[value(name = "pso+sqp")]
+    PsoSqp,
+    /// The PSO with the paper's swarm in every stage (`RunSettings::paper`).
+    #[serde(rename = "pso-paper")]
+    #[value(name = "pso-paper")]
+    PsoPaper,
+}
+
+impl Solver {
+    /// Every solver of the run matrix.
+    pub const ALL: [Solver; 3] = [Solver::Pso, Solver::PsoSqp, Solver::PsoPaper];
+
+    /// Name used in files and tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            Solver::Pso => "pso",
+            Solver::PsoPaper => "pso-paper",
+            Solver::PsoSqp => "pso+sqp",
+        }
+    }
+}
+
+impl fmt::Display for Method {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.pad(self.name())
+    }
+}
+
+impl fmt::Display for Solver {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.pad(self.name())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::ValueEnum;
+
+    #[test]
+    fn one_spelling_for_the_command_line_the_csv_and_the_tables() {
+        for solver in Solver::ALL {
+            let value = solver.to_possible_value().expect("not skipped");
+            assert_eq!(value.get_name(), solver.name());
+            let json = serde_spelling(&solver);
+            assert_eq!(json, solver.name());
+        }
+        for method in Method::ALL {
+            let value = method.to_possible_value().expect("not skipped");
+            assert_eq!(value.get_name(), method.name());
+            assert_eq!(serde_spelling(&method), method.name());
+        }
+    }
+
+    /// The serde spelling of a unit variant, through toml's string value.
+    fn serde_spelling<T: Serialize>(value: &T) -> String {
+        toml::Value::try_from(value)
+            .expect("a unit variant serialises")
+            .as_str()
+            .expect("as a string")
+            .to_string()
+    }
+}
