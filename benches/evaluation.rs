@@ -25,6 +25,7 @@ use rand_chacha::ChaCha8Rng;
 use uaav_auv_bench::harness::planner_track;
 use uaav_auv_bench::model::{rk4_step, Control, State};
 use uaav_auv_bench::scenario::Scenario;
+use uaav_auv_bench::transcription::Transcription;
 use uaav_auv_bench::transcription::{Phase1, Phase2, Whole};
 
 /// Distinct decision vectors per timed iteration of the single-evaluation

@@ -36,6 +36,7 @@ use nlp::Problem;
 use uaav_auv_bench::harness::{planner_track, Overrides, RunSettings};
 use uaav_auv_bench::model::State;
 use uaav_auv_bench::scenario::Scenario;
+use uaav_auv_bench::transcription::Transcription;
 use uaav_auv_bench::transcription::{Phase1, Phase1FreeTime, Phase2, Whole};
 
 /// Seed stages of `RunSettings::pso_for_stage`, as the harness numbers
@@ -120,14 +121,11 @@ struct Stepped<'a> {
 }
 
 impl Problem for Stepped<'_> {
+    fn bounds(&self) -> nlp::Bounds<'_> {
+        self.inner.bounds()
+    }
     fn dim(&self) -> usize {
         self.inner.dim()
-    }
-    fn lower(&self) -> &[f64] {
-        self.inner.lower()
-    }
-    fn upper(&self) -> &[f64] {
-        self.inner.upper()
     }
     fn evaluate(&self, x: &[f64]) -> nlp::Evaluation {
         let steps = 2 * (self.inner.record(x).1.samples.len() - 1) as u64;

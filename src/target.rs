@@ -50,7 +50,13 @@ impl Track {
 
     /// Position at mission time `t`.
     pub fn position(&self, t: f64) -> [f64; 3] {
-        std::array::from_fn(|i| self.start[i] + self.velocity[i] * t)
+        self.position_at(t)
+    }
+
+    /// Position at mission time `t` in any scalar, so that a transcription
+    /// differentiates the strike point through tf.
+    pub fn position_at<T: crate::model::Real>(&self, t: T) -> [T; 3] {
+        std::array::from_fn(|i| t * self.velocity[i] + self.start[i])
     }
 }
 

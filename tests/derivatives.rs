@@ -41,7 +41,7 @@ use std::path::Path;
 use uaav_auv_bench::harness::{planner_track, run_two_phase, run_whole, Overrides, RunSettings};
 use uaav_auv_bench::model::{Family, Sink, State, FAMILY_COUNT};
 use uaav_auv_bench::scenario::Scenario;
-use uaav_auv_bench::transcription::{Phase2, Whole};
+use uaav_auv_bench::transcription::{Phase2, Transcription, Whole};
 
 const SCENARIOS: [&str; 3] = ["static", "moving-known", "moving-kalman"];
 /// Random decision vectors per scenario and transcription (30 in all).

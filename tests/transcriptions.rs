@@ -6,6 +6,7 @@ mod common;
 use common::{bundled, edited};
 use nlp::Problem;
 use uaav_auv_bench::model::Family;
+use uaav_auv_bench::transcription::Transcription;
 use uaav_auv_bench::transcription::{Phase1, Phase2, Whole};
 
 const D: usize = 20;

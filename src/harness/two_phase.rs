@@ -6,7 +6,7 @@ use super::{Method, MissionOutcome, PhaseRun, PlannerTrack, RunRecord, RunSettin
 use crate::scenario::Scenario;
 use crate::target::Track;
 use crate::transcription::phase2::Strike;
-use crate::transcription::{Phase1, Phase2, Violations};
+use crate::transcription::{Phase1, Phase2, Transcription, Violations};
 
 /// Runs the two-phase method with the PSO. Phase 2 is solved only from a
 /// feasible phase 1 (choice, issue 9): an infeasible phase 1, such as one

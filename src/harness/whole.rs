@@ -9,7 +9,7 @@ use super::{MissionOutcome, PhaseRun};
 use crate::scenario::Scenario;
 use crate::target::Track;
 use crate::transcription::whole::WholeEnd;
-use crate::transcription::Whole;
+use crate::transcription::{Transcription, Whole};
 
 /// Runs the whole method with the PSO. A Kalman scenario plans with the
 /// measurements up to t0 = 0 (SPEC §7).

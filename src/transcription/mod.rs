@@ -25,13 +25,46 @@ pub use phase2::Phase2;
 pub use violations::{Recorder, Sample, Violations};
 pub use whole::Whole;
 
-use crate::model::{Control, Limits, Real};
+use crate::model::{Control, Limits, Real, Sink};
 
-/// What the harness asks of every transcription beyond its value: the
-/// worst violation per family of a decision vector.
+/// A transcription writes its simulation and its objective; its
+/// violations, its recording and its evaluation follow from them.
 pub trait Transcription: nlp::Problem {
+    /// What a simulation returns at its end: the contact, the strike, the
+    /// final state.
+    type End<T: Real>;
+
+    /// Simulates `x`, streaming every constraint value, in a fixed order,
+    /// into `sink`.
+    fn simulate<T: Real, S: Sink<T>>(&self, x: &[T], sink: &mut S) -> Self::End<T>;
+
+    /// The objective of `x` from its simulated end.
+    fn objective(&self, x: &[f64], end: &Self::End<f64>) -> f64;
+
     /// Simulates `x` and folds every constraint into its family's worst value.
-    fn violations(&self, x: &[f64]) -> Violations;
+    fn violations(&self, x: &[f64]) -> Violations {
+        let mut v = Violations::default();
+        self.simulate(x, &mut v);
+        v
+    }
+
+    /// Simulates `x` and keeps every sampling moment.
+    fn record(&self, x: &[f64]) -> (Self::End<f64>, Recorder) {
+        let mut recorder = Recorder::default();
+        let end = self.simulate(x, &mut recorder);
+        (end, recorder)
+    }
+
+    /// The objective and the graded violation of `x`: what
+    /// `nlp::Problem::evaluate` returns.
+    fn evaluation(&self, x: &[f64]) -> nlp::Evaluation {
+        let mut violations = Violations::default();
+        let end = self.simulate(x, &mut violations);
+        nlp::Evaluation {
+            objective: self.objective(x, &end),
+            violation: violations.graded_measure(),
+        }
+    }
 }
 use collocation::Segment;
 
@@ -48,11 +81,54 @@ fn control_at<T: Real>(segment: &Segment<T>, x: &[T], points: usize, first: usiz
     }
 }
 
-/// Bounds of three control channels (q, r, a) of `points` values each.
-fn control_bounds(limits: &Limits, points: usize, lower: &mut Vec<f64>, upper: &mut Vec<f64>) {
-    for bound in [limits.q_max, limits.r_max, limits.a_max] {
-        lower.extend(std::iter::repeat_n(-bound, points));
-        upper.extend(std::iter::repeat_n(bound, points));
+/// The box of a transcription's decision vector: control channels of
+/// `points` values each, then (when free) the final time, the last
+/// variable.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct DecisionBox {
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+}
+
+impl DecisionBox {
+    /// Appends three control channels (q, r, a) bounded by `limits`.
+    fn controls(&mut self, limits: &Limits, points: usize) {
+        for bound in [limits.q_max, limits.r_max, limits.a_max] {
+            self.lower.extend(std::iter::repeat_n(-bound, points));
+            self.upper.extend(std::iter::repeat_n(bound, points));
+        }
+    }
+
+    /// Appends the final time, in `[lo, hi]`.
+    fn final_time_between(&mut self, lo: f64, hi: f64) {
+        self.lower.push(lo);
+        self.upper.push(hi);
+    }
+
+    /// The bounds of the last variable, the final time.
+    fn final_time(&self) -> (f64, f64) {
+        (
+            self.lower[self.lower.len() - 1],
+            self.upper[self.upper.len() - 1],
+        )
+    }
+
+    /// The box as the solvers see it.
+    pub fn view(&self) -> nlp::Bounds<'_> {
+        nlp::Bounds {
+            lower: &self.lower,
+            upper: &self.upper,
+        }
+    }
+
+    /// Writes the box of a smooth region: these bounds, with the final
+    /// time cut to `cell`.
+    fn region(&self, cell: (f64, f64), lower: &mut [f64], upper: &mut [f64]) {
+        lower.copy_from_slice(&self.lower);
+        upper.copy_from_slice(&self.upper);
+        let last = lower.len() - 1;
+        lower[last] = lower[last].max(cell.0);
+        upper[last] = upper[last].min(cell.1);
     }
 }
 
@@ -141,21 +217,6 @@ pub fn smooth_cell(
         .copied()
         .unwrap_or(hi);
     (below, above)
-}
-
-/// Writes the box of a smooth region: the global bounds, with the final
-/// time (the last variable) cut to `cell`.
-fn final_time_region(
-    global: (&[f64], &[f64]),
-    cell: (f64, f64),
-    lower: &mut [f64],
-    upper: &mut [f64],
-) {
-    lower.copy_from_slice(global.0);
-    upper.copy_from_slice(global.1);
-    let last = lower.len() - 1;
-    lower[last] = lower[last].max(cell.0);
-    upper[last] = upper[last].min(cell.1);
 }
 
 /// The control of one vehicle from the six collocation values of its

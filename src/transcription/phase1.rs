@@ -3,9 +3,7 @@
 //! over [z_U(t0), z_end] (Eqs. 17–19); J1 = tf1 (Eq. 15), the first
 //! sampling moment at which Eq. 7 holds.
 
-use super::{
-    control_at, control_bounds, envelope, split_final_time, Collocation, Recorder, Violations,
-};
+use super::{control_at, envelope, split_final_time, Collocation, DecisionBox, Transcription};
 use crate::model::{rk4_step, ConstraintSet, Control, Family, Real, Sink, State};
 use crate::scenario::Scenario;
 
@@ -20,8 +18,7 @@ pub struct Phase1 {
     z_end: f64,
     pub(super) dt: f64,
     max_time: f64,
-    lower: Vec<f64>,
-    upper: Vec<f64>,
+    pub(super) bounds: DecisionBox,
 }
 
 /// How a phase-1 simulation ended.
@@ -37,8 +34,8 @@ impl Phase1 {
     /// Phase 1 of `scenario` with `points` collocation points.
     pub fn new(scenario: &Scenario, points: usize) -> Self {
         let limits = envelope(&scenario.uaav.air, &scenario.uaav.water);
-        let (mut lower, mut upper) = (Vec::new(), Vec::new());
-        control_bounds(&limits, points, &mut lower, &mut upper);
+        let mut bounds = DecisionBox::default();
+        bounds.controls(&limits, points);
         let uaav0 = scenario.uaav.start.state();
         Phase1 {
             constraints: scenario.constraints(),
@@ -49,8 +46,7 @@ impl Phase1 {
             z_end: scenario.phase1.z_end_m,
             dt: scenario.mission.dt_s,
             max_time: scenario.phase1.max_time_s,
-            lower,
-            upper,
+            bounds,
         }
     }
 
@@ -68,52 +64,6 @@ impl Phase1 {
     /// Depth `z` as the collocation's unit coordinate.
     pub(super) fn unit_height<T: Real>(&self, z: T) -> T {
         (z - self.z_start) / (self.z_end - self.z_start)
-    }
-
-    /// Simulates phase 1 from t0 until contact or `max_time`, streaming
-    /// every constraint into `sink`. The AUV is static throughout.
-    pub fn simulate<T: Real, S: Sink<T>>(&self, x: &[T], sink: &mut S) -> Phase1End<T> {
-        let auv = self.auv0.lift::<T>();
-        let still = Control::zero();
-        self.constraints.auv_sample(sink, &auv, Some(&still));
-        let mut s = self.uaav0.lift::<T>();
-        let mut miss = f64::INFINITY;
-        let mut k = 0usize;
-        loop {
-            let t = k as f64 * self.dt;
-            let u = self.control(x, s.z());
-            let contact = self.constraints.contact(&s, &auv);
-            let last = contact.re() <= 0.0 || t + self.dt > self.max_time + 1e-9;
-            sink.sample(T::cst(t), (&s, &u), (&auv, &still));
-            self.constraints
-                .uaav_sample(sink, &s, (!last).then_some(&u));
-            if contact.re() <= 0.0 {
-                sink.constraint(Family::Contact, contact);
-                return Phase1End {
-                    contact_time: Some(t),
-                    uaav: s,
-                };
-            }
-            miss = miss.min(contact.re());
-            if last {
-                sink.constraint(Family::Contact, T::cst(miss));
-                return Phase1End {
-                    contact_time: None,
-                    uaav: s,
-                };
-            }
-            let next = rk4_step(&s, &u, T::cst(self.dt));
-            self.constraints.surface_interval(sink, &s, &next);
-            s = next;
-            k += 1;
-        }
-    }
-
-    /// Simulates `x` and keeps every sampling moment.
-    pub fn record(&self, x: &[f64]) -> (Phase1End<f64>, Recorder) {
-        let mut recorder = Recorder::default();
-        let end = self.simulate(x, &mut recorder);
-        (end, recorder)
     }
 
     /// Simulates phase 1 to the fixed final time `tf` (the last interval
@@ -152,32 +102,60 @@ impl Phase1 {
     }
 }
 
-impl super::Transcription for Phase1 {
-    fn violations(&self, x: &[f64]) -> Violations {
-        let mut v = Violations::default();
-        self.simulate(x, &mut v);
-        v
+impl Transcription for Phase1 {
+    type End<T: Real> = Phase1End<T>;
+
+    /// Simulates phase 1 from t0 until contact or `max_time`, streaming
+    /// every constraint into `sink`. The AUV is static throughout.
+    fn simulate<T: Real, S: Sink<T>>(&self, x: &[T], sink: &mut S) -> Phase1End<T> {
+        let auv = self.auv0.lift::<T>();
+        let still = Control::zero();
+        self.constraints.auv_sample(sink, &auv, Some(&still));
+        let mut s = self.uaav0.lift::<T>();
+        let mut miss = f64::INFINITY;
+        let mut k = 0usize;
+        loop {
+            let t = k as f64 * self.dt;
+            let u = self.control(x, s.z());
+            let contact = self.constraints.contact(&s, &auv);
+            let last = contact.re() <= 0.0 || t + self.dt > self.max_time + 1e-9;
+            sink.sample(T::cst(t), (&s, &u), (&auv, &still));
+            self.constraints
+                .uaav_sample(sink, &s, (!last).then_some(&u));
+            if contact.re() <= 0.0 {
+                sink.constraint(Family::Contact, contact);
+                return Phase1End {
+                    contact_time: Some(t),
+                    uaav: s,
+                };
+            }
+            miss = miss.min(contact.re());
+            if last {
+                sink.constraint(Family::Contact, T::cst(miss));
+                return Phase1End {
+                    contact_time: None,
+                    uaav: s,
+                };
+            }
+            let next = rk4_step(&s, &u, T::cst(self.dt));
+            self.constraints.surface_interval(sink, &s, &next);
+            s = next;
+            k += 1;
+        }
+    }
+
+    /// J1 = tf1 (Eq. 15); a phase without contact scores `max_time` and is
+    /// infeasible, its miss distance counting in the violation.
+    fn objective(&self, _x: &[f64], end: &Phase1End<f64>) -> f64 {
+        end.contact_time.unwrap_or(self.max_time)
     }
 }
 
 impl nlp::Problem for Phase1 {
-    fn dim(&self) -> usize {
-        self.lower.len()
+    fn bounds(&self) -> nlp::Bounds<'_> {
+        self.bounds.view()
     }
-    fn lower(&self) -> &[f64] {
-        &self.lower
-    }
-    fn upper(&self) -> &[f64] {
-        &self.upper
-    }
-    /// J1 = tf1 (Eq. 15); a phase without contact scores `max_time` and is
-    /// infeasible, its miss distance counting in the violation.
     fn evaluate(&self, x: &[f64]) -> nlp::Evaluation {
-        let mut violations = Violations::default();
-        let end = self.simulate(x, &mut violations);
-        nlp::Evaluation {
-            objective: end.contact_time.unwrap_or(self.max_time),
-            violation: violations.graded_measure(),
-        }
+        self.evaluation(x)
     }
 }

@@ -7,8 +7,8 @@
 use super::derivatives::linearize_with;
 use super::lifted::{local_state, Block, BlockOut, Input};
 use super::{
-    box_implies, control_local, envelope, final_time_cell, final_time_region, row_slots,
-    split_final_time, Phase1, Recorder, Transcription, Violations,
+    box_implies, control_local, envelope, final_time_cell, row_slots, split_final_time,
+    DecisionBox, Phase1, Transcription,
 };
 use crate::model::{rk4_step, Control, Limits, Real, Sink, State};
 use crate::scenario::Scenario;
@@ -17,8 +17,7 @@ use crate::scenario::Scenario;
 #[derive(Clone, Debug)]
 pub struct Phase1FreeTime {
     phase1: Phase1,
-    lower: Vec<f64>,
-    upper: Vec<f64>,
+    bounds: DecisionBox,
     slots: usize,
     backoff: f64,
     /// The control box: the larger of the air and water limits.
@@ -30,17 +29,12 @@ impl Phase1FreeTime {
     /// in [Δt, phase1.max_time_s].
     pub fn new(scenario: &Scenario, points: usize) -> Self {
         let phase1 = Phase1::new(scenario, points);
-        let (mut lower, mut upper) = (
-            nlp::Problem::lower(&phase1).to_vec(),
-            nlp::Problem::upper(&phase1).to_vec(),
-        );
-        lower.push(scenario.mission.dt_s);
-        upper.push(scenario.phase1.max_time_s);
+        let mut bounds = phase1.bounds.clone();
+        bounds.final_time_between(scenario.mission.dt_s, scenario.phase1.max_time_s);
         let samples = (scenario.phase1.max_time_s / scenario.mission.dt_s).ceil() as usize + 1;
         Phase1FreeTime {
             phase1,
-            lower,
-            upper,
+            bounds,
             slots: row_slots(samples, scenario.debris.len()).min(scenario.sqp.constraint_rows),
             backoff: 2.0 * scenario.sqp.feasibility_tolerance,
             envelope: envelope(&scenario.uaav.air, &scenario.uaav.water),
@@ -53,44 +47,29 @@ impl Phase1FreeTime {
         v.push(tf1);
         v
     }
+}
+
+impl Transcription for Phase1FreeTime {
+    type End<T: Real> = State<T>;
 
     /// Simulates `x` (controls, then tf1) into `sink`; the UAAV at tf1.
-    pub fn simulate<T: Real, S: Sink<T>>(&self, x: &[T], sink: &mut S) -> State<T> {
+    fn simulate<T: Real, S: Sink<T>>(&self, x: &[T], sink: &mut S) -> State<T> {
         let (controls, tf) = x.split_at(x.len() - 1);
         self.phase1.simulate_to(controls, tf[0], sink)
     }
 
-    /// Simulates `x` and keeps every sampling moment.
-    pub fn record(&self, x: &[f64]) -> (State<f64>, Recorder) {
-        let mut recorder = Recorder::default();
-        let end = self.simulate(x, &mut recorder);
-        (end, recorder)
-    }
-}
-
-impl Transcription for Phase1FreeTime {
-    fn violations(&self, x: &[f64]) -> Violations {
-        let mut v = Violations::default();
-        self.simulate(x, &mut v);
-        v
+    /// J1 = tf1, the last variable (Eq. 15).
+    fn objective(&self, x: &[f64], _end: &State<f64>) -> f64 {
+        x[x.len() - 1]
     }
 }
 
 impl nlp::Problem for Phase1FreeTime {
-    fn dim(&self) -> usize {
-        self.lower.len()
-    }
-    fn lower(&self) -> &[f64] {
-        &self.lower
-    }
-    fn upper(&self) -> &[f64] {
-        &self.upper
+    fn bounds(&self) -> nlp::Bounds<'_> {
+        self.bounds.view()
     }
     fn evaluate(&self, x: &[f64]) -> nlp::Evaluation {
-        nlp::Evaluation {
-            objective: x[x.len() - 1],
-            violation: self.violations(x).graded_measure(),
-        }
+        self.evaluation(x)
     }
 }
 
@@ -109,7 +88,7 @@ impl nlp::Smooth for Phase1FreeTime {
     }
     fn smooth_region(&self, x: &[f64], lower: &mut [f64], upper: &mut [f64]) {
         let cell = final_time_cell(x[x.len() - 1], self.phase1.dt());
-        final_time_region((&self.lower, &self.upper), cell, lower, upper);
+        self.bounds.region(cell, lower, upper);
     }
 }
 
@@ -212,6 +191,6 @@ impl nlp::Lifted for Phase1FreeTime {
     }
     fn smooth_region(&self, x: &[f64], lower: &mut [f64], upper: &mut [f64]) {
         let cell = super::lifted_cell(x[x.len() - 1], self.phase1.dt, 0.0, &[0.0, 1.0]);
-        final_time_region((&self.lower, &self.upper), cell, lower, upper);
+        self.bounds.region(cell, lower, upper);
     }
 }

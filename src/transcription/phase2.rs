@@ -7,10 +7,10 @@
 use super::derivatives::linearize_with;
 use super::lifted::{local_state, Block, BlockOut};
 use super::{
-    box_implies, control_at, control_bounds, control_local, final_time_cell, final_time_region,
-    row_slots, smooth_cell, split_final_time,
+    box_implies, control_at, control_local, final_time_cell, row_slots, smooth_cell,
+    split_final_time, DecisionBox,
 };
-use super::{Collocation, Recorder, Violations};
+use super::{Collocation, Transcription};
 use crate::model::real::{norm3, sub3};
 use crate::model::{rk4_step, ConstraintSet, Real, Sink, State};
 use crate::scenario::Scenario;
@@ -26,8 +26,7 @@ pub struct Phase2 {
     target: Track,
     collocation: Collocation,
     dt: f64,
-    lower: Vec<f64>,
-    upper: Vec<f64>,
+    bounds: DecisionBox,
     slots: usize,
     backoff: f64,
 }
@@ -82,13 +81,12 @@ impl Phase2 {
         start_time: f64,
         target: Track,
     ) -> Self {
-        let (mut lower, mut upper) = (Vec::new(), Vec::new());
-        control_bounds(&scenario.uaav.water, points, &mut lower, &mut upper);
-        control_bounds(&scenario.auv.limits, points, &mut lower, &mut upper);
+        let mut bounds = DecisionBox::default();
+        bounds.controls(&scenario.uaav.water, points);
+        bounds.controls(&scenario.auv.limits, points);
         let (tf_min, tf_max) =
             super::final_time_box::phase2_box(scenario, (&start.0, &start.1), start_time, &target);
-        lower.push(tf_min);
-        upper.push(tf_max);
+        bounds.final_time_between(tf_min, tf_max);
         Phase2 {
             constraints: scenario.constraints(),
             uaav0: start.0,
@@ -103,17 +101,13 @@ impl Phase2 {
             )
             .min(scenario.sqp.constraint_rows),
             backoff: 2.0 * scenario.sqp.feasibility_tolerance,
-            lower,
-            upper,
+            bounds,
         }
     }
 
     /// The box of tf2 (s).
     pub fn final_time_box(&self) -> (f64, f64) {
-        (
-            self.lower[self.lower.len() - 1],
-            self.upper[self.upper.len() - 1],
-        )
+        self.bounds.final_time()
     }
 
     /// Mission time at which the phase starts (tf1).
@@ -121,10 +115,19 @@ impl Phase2 {
         self.start_time
     }
 
+    /// The planned target centre at phase time `tf`.
+    fn target_at<T: Real>(&self, tf: T) -> [T; 3] {
+        self.target.position_at(tf + self.start_time)
+    }
+}
+
+impl Transcription for Phase2 {
+    type End<T: Real> = Strike<T>;
+
     /// Simulates both vehicles over [0, tf2], streaming every constraint
     /// into `sink`: Eqs. 3–5, 9–13 at every sampling moment, Eq. 6 over
     /// every interval, Eq. 14 at tf2.
-    pub fn simulate<T: Real, S: Sink<T>>(&self, x: &[T], sink: &mut S) -> Strike<T> {
+    fn simulate<T: Real, S: Sink<T>>(&self, x: &[T], sink: &mut S) -> Strike<T> {
         let d = self.collocation.points();
         let tf = x[6 * d];
         let (whole, remainder) = split_final_time(tf, self.dt);
@@ -164,45 +167,18 @@ impl Phase2 {
         }
     }
 
-    /// The planned target centre at phase time `tf`.
-    fn target_at<T: Real>(&self, tf: T) -> [T; 3] {
-        let t = tf + self.start_time;
-        std::array::from_fn(|i| t * self.target.velocity[i] + self.target.start[i])
-    }
-
-    /// Simulates `x` and keeps every sampling moment.
-    pub fn record(&self, x: &[f64]) -> (Strike<f64>, Recorder) {
-        let mut recorder = Recorder::default();
-        let strike = self.simulate(x, &mut recorder);
-        (strike, recorder)
-    }
-}
-
-impl super::Transcription for Phase2 {
-    fn violations(&self, x: &[f64]) -> Violations {
-        let mut v = Violations::default();
-        self.simulate(x, &mut v);
-        v
+    /// J2 against the planned target (Eq. 16).
+    fn objective(&self, _x: &[f64], strike: &Strike<f64>) -> f64 {
+        strike.j2()
     }
 }
 
 impl nlp::Problem for Phase2 {
-    fn dim(&self) -> usize {
-        self.lower.len()
-    }
-    fn lower(&self) -> &[f64] {
-        &self.lower
-    }
-    fn upper(&self) -> &[f64] {
-        &self.upper
+    fn bounds(&self) -> nlp::Bounds<'_> {
+        self.bounds.view()
     }
     fn evaluate(&self, x: &[f64]) -> nlp::Evaluation {
-        let mut violations = Violations::default();
-        let strike = self.simulate(x, &mut violations);
-        nlp::Evaluation {
-            objective: strike.j2(),
-            violation: violations.graded_measure(),
-        }
+        self.evaluation(x)
     }
 }
 
@@ -230,7 +206,7 @@ impl nlp::Smooth for Phase2 {
             self.collocation.nodes(),
             final_time_cell(tf, self.dt),
         );
-        final_time_region((&self.lower, &self.upper), cell, lower, upper);
+        self.bounds.region(cell, lower, upper);
     }
 }
 
@@ -371,6 +347,6 @@ impl nlp::Lifted for Phase2 {
     fn smooth_region(&self, x: &[f64], lower: &mut [f64], upper: &mut [f64]) {
         let tf = x[x.len() - 1];
         let cell = super::lifted_cell(tf, self.dt, 0.0, self.collocation.nodes());
-        final_time_region((&self.lower, &self.upper), cell, lower, upper);
+        self.bounds.region(cell, lower, upper);
     }
 }

@@ -8,9 +8,9 @@
 use super::derivatives::linearize_with;
 use super::phase2::Strike;
 use super::{
-    control_at, control_bounds, envelope, split_final_time, Collocation, Recorder, Violations,
+    control_at, envelope, split_final_time, Collocation, DecisionBox, Transcription, Violations,
 };
-use super::{final_time_cell, final_time_region, row_slots, smooth_cell};
+use super::{final_time_cell, row_slots, smooth_cell};
 use crate::model::{rk4_step, ConstraintSet, Control, Family, Real, Sink, State};
 use crate::scenario::Scenario;
 use crate::target::Track;
@@ -24,8 +24,7 @@ pub struct Whole {
     target: Track,
     collocation: Collocation,
     dt: f64,
-    lower: Vec<f64>,
-    upper: Vec<f64>,
+    bounds: DecisionBox,
     slots: usize,
     backoff: f64,
 }
@@ -44,13 +43,11 @@ impl Whole {
     /// planned against `target`; tf boxed by
     /// [`super::final_time_box::whole_box`].
     pub fn new(scenario: &Scenario, points: usize, target: Track) -> Self {
-        let (mut lower, mut upper) = (Vec::new(), Vec::new());
-        let uaav = envelope(&scenario.uaav.air, &scenario.uaav.water);
-        control_bounds(&uaav, points, &mut lower, &mut upper);
-        control_bounds(&scenario.auv.limits, points, &mut lower, &mut upper);
+        let mut bounds = DecisionBox::default();
+        bounds.controls(&envelope(&scenario.uaav.air, &scenario.uaav.water), points);
+        bounds.controls(&scenario.auv.limits, points);
         let (tf_min, tf_max) = super::final_time_box::whole_box(scenario, &target);
-        lower.push(tf_min);
-        upper.push(tf_max);
+        bounds.final_time_between(tf_min, tf_max);
         Whole {
             constraints: scenario.constraints(),
             uaav0: scenario.uaav.start.state(),
@@ -64,24 +61,41 @@ impl Whole {
             )
             .min(scenario.sqp.constraint_rows),
             backoff: 2.0 * scenario.sqp.feasibility_tolerance,
-            lower,
-            upper,
+            bounds,
         }
     }
 
     /// The box of tf (s).
     pub fn final_time_box(&self) -> (f64, f64) {
-        (
-            self.lower[self.lower.len() - 1],
-            self.upper[self.upper.len() - 1],
-        )
+        self.bounds.final_time()
     }
+
+    /// The AUV's control at mission time `t`: zero before contact, then
+    /// collocated by time over [t_c, tf].
+    fn auv_control<T: Real>(&self, x: &[T], t: T, tf: T, contact: Option<f64>) -> Control<T> {
+        match contact {
+            None => Control::zero(),
+            Some(tc) => {
+                let span = tf - tc;
+                let u = if span.re() > 0.0 {
+                    (t - tc) / span
+                } else {
+                    T::cst(1.0)
+                };
+                control_at(&self.collocation.locate(u), x, self.collocation.points(), 3)
+            }
+        }
+    }
+}
+
+impl Transcription for Whole {
+    type End<T: Real> = WholeEnd<T>;
 
     /// Simulates the mission over [0, tf], streaming every constraint into
     /// `sink`: the UAAV's own constraints throughout (Eqs. 2–3, 5, 6, 11,
     /// 12), the AUV's (Eqs. 4, 10–12), the pair's (Eqs. 9, 13) from t_c on,
     /// Eq. 7 at t_c and Eq. 14 at tf.
-    pub fn simulate<T: Real, S: Sink<T>>(&self, x: &[T], sink: &mut S) -> WholeEnd<T> {
+    fn simulate<T: Real, S: Sink<T>>(&self, x: &[T], sink: &mut S) -> WholeEnd<T> {
         let d = self.collocation.points();
         let tf = x[6 * d];
         let (whole, remainder) = split_final_time(tf, self.dt);
@@ -138,63 +152,23 @@ impl Whole {
                 duration: tf,
                 uaav,
                 auv,
-                target: std::array::from_fn(|i| {
-                    tf * self.target.velocity[i] + self.target.start[i]
-                }),
+                target: self.target.position_at(tf),
             },
         }
     }
 
-    /// The AUV's control at mission time `t`: zero before contact, then
-    /// collocated by time over [t_c, tf].
-    fn auv_control<T: Real>(&self, x: &[T], t: T, tf: T, contact: Option<f64>) -> Control<T> {
-        match contact {
-            None => Control::zero(),
-            Some(tc) => {
-                let span = tf - tc;
-                let u = if span.re() > 0.0 {
-                    (t - tc) / span
-                } else {
-                    T::cst(1.0)
-                };
-                control_at(&self.collocation.locate(u), x, self.collocation.points(), 3)
-            }
-        }
-    }
-
-    /// Simulates `x` and keeps every sampling moment.
-    pub fn record(&self, x: &[f64]) -> (WholeEnd<f64>, Recorder) {
-        let mut recorder = Recorder::default();
-        let end = self.simulate(x, &mut recorder);
-        (end, recorder)
-    }
-}
-
-impl super::Transcription for Whole {
-    fn violations(&self, x: &[f64]) -> Violations {
-        let mut v = Violations::default();
-        self.simulate(x, &mut v);
-        v
+    /// J2 against the planned target (Eq. 16).
+    fn objective(&self, _x: &[f64], end: &WholeEnd<f64>) -> f64 {
+        end.strike.j2()
     }
 }
 
 impl nlp::Problem for Whole {
-    fn dim(&self) -> usize {
-        self.lower.len()
-    }
-    fn lower(&self) -> &[f64] {
-        &self.lower
-    }
-    fn upper(&self) -> &[f64] {
-        &self.upper
+    fn bounds(&self) -> nlp::Bounds<'_> {
+        self.bounds.view()
     }
     fn evaluate(&self, x: &[f64]) -> nlp::Evaluation {
-        let mut violations = Violations::default();
-        let end = self.simulate(x, &mut violations);
-        nlp::Evaluation {
-            objective: end.strike.j2(),
-            violation: violations.graded_measure(),
-        }
+        self.evaluation(x)
     }
 }
 
@@ -220,6 +194,6 @@ impl nlp::Smooth for Whole {
         if let Some(tc) = self.simulate(x, &mut Violations::default()).contact_time {
             cell = smooth_cell(tf, self.dt, tc, nodes, cell);
         }
-        final_time_region((&self.lower, &self.upper), cell, lower, upper);
+        self.bounds.region(cell, lower, upper);
     }
 }

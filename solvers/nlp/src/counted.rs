@@ -1,5 +1,5 @@
 use crate::{
-    Evaluation, Lifted, Linearization, Multipliers, Problem, RowValues, Smooth, SparseModel,
+    Bounds, Evaluation, Lifted, Linearization, Multipliers, Problem, RowValues, Smooth, SparseModel,
 };
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -32,14 +32,11 @@ impl<'a, P: ?Sized> Counted<'a, P> {
 }
 
 impl<P: Problem + ?Sized> Problem for Counted<'_, P> {
+    fn bounds(&self) -> Bounds<'_> {
+        self.inner.bounds()
+    }
     fn dim(&self) -> usize {
         self.inner.dim()
-    }
-    fn lower(&self) -> &[f64] {
-        self.inner.lower()
-    }
-    fn upper(&self) -> &[f64] {
-        self.inner.upper()
     }
     fn evaluate(&self, x: &[f64]) -> Evaluation {
         self.evaluations.fetch_add(1, Ordering::Relaxed);
@@ -90,14 +87,11 @@ mod tests {
     }
 
     impl Problem for Sphere {
-        fn dim(&self) -> usize {
-            self.lo.len()
-        }
-        fn lower(&self) -> &[f64] {
-            &self.lo
-        }
-        fn upper(&self) -> &[f64] {
-            &self.hi
+        fn bounds(&self) -> Bounds<'_> {
+            Bounds {
+                lower: &self.lo,
+                upper: &self.hi,
+            }
         }
         fn evaluate(&self, x: &[f64]) -> Evaluation {
             Evaluation {

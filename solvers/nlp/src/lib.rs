@@ -34,17 +34,34 @@ impl Evaluation {
     }
 }
 
-/// A box-bounded minimisation problem evaluated by value.
+/// The box `lower ≤ x ≤ upper` of a problem's decision variables, one
+/// value per variable on each side.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bounds<'a> {
+    pub lower: &'a [f64],
+    pub upper: &'a [f64],
+}
+
+/// A box-bounded minimisation problem evaluated by value: an implementor
+/// writes its bounds and its evaluation, the rest has defaults.
 ///
 /// `evaluate` takes `&self` and must be safe to call from many threads at
 /// once: solvers score a population in parallel.
 pub trait Problem: Sync {
-    /// Number of decision variables.
-    fn dim(&self) -> usize;
+    /// The box of the decision variables.
+    fn bounds(&self) -> Bounds<'_>;
+    /// Number of decision variables (the length of the bounds).
+    fn dim(&self) -> usize {
+        self.bounds().lower.len()
+    }
     /// Lower bound of every variable (`dim()` values).
-    fn lower(&self) -> &[f64];
+    fn lower(&self) -> &[f64] {
+        self.bounds().lower
+    }
     /// Upper bound of every variable (`dim()` values).
-    fn upper(&self) -> &[f64];
+    fn upper(&self) -> &[f64] {
+        self.bounds().upper
+    }
     /// Objective and violation of `x` (`x.len() == dim()`, inside the box).
     fn evaluate(&self, x: &[f64]) -> Evaluation;
 }

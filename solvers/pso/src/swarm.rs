@@ -208,14 +208,11 @@ mod tests {
     }
 
     impl Problem for Sum {
-        fn dim(&self) -> usize {
-            self.lo.len()
-        }
-        fn lower(&self) -> &[f64] {
-            &self.lo
-        }
-        fn upper(&self) -> &[f64] {
-            &self.hi
+        fn bounds(&self) -> nlp::Bounds<'_> {
+            nlp::Bounds {
+                lower: &self.lo,
+                upper: &self.hi,
+            }
         }
         fn evaluate(&self, x: &[f64]) -> Evaluation {
             Evaluation {

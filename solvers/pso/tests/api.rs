@@ -158,14 +158,14 @@ fn problem_error(lower: Vec<f64>, upper: Vec<f64>) -> String {
 struct Misdeclared;
 
 impl Problem for Misdeclared {
+    fn bounds(&self) -> nlp::Bounds<'_> {
+        nlp::Bounds {
+            lower: &[0.0, 0.0],
+            upper: &[1.0, 1.0],
+        }
+    }
     fn dim(&self) -> usize {
         3
-    }
-    fn lower(&self) -> &[f64] {
-        &[0.0, 0.0]
-    }
-    fn upper(&self) -> &[f64] {
-        &[1.0, 1.0]
     }
     fn evaluate(&self, _: &[f64]) -> Evaluation {
         unconstrained(0.0)

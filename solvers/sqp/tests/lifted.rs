@@ -146,14 +146,14 @@ fn test_derivatives_match_central_differences() {
 struct WrongHessian;
 
 impl Problem for WrongHessian {
+    fn bounds(&self) -> nlp::Bounds<'_> {
+        nlp::Bounds {
+            lower: &[1.0; 4],
+            upper: &[5.0; 4],
+        }
+    }
     fn dim(&self) -> usize {
         4
-    }
-    fn lower(&self) -> &[f64] {
-        &[1.0; 4]
-    }
-    fn upper(&self) -> &[f64] {
-        &[5.0; 4]
     }
     fn evaluate(&self, x: &[f64]) -> nlp::Evaluation {
         Hs71::problem().evaluate(x)

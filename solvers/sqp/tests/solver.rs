@@ -59,14 +59,11 @@ fn test_jacobians_match_central_differences() {
 struct WrongJacobian(Hs71);
 
 impl Problem for WrongJacobian {
+    fn bounds(&self) -> nlp::Bounds<'_> {
+        self.0.bounds()
+    }
     fn dim(&self) -> usize {
         self.0.dim()
-    }
-    fn lower(&self) -> &[f64] {
-        self.0.lower()
-    }
-    fn upper(&self) -> &[f64] {
-        self.0.upper()
     }
     fn evaluate(&self, x: &[f64]) -> Evaluation {
         self.0.evaluate(x)
@@ -342,14 +339,11 @@ fn a_collapsing_trust_region_stalls_at_the_start() {
 struct Truncated(Hs71);
 
 impl Problem for Truncated {
+    fn bounds(&self) -> nlp::Bounds<'_> {
+        self.0.bounds()
+    }
     fn dim(&self) -> usize {
         self.0.dim()
-    }
-    fn lower(&self) -> &[f64] {
-        self.0.lower()
-    }
-    fn upper(&self) -> &[f64] {
-        self.0.upper()
     }
     fn evaluate(&self, x: &[f64]) -> Evaluation {
         self.0.evaluate(x)

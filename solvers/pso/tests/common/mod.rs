@@ -11,14 +11,11 @@ pub struct Boxed<F> {
 }
 
 impl<F: Fn(&[f64]) -> Evaluation + Sync> Problem for Boxed<F> {
-    fn dim(&self) -> usize {
-        self.lower.len()
-    }
-    fn lower(&self) -> &[f64] {
-        &self.lower
-    }
-    fn upper(&self) -> &[f64] {
-        &self.upper
+    fn bounds(&self) -> nlp::Bounds<'_> {
+        nlp::Bounds {
+            lower: &self.lower,
+            upper: &self.upper,
+        }
     }
     fn evaluate(&self, x: &[f64]) -> Evaluation {
         (self.f)(x)

@@ -78,14 +78,11 @@ pub struct Dense<F> {
 }
 
 impl<F: Functions> Problem for Dense<F> {
-    fn dim(&self) -> usize {
-        self.lo.len()
-    }
-    fn lower(&self) -> &[f64] {
-        &self.lo
-    }
-    fn upper(&self) -> &[f64] {
-        &self.hi
+    fn bounds(&self) -> nlp::Bounds<'_> {
+        nlp::Bounds {
+            lower: &self.lo,
+            upper: &self.hi,
+        }
     }
     fn evaluate(&self, x: &[f64]) -> Evaluation {
         evaluation_of(self, x)
@@ -509,14 +506,11 @@ impl PendulumLifted {
 }
 
 impl Problem for PendulumLifted {
-    fn dim(&self) -> usize {
-        2
-    }
-    fn lower(&self) -> &[f64] {
-        &self.lo
-    }
-    fn upper(&self) -> &[f64] {
-        &self.hi
+    fn bounds(&self) -> nlp::Bounds<'_> {
+        nlp::Bounds {
+            lower: &self.lo,
+            upper: &self.hi,
+        }
     }
     fn evaluate(&self, x: &[f64]) -> Evaluation {
         evaluation_of(self, x)

@@ -59,14 +59,11 @@ impl Hs71 {
 }
 
 impl Problem for Hs71 {
-    fn dim(&self) -> usize {
-        4
-    }
-    fn lower(&self) -> &[f64] {
-        &self.lo
-    }
-    fn upper(&self) -> &[f64] {
-        &self.hi
+    fn bounds(&self) -> nlp::Bounds<'_> {
+        nlp::Bounds {
+            lower: &self.lo,
+            upper: &self.hi,
+        }
     }
     fn evaluate(&self, x: &[f64]) -> Evaluation {
         evaluation_from(self, x)
@@ -129,14 +126,11 @@ impl Minimax {
 }
 
 impl Problem for Minimax {
-    fn dim(&self) -> usize {
-        2
-    }
-    fn lower(&self) -> &[f64] {
-        &self.lo
-    }
-    fn upper(&self) -> &[f64] {
-        &self.hi
+    fn bounds(&self) -> nlp::Bounds<'_> {
+        nlp::Bounds {
+            lower: &self.lo,
+            upper: &self.hi,
+        }
     }
     fn evaluate(&self, x: &[f64]) -> Evaluation {
         evaluation_from(self, x)
@@ -188,14 +182,11 @@ impl Wavy {
 }
 
 impl Problem for Wavy {
-    fn dim(&self) -> usize {
-        2
-    }
-    fn lower(&self) -> &[f64] {
-        &self.lo
-    }
-    fn upper(&self) -> &[f64] {
-        &self.hi
+    fn bounds(&self) -> nlp::Bounds<'_> {
+        nlp::Bounds {
+            lower: &self.lo,
+            upper: &self.hi,
+        }
     }
     fn evaluate(&self, x: &[f64]) -> Evaluation {
         evaluation_from(self, x)
@@ -301,14 +292,11 @@ impl Cells {
 }
 
 impl Problem for Cells {
-    fn dim(&self) -> usize {
-        1
-    }
-    fn lower(&self) -> &[f64] {
-        &self.lo
-    }
-    fn upper(&self) -> &[f64] {
-        &self.hi
+    fn bounds(&self) -> nlp::Bounds<'_> {
+        nlp::Bounds {
+            lower: &self.lo,
+            upper: &self.hi,
+        }
     }
     fn evaluate(&self, x: &[f64]) -> Evaluation {
         evaluation_from(self, x)
@@ -352,14 +340,11 @@ impl Cubic {
 }
 
 impl Problem for Cubic {
-    fn dim(&self) -> usize {
-        1
-    }
-    fn lower(&self) -> &[f64] {
-        &self.lo
-    }
-    fn upper(&self) -> &[f64] {
-        &self.hi
+    fn bounds(&self) -> nlp::Bounds<'_> {
+        nlp::Bounds {
+            lower: &self.lo,
+            upper: &self.hi,
+        }
     }
     fn evaluate(&self, x: &[f64]) -> Evaluation {
         evaluation_from(self, x)
