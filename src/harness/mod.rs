@@ -160,19 +160,17 @@ pub fn derive_seed(seed: u64, stage: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-/// Solves one transcription with the PSO, timed and counted.
+/// Solves one transcription with the PSO, timed; the evaluations are the
+/// PSO's own count (`Solution::evaluations`).
 pub(crate) fn solve_with_pso<P: nlp::Problem>(
     problem: &P,
     settings: &pso::Settings,
 ) -> Result<(pso::Outcome, Vec<pso::IterationRecord>, f64), nlp::Error> {
-    let counted = nlp::Counted::new(problem);
     let mut history = Tallied(nlp::History::default());
     let start = Instant::now();
-    let mut outcome = pso::solve(&counted, settings, &mut history)?;
+    let outcome = pso::solve(problem, settings, &mut history)?;
     let wall = start.elapsed().as_secs_f64();
-    let history = history.0;
-    outcome.solution.evaluations = counted.evaluations();
-    Ok((outcome, history.0, wall))
+    Ok((outcome, history.0 .0, wall))
 }
 
 /// PSO evaluations finished in this process, over every run: what the

@@ -51,14 +51,13 @@ pub(crate) fn refine<P: nlp::Smooth + nlp::Lifted + Transcription>(
     scenario: &Scenario,
 ) -> Result<(Vec<f64>, Refinement), nlp::Error> {
     let settings = solver_settings(scenario);
+    let mut log = nlp::History::default();
     let start = Instant::now();
     let out = match scenario.sqp.method {
-        RefinementMethod::SecondOrder => {
-            sqp::solve_lifted(problem, x0, &settings, &mut nlp::NoObserver)?
-        }
-        RefinementMethod::FirstOrder => sqp::solve(problem, x0, &settings, &mut nlp::NoObserver)?,
+        RefinementMethod::SecondOrder => sqp::solve_lifted(problem, x0, &settings, &mut log)?,
+        RefinementMethod::FirstOrder => sqp::solve(problem, x0, &settings, &mut log)?,
     };
-    Ok(refinement_of(out, start))
+    Ok(refinement_of(out, log, start))
 }
 
 /// Refines `x0` with the first-order SQP, for problems without a lifted form.
@@ -67,17 +66,17 @@ pub(crate) fn refine_first_order<P: nlp::Smooth + Transcription>(
     x0: &[f64],
     scenario: &Scenario,
 ) -> Result<(Vec<f64>, Refinement), nlp::Error> {
+    let mut log = nlp::History::default();
     let start = Instant::now();
-    let out = sqp::solve(
-        problem,
-        x0,
-        &solver_settings(scenario),
-        &mut nlp::NoObserver,
-    )?;
-    Ok(refinement_of(out, start))
+    let out = sqp::solve(problem, x0, &solver_settings(scenario), &mut log)?;
+    Ok(refinement_of(out, log, start))
 }
 
-fn refinement_of(out: sqp::Outcome, start: Instant) -> (Vec<f64>, Refinement) {
+fn refinement_of(
+    out: sqp::Outcome,
+    log: nlp::History<sqp::IterationRecord>,
+    start: Instant,
+) -> (Vec<f64>, Refinement) {
     let refinement = Refinement {
         start_objective: out.start_objective,
         start_max_violation: out.start_max_violation,
@@ -89,7 +88,7 @@ fn refinement_of(out: sqp::Outcome, start: Instant) -> (Vec<f64>, Refinement) {
         wall_time_s: start.elapsed().as_secs_f64(),
         setup_time_s: out.setup_time_s,
         timing: out.timing,
-        log: out.log,
+        log: log.0,
         starts: 1,
     };
     (out.solution.x, refinement)

@@ -67,6 +67,4 @@ pub struct Outcome {
     pub solve_time_s: f64,
     /// The split of the time.
     pub timing: Timing,
-    /// Every iteration's record, in order.
-    pub log: Vec<IterationRecord>,
 }

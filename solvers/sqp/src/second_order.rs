@@ -175,7 +175,8 @@ struct Run<'a, P: ?Sized> {
     models: usize,
     evaluations: usize,
     timing: Timing,
-    log: Vec<IterationRecord>,
+    /// Iterations done (each reported to the observer).
+    iterations: usize,
 }
 
 impl<'a, P: Lifted + ?Sized> Run<'a, P> {
@@ -214,7 +215,7 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             models: 1,
             evaluations: 0,
             timing,
-            log: Vec::new(),
+            iterations: 0,
         })
     }
 
@@ -223,7 +224,7 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
         for k in 0..self.settings.max_iterations {
             let (record, status) = self.iteration(k)?;
             observer.observe(k, &record);
-            self.log.push(record);
+            self.iterations += 1;
             if let Some(status) = status {
                 return Ok(status);
             }
@@ -580,7 +581,7 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
                 x,
                 evaluation,
                 status,
-                iterations: self.log.len(),
+                iterations: self.iterations,
                 evaluations: self.models + self.evaluations + 1,
             },
             objective: values.objective,
@@ -590,7 +591,6 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             setup_time_s,
             solve_time_s,
             timing,
-            log: self.log,
         }
     }
 }

@@ -133,7 +133,10 @@ struct Run<'a, P: ?Sized> {
     penalty: f64,
     failures: usize,
     linearizations: usize,
-    log: Vec<IterationRecord>,
+    /// Iterations done (each reported to the observer).
+    iterations: usize,
+    /// Clarabel's solve time summed over the iterations (s).
+    subproblem_solve_s: f64,
 }
 
 fn model_data<'b, P: ?Sized>(
@@ -206,7 +209,8 @@ impl<'a, P: Smooth + ?Sized> Run<'a, P> {
             penalty: settings.penalty,
             failures: 0,
             linearizations: 1,
-            log: Vec::new(),
+            iterations: 0,
+            subproblem_solve_s: 0.0,
         })
     }
 
@@ -215,7 +219,8 @@ impl<'a, P: Smooth + ?Sized> Run<'a, P> {
         for k in 0..self.ctx.settings.max_iterations {
             let (record, status) = self.iteration(k)?;
             observer.observe(k, &record);
-            self.log.push(record);
+            self.iterations += 1;
+            self.subproblem_solve_s += record.subproblem_time_s;
             if let Some(status) = status {
                 return Ok(status);
             }
@@ -519,7 +524,7 @@ impl<'a, P: Smooth + ?Sized> Run<'a, P> {
                 x,
                 evaluation,
                 status,
-                iterations: self.log.len(),
+                iterations: self.iterations,
                 evaluations: self.linearizations + 1,
             },
             objective: values.objective,
@@ -531,11 +536,10 @@ impl<'a, P: Smooth + ?Sized> Run<'a, P> {
             // Only Clarabel's own solve times are known apart here; the set-up
             // time mixes the first linearisation and Clarabel's set-up.
             timing: crate::Timing {
-                subproblem_solve_s: self.log.iter().map(|r| r.subproblem_time_s).sum(),
+                subproblem_solve_s: self.subproblem_solve_s,
                 total_s: setup_time_s + solve_time_s,
                 ..Default::default()
             },
-            log: self.log,
         }
     }
 }

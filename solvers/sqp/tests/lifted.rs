@@ -8,9 +8,7 @@ use lifted_problems::{
     derivative_error, random_multipliers, violation_and_objective, AtColumns, Functions, Hs14,
     Hs35, Hs39, Hs43, Hs6, Hs71, Minimax3, Pendulum, Rng,
 };
-use nlp::{
-    Error, History, Lifted, Multipliers, NoObserver, Problem, RowValues, SparseModel, Status,
-};
+use nlp::{Error, History, Lifted, Multipliers, Problem, RowValues, SparseModel, Status};
 use sqp::{solve_lifted, IterationRecord, Outcome, Settings};
 use std::time::Instant;
 
@@ -32,9 +30,15 @@ fn report(name: &str, outcome: &Outcome, error: f64) {
         outcome.max_violation,
         1e3 * outcome.timing.total_s,
     );
-    if std::env::var_os("SQP_TRACE").is_some() {
-        for r in &outcome.log {
-            eprintln!("  {r:?}");
+}
+
+/// Prints every iteration's record when `SQP_TRACE` is set.
+struct Trace;
+
+impl nlp::Observer<IterationRecord> for Trace {
+    fn observe(&mut self, _iteration: usize, record: &IterationRecord) {
+        if std::env::var_os("SQP_TRACE").is_some() {
+            eprintln!("  {record:?}");
         }
     }
 }
@@ -60,7 +64,7 @@ fn solve_known<P: Lifted>(
     optimum: f64,
     solution: Option<&[f64]>,
 ) -> (Outcome, f64, f64) {
-    let outcome = solve_lifted(p, start, &accurate(), &mut NoObserver).unwrap();
+    let outcome = solve_lifted(p, start, &accurate(), &mut Trace).unwrap();
     let x = &outcome.solution.x;
     let j_error = (outcome.objective - optimum).abs();
     let x_error = solution.map_or(0.0, |s| distance(x, s));
@@ -373,7 +377,7 @@ fn the_lifted_pendulum_matches_its_condensed_form_and_a_grid_search() {
     let mut history = History::<IterationRecord>::default();
     let a = solve_lifted(&lifted, &start, &Settings::default(), &mut history).unwrap();
     report("pendulum lifted", &a, f64::NAN);
-    let b = solve_lifted(&condensed, &start, &Settings::default(), &mut NoObserver).unwrap();
+    let b = solve_lifted(&condensed, &start, &Settings::default(), &mut Trace).unwrap();
     report("pendulum condensed", &b, f64::NAN);
     let clock = Instant::now();
     let (u_grid, j_grid) = pendulum_grid_search(&pendulum);
@@ -381,7 +385,7 @@ fn the_lifted_pendulum_matches_its_condensed_form_and_a_grid_search() {
         "pendulum grid search: u = {u_grid:?}, J = {j_grid:.12} ({:.0} ms)",
         1e3 * clock.elapsed().as_secs_f64()
     );
-    assert_eq!(format!("{:?}", history.0), format!("{:?}", a.log));
+    assert_eq!(history.0.len(), a.solution.iterations);
 
     for (name, outcome) in [("lifted", &a), ("condensed", &b)] {
         assert_eq!(outcome.solution.status, Status::Converged, "{name}");
@@ -485,7 +489,7 @@ fn never_worse<P: Lifted>(name: &str, p: &P, seed: u64, runs: usize) -> usize {
             ..Settings::default()
         };
         let start = violation_and_objective(p, &x0);
-        let outcome = solve_lifted(p, &x0, &settings, &mut NoObserver).unwrap();
+        let outcome = solve_lifted(p, &x0, &settings, &mut Trace).unwrap();
         let x = &outcome.solution.x;
         assert!(
             x.iter()
@@ -529,7 +533,7 @@ fn an_infeasible_start_of_hs71_is_made_feasible() {
     let start = [1.0, 1.0, r, r];
     let (start_violation, start_objective) = violation_and_objective(&p, &start);
     assert!(start_violation > 5.0, "{start_violation}");
-    let outcome = solve_lifted(&p, &start, &Settings::default(), &mut NoObserver).unwrap();
+    let outcome = solve_lifted(&p, &start, &Settings::default(), &mut Trace).unwrap();
     let x = &outcome.solution.x;
     let (violation, objective) = violation_and_objective(&p, x);
     // From here the solver reaches the local solution on the bounds
@@ -572,7 +576,7 @@ fn misuse_is_an_error() {
     ] {
         assert!(
             matches!(
-                solve_lifted(&p, &x0, &good, &mut NoObserver),
+                solve_lifted(&p, &x0, &good, &mut Trace),
                 Err(Error::InvalidProblem(_))
             ),
             "{x0:?}"
@@ -583,7 +587,7 @@ fn misuse_is_an_error() {
         ..Settings::default()
     };
     assert!(matches!(
-        solve_lifted(&p, &Hs71::START, &bad, &mut NoObserver),
+        solve_lifted(&p, &Hs71::START, &bad, &mut Trace),
         Err(Error::InvalidSetting {
             name: "trust_radius_min",
             ..
@@ -591,7 +595,7 @@ fn misuse_is_an_error() {
     ));
     let lifted = Pendulum::new().lifted();
     assert!(matches!(
-        solve_lifted(&lifted, &[0.0, 3.0], &good, &mut NoObserver),
+        solve_lifted(&lifted, &[0.0, 3.0], &good, &mut Trace),
         Err(Error::InvalidProblem(_))
     ));
 }
@@ -603,8 +607,9 @@ fn zero_iterations_return_the_start() {
         max_iterations: 0,
         ..Settings::default()
     };
-    let outcome = solve_lifted(&p, &Hs71::START, &settings, &mut NoObserver).unwrap();
+    let mut log = History::<IterationRecord>::default();
+    let outcome = solve_lifted(&p, &Hs71::START, &settings, &mut log).unwrap();
     assert_eq!(outcome.solution.status, Status::MaxIterations);
     assert_eq!(outcome.solution.x, Hs71::START.to_vec());
-    assert!(outcome.log.is_empty());
+    assert!(log.0.is_empty());
 }

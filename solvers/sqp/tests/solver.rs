@@ -1,6 +1,6 @@
 mod problems;
 
-use nlp::{Error, Evaluation, History, Linearization, NoObserver, Problem, Smooth, Status};
+use nlp::{Error, Evaluation, History, Linearization, Problem, Smooth, Status};
 use problems::{
     jacobian_error, violation_and_objective, Cells, Cubic, Hs71, Minimax, MinimaxConstraint, Rng,
     Wavy,
@@ -24,9 +24,15 @@ fn report(name: &str, outcome: &sqp::Outcome, error: f64) {
         outcome.objective,
         outcome.max_violation,
     );
-    if std::env::var_os("SQP_TRACE").is_some() {
-        for r in &outcome.log {
-            eprintln!("  {r:?}");
+}
+
+/// Prints every iteration's record when `SQP_TRACE` is set.
+struct Trace;
+
+impl nlp::Observer<IterationRecord> for Trace {
+    fn observe(&mut self, _iteration: usize, record: &IterationRecord) {
+        if std::env::var_os("SQP_TRACE").is_some() {
+            eprintln!("  {record:?}");
         }
     }
 }
@@ -91,7 +97,7 @@ fn the_jacobian_check_catches_a_wrong_entry() {
 #[test]
 fn hs71_reaches_the_optimum_from_the_standard_start() {
     let p = Hs71::new();
-    let outcome = solve(&p, &Hs71::START, &Settings::default(), &mut NoObserver).unwrap();
+    let outcome = solve(&p, &Hs71::START, &Settings::default(), &mut Trace).unwrap();
     let error = (outcome.objective - Hs71::OPTIMUM).abs();
     report("hs71", &outcome, error);
     assert_eq!(outcome.solution.status, Status::Converged);
@@ -109,7 +115,7 @@ fn hs71_reaches_the_optimum_from_the_standard_start() {
 #[test]
 fn minimax_of_two_distances_reaches_the_midpoint() {
     let p = Minimax::new(MinimaxConstraint::Linear);
-    let outcome = solve(&p, &[-3.0, 5.0], &Settings::default(), &mut NoObserver).unwrap();
+    let outcome = solve(&p, &[-3.0, 5.0], &Settings::default(), &mut Trace).unwrap();
     let error = (outcome.objective - 2.0).abs();
     report("minimax midpoint", &outcome, error);
     assert_eq!(outcome.solution.status, Status::Converged);
@@ -124,7 +130,7 @@ fn minimax_of_two_distances_reaches_the_midpoint() {
 #[test]
 fn minimax_outside_a_disc_reaches_the_constrained_optimum() {
     let p = Minimax::new(MinimaxConstraint::OutsideDisc);
-    let outcome = solve(&p, &[0.5, 3.0], &Settings::default(), &mut NoObserver).unwrap();
+    let outcome = solve(&p, &[0.5, 3.0], &Settings::default(), &mut Trace).unwrap();
     let error =
         distance(&outcome.solution.x, &[2.0, 1.0]).max((outcome.objective - 5f64.sqrt()).abs());
     report("minimax outside disc", &outcome, error);
@@ -143,7 +149,7 @@ fn an_infeasible_start_is_repaired() {
     let start = [1.6, 0.3];
     let (start_violation, _) = violation_and_objective(&p, &start);
     assert!(start_violation > 0.5);
-    let outcome = solve(&p, &start, &Settings::default(), &mut NoObserver).unwrap();
+    let outcome = solve(&p, &start, &Settings::default(), &mut Trace).unwrap();
     let (violation, objective) = violation_and_objective(&p, &outcome.solution.x);
     let error = distance(&outcome.solution.x, &[2.0, 1.0]);
     report("infeasible start", &outcome, error);
@@ -179,7 +185,7 @@ fn the_returned_point_is_never_worse_than_the_start() {
             ..Settings::default()
         };
         let start = violation_and_objective(&p, &x0);
-        let outcome = solve(&p, &x0, &settings, &mut NoObserver).unwrap();
+        let outcome = solve(&p, &x0, &settings, &mut Trace).unwrap();
         let x = &outcome.solution.x;
         assert!(
             x.iter().all(|v| (-2.0..=2.0).contains(v)),
@@ -210,8 +216,6 @@ fn the_observer_sees_every_iteration_once() {
     let mut history = History::<IterationRecord>::default();
     let outcome = solve(&p, &Hs71::START, &Settings::default(), &mut history).unwrap();
     assert!(!history.0.is_empty());
-    // Debug text, because a NaN ratio is not equal to itself.
-    assert_eq!(format!("{:?}", history.0), format!("{:?}", outcome.log));
     assert_eq!(history.0.len(), outcome.solution.iterations);
     for (k, record) in history.0.iter().enumerate() {
         assert_eq!(record.iteration, k);
@@ -221,7 +225,7 @@ fn the_observer_sees_every_iteration_once() {
     }
     assert_eq!(
         outcome.solution.evaluations,
-        2 + count_linearisations(&outcome.log)
+        2 + count_linearisations(&history.0)
     );
 }
 
@@ -245,11 +249,12 @@ fn a_rejected_step_shrinks_the_trust_region() {
         second_order_correction: false,
         ..Settings::default()
     };
-    let outcome = solve(&p, &[0.5], &settings, &mut NoObserver).unwrap();
+    let mut log = History::<IterationRecord>::default();
+    let outcome = solve(&p, &[0.5], &settings, &mut log).unwrap();
     report("cubic", &outcome, (outcome.solution.x[0] - 2.0).abs());
-    assert!(!outcome.log[0].accepted && outcome.log[0].ratio < settings.ratio_reject);
-    let rejected: Vec<_> = outcome
-        .log
+    assert!(!log.0[0].accepted && log.0[0].ratio < settings.ratio_reject);
+    let rejected: Vec<_> = log
+        .0
         .windows(2)
         .filter(|w| !w[0].accepted && !w[0].ratio.is_nan())
         .collect();
@@ -277,7 +282,8 @@ fn steps_stay_inside_the_smooth_region() {
         trust_radius_initial: 1.0,
         ..Settings::default()
     };
-    let outcome = solve(&p, &[0.5], &settings, &mut NoObserver).unwrap();
+    let mut log = History::<IterationRecord>::default();
+    let outcome = solve(&p, &[0.5], &settings, &mut log).unwrap();
     let visited = p.visited.lock().unwrap().clone();
     report("cells", &outcome, (outcome.solution.x[0] - 3.7).abs());
     assert_eq!(outcome.solution.status, Status::Converged);
@@ -288,7 +294,7 @@ fn steps_stay_inside_the_smooth_region() {
     );
     // Every iteration here is accepted, so each trial point lies in the cell
     // of the point linearised before it.
-    assert!(outcome.log.iter().all(|r| r.accepted || r.ratio.is_nan()));
+    assert!(log.0.iter().all(|r| r.accepted || r.ratio.is_nan()));
     for pair in visited.windows(2) {
         let (lo, hi) = Cells::cell(pair[0]);
         assert!(
@@ -308,15 +314,16 @@ fn a_subproblem_that_never_solves_ends_the_run_at_the_start() {
         subproblem_max_iterations: 1,
         ..Settings::default()
     };
-    let outcome = solve(&p, &Hs71::START, &settings, &mut NoObserver).unwrap();
+    let mut log = History::<IterationRecord>::default();
+    let outcome = solve(&p, &Hs71::START, &settings, &mut log).unwrap();
     assert_eq!(outcome.solution.status, Status::SubproblemFailed);
-    assert_eq!(outcome.log.len(), settings.max_subproblem_failures);
-    assert!(outcome
-        .log
+    assert_eq!(log.0.len(), settings.max_subproblem_failures);
+    assert!(log
+        .0
         .iter()
         .all(|r| r.subproblem_status == "MaxIterations" && !r.accepted));
     assert_eq!(outcome.solution.x, Hs71::START.to_vec());
-    let radii: Vec<f64> = outcome.log.iter().map(|r| r.trust_radius).collect();
+    let radii: Vec<f64> = log.0.iter().map(|r| r.trust_radius).collect();
     assert!(radii.windows(2).all(|w| w[1] < w[0]), "{radii:?}");
 }
 
@@ -329,9 +336,10 @@ fn a_collapsing_trust_region_stalls_at_the_start() {
         second_order_correction: false,
         ..Settings::default()
     };
-    let outcome = solve(&p, &[0.5], &settings, &mut NoObserver).unwrap();
+    let mut log = History::<IterationRecord>::default();
+    let outcome = solve(&p, &[0.5], &settings, &mut log).unwrap();
     assert_eq!(outcome.solution.status, Status::Stalled);
-    assert_eq!(outcome.log.len(), 1);
+    assert_eq!(log.0.len(), 1);
     assert_eq!(outcome.solution.x, vec![0.5]);
 }
 
@@ -372,7 +380,7 @@ fn misuse_is_an_error() {
         ..Settings::default()
     };
     assert!(matches!(
-        solve(&p, &Hs71::START, &bad, &mut NoObserver),
+        solve(&p, &Hs71::START, &bad, &mut Trace),
         Err(Error::InvalidSetting {
             name: "trust_radius_min",
             ..
@@ -385,19 +393,14 @@ fn misuse_is_an_error() {
     ] {
         assert!(
             matches!(
-                solve(&p, &x0, &good, &mut NoObserver),
+                solve(&p, &x0, &good, &mut Trace),
                 Err(Error::InvalidProblem(_))
             ),
             "{x0:?}"
         );
     }
     assert!(matches!(
-        solve(
-            &Truncated(Hs71::new()),
-            &Hs71::START,
-            &good,
-            &mut NoObserver
-        ),
+        solve(&Truncated(Hs71::new()), &Hs71::START, &good, &mut Trace),
         Err(Error::InvalidProblem(_))
     ));
 }
@@ -409,8 +412,9 @@ fn zero_iterations_return_the_start() {
         max_iterations: 0,
         ..Settings::default()
     };
-    let outcome = solve(&p, &Hs71::START, &settings, &mut NoObserver).unwrap();
+    let mut log = History::<IterationRecord>::default();
+    let outcome = solve(&p, &Hs71::START, &settings, &mut log).unwrap();
     assert_eq!(outcome.solution.status, Status::MaxIterations);
     assert_eq!(outcome.solution.x, Hs71::START.to_vec());
-    assert!(outcome.log.is_empty());
+    assert!(log.0.is_empty());
 }
