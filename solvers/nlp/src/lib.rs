@@ -6,6 +6,8 @@
 //! the shape a sequential convex solver needs. Nothing here knows about
 //! vehicles.
 
+#![warn(missing_docs)]
+
 mod counted;
 mod error;
 mod lifted;
@@ -38,7 +40,9 @@ impl Evaluation {
 /// value per variable on each side.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Bounds<'a> {
+    /// Lower bound of every variable.
     pub lower: &'a [f64],
+    /// Upper bound of every variable.
     pub upper: &'a [f64],
 }
 
@@ -122,6 +126,7 @@ impl Linearization {
 
 /// How a solve ended. A solve that did not converge is data, not an error.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[non_exhaustive]
 pub enum Status {
     /// The solver's convergence test passed.
     Converged,

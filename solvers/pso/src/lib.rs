@@ -29,6 +29,8 @@
 //! lower index and the earlier iteration. The same seed therefore gives
 //! bit-identical results on any number of threads.
 
+#![warn(missing_docs)]
+
 mod settings;
 mod swarm;
 
@@ -72,6 +74,27 @@ pub struct Outcome {
 
 /// Minimises `problem` from a uniformly scattered swarm; see
 /// [`solve_from`].
+///
+/// ```
+/// use nlp::{Bounds, Evaluation, NoObserver, Problem};
+///
+/// /// `(x − 0.3)²` on `[−1, 1]`.
+/// struct Parabola;
+///
+/// impl Problem for Parabola {
+///     fn bounds(&self) -> Bounds<'_> {
+///         Bounds { lower: &[-1.0], upper: &[1.0] }
+///     }
+///     fn evaluate(&self, x: &[f64]) -> Evaluation {
+///         Evaluation { objective: (x[0] - 0.3).powi(2), violation: 0.0 }
+///     }
+/// }
+///
+/// let settings = pso::Settings { swarm_size: 20, iterations: 60, ..Default::default() };
+/// let outcome = pso::solve(&Parabola, &settings, &mut NoObserver).unwrap();
+/// assert!((outcome.solution.x[0] - 0.3).abs() < 1e-3);
+/// assert_eq!(outcome.solution.evaluations, 20 * 60);
+/// ```
 pub fn solve<P, O>(problem: &P, settings: &Settings, observer: &mut O) -> Result<Outcome, Error>
 where
     P: Problem + ?Sized,
@@ -90,6 +113,27 @@ where
 /// Errors on invalid settings, on unusable bounds (wrong length, not
 /// finite, `lower > upper`, no variables) and on an `initial` of the wrong
 /// length or containing NaN.
+///
+/// ```
+/// use nlp::{Bounds, Evaluation, NoObserver, Problem};
+///
+/// /// `|x|` on `[−1, 1]`, infeasible below −0.5.
+/// struct Kinked;
+///
+/// impl Problem for Kinked {
+///     fn bounds(&self) -> Bounds<'_> {
+///         Bounds { lower: &[-1.0], upper: &[1.0] }
+///     }
+///     fn evaluate(&self, x: &[f64]) -> Evaluation {
+///         Evaluation { objective: x[0].abs(), violation: (-0.5 - x[0]).max(0.0) }
+///     }
+/// }
+///
+/// let settings = pso::Settings { swarm_size: 10, iterations: 1, ..Default::default() };
+/// // With one iteration the swarm's best is at least as good as the seed.
+/// let outcome = pso::solve_from(&Kinked, &settings, Some(&[0.0]), &mut NoObserver).unwrap();
+/// assert_eq!(outcome.solution.x, vec![0.0]);
+/// ```
 pub fn solve_from<P, O>(
     problem: &P,
     settings: &Settings,

@@ -65,6 +65,8 @@
 //! (violation beyond the feasibility tolerance first, then objective), so a
 //! solve never returns anything worse than its start.
 
+#![warn(missing_docs)]
+
 mod frame;
 mod lifted_qp;
 mod model;

@@ -56,6 +56,53 @@ struct Limits {
 /// Returns `Err` only for misuse: invalid settings, an `x0` of the wrong
 /// length, non-finite or outside the bounds, or a model that is not finite
 /// at `x0`.
+///
+/// ```
+/// use nlp::{Bounds, Evaluation, Problem};
+///
+/// /// `‖x − (2, 1)‖` subject to `x₀ + x₁ ≤ 1` on `[−5, 5]²`: the optimum
+/// /// is `(1, 0)`, at distance √2.
+/// struct Projection;
+///
+/// impl Problem for Projection {
+///     fn bounds(&self) -> Bounds<'_> {
+///         Bounds { lower: &[-5.0, -5.0], upper: &[5.0, 5.0] }
+///     }
+///     fn evaluate(&self, x: &[f64]) -> Evaluation {
+///         Evaluation {
+///             objective: (x[0] - 2.0).hypot(x[1] - 1.0),
+///             violation: (x[0] + x[1] - 1.0).max(0.0),
+///         }
+///     }
+/// }
+///
+/// /// No auxiliary variables and linear rows: a lifting with no defects
+/// /// and a zero Hessian.
+/// impl nlp::Lifted for Projection {
+///     fn term_dims(&self) -> &[usize] {
+///         &[2]
+///     }
+///     fn model(&self, x: &[f64], _: Option<&nlp::Multipliers>, out: &mut nlp::SparseModel) {
+///         *out = nlp::SparseModel::default();
+///         out.terms = vec![x[0] - 2.0, x[1] - 1.0];
+///         out.terms_jacobian.push(0, 0, 1.0);
+///         out.terms_jacobian.push(1, 1, 1.0);
+///         out.inequalities = vec![x[0] + x[1] - 1.0];
+///         out.inequalities_jacobian.push(0, 0, 1.0);
+///         out.inequalities_jacobian.push(0, 1, 1.0);
+///     }
+///     fn values(&self, x: &[f64], out: &mut nlp::RowValues) {
+///         out.terms = vec![x[0] - 2.0, x[1] - 1.0];
+///         out.inequalities = vec![x[0] + x[1] - 1.0];
+///     }
+/// }
+///
+/// let settings = sqp::Settings::default();
+/// let start = [-1.0, -1.0];
+/// let outcome = sqp::solve_lifted(&Projection, &start, &settings, &mut nlp::NoObserver).unwrap();
+/// let x = &outcome.solution.x;
+/// assert!((x[0] - 1.0).abs() < 1e-4 && x[1].abs() < 1e-4, "{x:?}");
+/// ```
 pub fn solve_lifted<P, O>(
     problem: &P,
     x0: &[f64],

@@ -20,6 +20,46 @@ const MAX_CURVATURE: f64 = 1e6;
 /// Returns `Err` only for misuse: invalid settings, an `x0` of the wrong
 /// length, non-finite or outside the bounds, a problem whose
 /// linearisation has the wrong sizes, or one that is not finite at `x0`.
+///
+/// ```
+/// use nlp::{Bounds, Evaluation, Problem};
+///
+/// /// `‖x − (2, 1)‖` subject to `x₀ + x₁ ≤ 1` on `[−5, 5]²`: the optimum
+/// /// is `(1, 0)`, at distance √2.
+/// struct Projection;
+///
+/// impl Problem for Projection {
+///     fn bounds(&self) -> Bounds<'_> {
+///         Bounds { lower: &[-5.0, -5.0], upper: &[5.0, 5.0] }
+///     }
+///     fn evaluate(&self, x: &[f64]) -> Evaluation {
+///         Evaluation {
+///             objective: (x[0] - 2.0).hypot(x[1] - 1.0),
+///             violation: (x[0] + x[1] - 1.0).max(0.0),
+///         }
+///     }
+/// }
+///
+/// impl nlp::Smooth for Projection {
+///     fn term_dims(&self) -> &[usize] {
+///         &[2]
+///     }
+///     fn n_constraints(&self) -> usize {
+///         1
+///     }
+///     fn linearize(&self, x: &[f64], out: &mut nlp::Linearization) {
+///         out.terms.copy_from_slice(&[x[0] - 2.0, x[1] - 1.0]);
+///         out.terms_jacobian.copy_from_slice(&[1.0, 0.0, 0.0, 1.0]);
+///         out.constraints[0] = x[0] + x[1] - 1.0;
+///         out.constraints_jacobian.copy_from_slice(&[1.0, 1.0]);
+///     }
+/// }
+///
+/// let settings = sqp::Settings::default();
+/// let outcome = sqp::solve(&Projection, &[-1.0, -1.0], &settings, &mut nlp::NoObserver).unwrap();
+/// let x = &outcome.solution.x;
+/// assert!((x[0] - 1.0).abs() < 1e-4 && x[1].abs() < 1e-4, "{x:?}");
+/// ```
 pub fn solve<P, O>(
     problem: &P,
     x0: &[f64],
