@@ -31,6 +31,7 @@ use uaav_auv_bench::harness::planner_track;
 use uaav_auv_bench::model::dynamics::textbook_rk4_step;
 use uaav_auv_bench::model::{rk4_step, rk4_step_from, Attitude, Control, State};
 use uaav_auv_bench::scenario::Scenario;
+use uaav_auv_bench::transcription::Transcription;
 use uaav_auv_bench::transcription::{Phase1, Phase2, Whole};
 
 /// Distinct decision vectors per timed iteration of the single-evaluation

@@ -2,15 +2,15 @@
 //! reports need: per-phase results, trajectories, timings, evaluations,
 //! and the verdict (feasibility per family, J2, gap to the bound, hit).
 
-pub mod gate;
+mod choice;
 mod knowledge;
-pub mod matrix;
 mod record;
 mod refine;
 mod subgrid;
 mod two_phase;
 mod whole;
 
+pub use choice::{Method, Solver};
 pub use knowledge::{planner_track, PlannerTrack};
 pub use record::{MissionOutcome, PhaseRun, RunRecord, SwarmCensus};
 pub use refine::{refine_two_phase, refine_whole, Refinement};
@@ -22,25 +22,6 @@ use crate::scenario::Scenario;
 use crate::transcription::{Recorder, Sample, Transcription, Violations};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
-
-/// The planning methods of SPEC §1.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum Method {
-    /// Phase 1, then phase 2 from phase 1's end.
-    TwoPhase,
-    /// The mission as one process.
-    Whole,
-}
-
-impl Method {
-    /// Name used in files and tables.
-    pub fn name(self) -> &'static str {
-        match self {
-            Method::TwoPhase => "two-phase",
-            Method::Whole => "whole",
-        }
-    }
-}
 
 /// Settings of one run: the scenario's own unless overridden.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -179,19 +160,17 @@ pub fn derive_seed(seed: u64, stage: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-/// Solves one transcription with the PSO, timed and counted.
+/// Solves one transcription with the PSO, timed; the evaluations are the
+/// PSO's own count (`Solution::evaluations`).
 pub(crate) fn solve_with_pso<P: nlp::Problem>(
     problem: &P,
     settings: &pso::Settings,
 ) -> Result<(pso::Outcome, Vec<pso::IterationRecord>, f64), nlp::Error> {
-    let counted = nlp::Counted::new(problem);
     let mut history = Tallied(nlp::History::default());
     let start = Instant::now();
-    let mut outcome = pso::solve(&counted, settings, &mut history)?;
+    let outcome = pso::solve(problem, settings, &mut history)?;
     let wall = start.elapsed().as_secs_f64();
-    let history = history.0;
-    outcome.solution.evaluations = counted.evaluations();
-    Ok((outcome, history.0, wall))
+    Ok((outcome, history.0 .0, wall))
 }
 
 /// PSO evaluations finished in this process, over every run: what the

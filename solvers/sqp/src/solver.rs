@@ -20,6 +20,46 @@ const MAX_CURVATURE: f64 = 1e6;
 /// Returns `Err` only for misuse: invalid settings, an `x0` of the wrong
 /// length, non-finite or outside the bounds, a problem whose
 /// linearisation has the wrong sizes, or one that is not finite at `x0`.
+///
+/// ```
+/// use nlp::{Bounds, Evaluation, Problem};
+///
+/// /// `‖x − (2, 1)‖` subject to `x₀ + x₁ ≤ 1` on `[−5, 5]²`: the optimum
+/// /// is `(1, 0)`, at distance √2.
+/// struct Projection;
+///
+/// impl Problem for Projection {
+///     fn bounds(&self) -> Bounds<'_> {
+///         Bounds { lower: &[-5.0, -5.0], upper: &[5.0, 5.0] }
+///     }
+///     fn evaluate(&self, x: &[f64]) -> Evaluation {
+///         Evaluation {
+///             objective: (x[0] - 2.0).hypot(x[1] - 1.0),
+///             violation: (x[0] + x[1] - 1.0).max(0.0),
+///         }
+///     }
+/// }
+///
+/// impl nlp::Smooth for Projection {
+///     fn term_dims(&self) -> &[usize] {
+///         &[2]
+///     }
+///     fn n_constraints(&self) -> usize {
+///         1
+///     }
+///     fn linearize(&self, x: &[f64], out: &mut nlp::Linearization) {
+///         out.terms.copy_from_slice(&[x[0] - 2.0, x[1] - 1.0]);
+///         out.terms_jacobian.copy_from_slice(&[1.0, 0.0, 0.0, 1.0]);
+///         out.constraints[0] = x[0] + x[1] - 1.0;
+///         out.constraints_jacobian.copy_from_slice(&[1.0, 1.0]);
+///     }
+/// }
+///
+/// let settings = sqp::Settings::default();
+/// let outcome = sqp::solve(&Projection, &[-1.0, -1.0], &settings, &mut nlp::NoObserver).unwrap();
+/// let x = &outcome.solution.x;
+/// assert!((x[0] - 1.0).abs() < 1e-4 && x[1].abs() < 1e-4, "{x:?}");
+/// ```
 pub fn solve<P, O>(
     problem: &P,
     x0: &[f64],
@@ -133,7 +173,10 @@ struct Run<'a, P: ?Sized> {
     penalty: f64,
     failures: usize,
     linearizations: usize,
-    log: Vec<IterationRecord>,
+    /// Iterations done (each reported to the observer).
+    iterations: usize,
+    /// Clarabel's solve time summed over the iterations (s).
+    subproblem_solve_s: f64,
 }
 
 fn model_data<'b, P: ?Sized>(
@@ -206,7 +249,8 @@ impl<'a, P: Smooth + ?Sized> Run<'a, P> {
             penalty: settings.penalty,
             failures: 0,
             linearizations: 1,
-            log: Vec::new(),
+            iterations: 0,
+            subproblem_solve_s: 0.0,
         })
     }
 
@@ -215,7 +259,8 @@ impl<'a, P: Smooth + ?Sized> Run<'a, P> {
         for k in 0..self.ctx.settings.max_iterations {
             let (record, status) = self.iteration(k)?;
             observer.observe(k, &record);
-            self.log.push(record);
+            self.iterations += 1;
+            self.subproblem_solve_s += record.subproblem_time_s;
             if let Some(status) = status {
                 return Ok(status);
             }
@@ -519,7 +564,7 @@ impl<'a, P: Smooth + ?Sized> Run<'a, P> {
                 x,
                 evaluation,
                 status,
-                iterations: self.log.len(),
+                iterations: self.iterations,
                 evaluations: self.linearizations + 1,
             },
             objective: values.objective,
@@ -531,11 +576,10 @@ impl<'a, P: Smooth + ?Sized> Run<'a, P> {
             // Only Clarabel's own solve times are known apart here; the set-up
             // time mixes the first linearisation and Clarabel's set-up.
             timing: crate::Timing {
-                subproblem_solve_s: self.log.iter().map(|r| r.subproblem_time_s).sum(),
+                subproblem_solve_s: self.subproblem_solve_s,
                 total_s: setup_time_s + solve_time_s,
                 ..Default::default()
             },
-            log: self.log,
         }
     }
 }
