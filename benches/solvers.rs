@@ -205,11 +205,7 @@ fn bench_sqp(c: &mut Criterion) {
     .solution
     .x;
     // As `harness::refine` builds them.
-    let sqp_settings = sqp::Settings {
-        max_iterations: scenario.sqp.max_iterations,
-        feasibility_tolerance: scenario.sqp.feasibility_tolerance,
-        ..sqp::Settings::default()
-    };
+    let sqp_settings = scenario.sqp.solver.clone();
     let out =
         sqp::solve_lifted(&phase2, &x0, &sqp_settings, &mut nlp::NoObserver).expect("sqp solves");
     describe_refinement("phase2", &out);

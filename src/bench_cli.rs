@@ -13,7 +13,7 @@ use uaav_auv_bench::report::lockfile::crate_versions;
 use uaav_auv_bench::report::readme::{readme_markdown, ReadmeInputs};
 use uaav_auv_bench::report::runs_csv::{read_csv, to_csv, RowSettings, RunRow};
 use uaav_auv_bench::report::write_atomic;
-use uaav_auv_bench::scenario::Scenario;
+use uaav_auv_bench::scenario::{PsoPreset, Scenario};
 
 /// Settings shared by the solving commands.
 #[derive(Args, Debug, Clone)]
@@ -56,13 +56,6 @@ pub struct SolveArgs {
     /// `uaav_auv_bench::limits`); a long run shows its progress on stderr.
     #[arg(long)]
     pub allow_large: bool,
-}
-
-/// A named swarm configuration replacing the scenario's `pso.*` dynamics.
-#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
-pub enum PsoPreset {
-    /// The paper's swarm (`pso::Settings::paper`).
-    Paper,
 }
 
 impl SolveArgs {

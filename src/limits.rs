@@ -90,8 +90,8 @@ impl Sizes {
     fn of(s: &Scenario, o: &Overrides) -> Sizes {
         Sizes {
             points: o.points.unwrap_or(s.collocation.points),
-            swarm: o.swarm_size.unwrap_or(s.pso.swarm_size),
-            iterations: o.iterations.unwrap_or(s.pso.iterations),
+            swarm: o.swarm_size.unwrap_or(s.pso.solver.swarm_size),
+            iterations: o.iterations.unwrap_or(s.pso.solver.iterations),
         }
     }
 }
@@ -309,15 +309,15 @@ fn estimate_sizes(s: &Scenario, z: &Sizes, with_sqp: bool) -> Estimate {
     let dim = 6.0 * z.points as f64 + 1.0;
     if with_sqp {
         // Forward-mode derivatives cost about one simulation per variable.
-        let starts = s.sqp.starts.min(9) as f64;
-        let iterations = s.sqp.max_iterations as f64;
+        let starts = s.sqp.refinement.starts.min(9) as f64;
+        let iterations = s.sqp.solver.max_iterations as f64;
         work += iterations * starts * (dim + 1.0) * per_eval;
     }
     let swarm_bytes = 4.0 * 8.0 * z.swarm as f64 * dim + 96.0 * z.swarm as f64;
     let sample_bytes = std::mem::size_of::<Sample>() as f64;
     let trajectory_bytes = 8.0 * sample_bytes * longest_steps(s);
     let sqp_bytes = if with_sqp {
-        8.0 * (3.0 * dim * dim + s.sqp.constraint_rows as f64 * dim)
+        8.0 * (3.0 * dim * dim + s.sqp.refinement.constraint_rows as f64 * dim)
     } else {
         0.0
     };
@@ -339,7 +339,10 @@ fn culprit(s: &Scenario, z: &Sizes, with_sqp: bool) -> &'static str {
         ("collocation.points", z.points as f64 / 20.0),
     ];
     if with_sqp {
-        ratios.push(("sqp.max_iterations", s.sqp.max_iterations as f64 / 400.0));
+        ratios.push((
+            "sqp.max_iterations",
+            s.sqp.solver.max_iterations as f64 / 400.0,
+        ));
     }
     ratios
         .into_iter()

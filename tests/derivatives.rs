@@ -217,7 +217,7 @@ fn phase2_cases(name: &str, s: &Scenario, seed: u64, count: usize) -> Vec<Case<P
                 label: format!("{name} phase 2 #{i} ({origin}, shrink {shrink})"),
                 problem,
                 x,
-                backoff: 2.0 * s.sqp.feasibility_tolerance,
+                backoff: 2.0 * s.sqp.solver.feasibility_tolerance,
             }
         })
         .collect()
@@ -296,7 +296,7 @@ fn whole_cases(name: &str, s: &Scenario, seed: u64, count: usize) -> Vec<Case<Wh
             ),
             problem: problem.clone(),
             x,
-            backoff: 2.0 * s.sqp.feasibility_tolerance,
+            backoff: 2.0 * s.sqp.solver.feasibility_tolerance,
         });
     }
     cases
@@ -729,7 +729,7 @@ fn no_contact_cases(count_per_scenario: usize) -> Vec<Case<Whole>> {
                 label: format!("{name} whole without contact #{found}"),
                 problem: problem.clone(),
                 x,
-                backoff: 2.0 * s.sqp.feasibility_tolerance,
+                backoff: 2.0 * s.sqp.solver.feasibility_tolerance,
             });
             found += 1;
         }
@@ -1040,7 +1040,7 @@ fn check_selection<P: Subject>(
 fn the_bundled_slots_keep_the_most_active_rows() {
     for (k, name) in SCENARIOS.iter().enumerate() {
         let (small, big) = (scenario(name, None), scenario(name, Some(ALL_ROWS)));
-        assert_eq!(small.sqp.feasibility_tolerance, 1e-6);
+        assert_eq!(small.sqp.solver.feasibility_tolerance, 1e-6);
         let cs = phase2_cases(name, &small, 400 + k as u64, 6);
         let cb = phase2_cases(name, &big, 400 + k as u64, 6);
         for (a, b) in cs.iter().zip(&cb) {
@@ -1075,7 +1075,7 @@ fn ties_at_the_cut_keep_the_earlier_rows() {
     let (ps, pb) = (make(&small), make(&big));
     let mut x = vec![0.0; pb.dim()];
     x[pb.dim() - 1] = 65.5;
-    let backoff = 2.0 * small.sqp.feasibility_tolerance;
+    let backoff = 2.0 * small.sqp.solver.feasibility_tolerance;
     let (keep, tied) = check_selection("ties", &ps, &pb, &x, backoff);
     let (_, rows) = pb.plain(&x);
     let positive = rows.values.iter().filter(|&&v| v > 0.0).count();

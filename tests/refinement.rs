@@ -48,7 +48,7 @@ fn refined_static_strike_reaches_the_bound() {
 #[test]
 fn an_infeasible_phase1_is_repaired_or_reported_without_phase2() {
     let mut s = bundled("static");
-    s.sqp.starts = 2;
+    s.sqp.refinement.starts = 2;
     let (settings, pso) = (0..60)
         .map(|seed| {
             let overrides = Overrides {

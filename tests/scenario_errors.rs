@@ -1,8 +1,9 @@
 //! Scenario files: the bundled ones load, and each class of bad input is
 //! refused with the file, the exact dotted field path and a reason.
 
+use pso::ConstraintHandling;
 use std::path::{Path, PathBuf};
-use uaav_auv_bench::scenario::{Knowledge, Scenario, ScenarioError};
+use uaav_auv_bench::scenario::{Knowledge, PsoPreset, Scenario, ScenarioError};
 
 const FILE: &str = "bad/static-edited.toml";
 
@@ -175,9 +176,43 @@ fn missing_nested_field() {
 }
 
 #[test]
-fn missing_pso_field() {
+fn missing_harness_field_of_a_solver_table() {
+    let text = edit(&static_text(), "starts = 4 ", "");
+    expect_missing(&text, "sqp.starts");
+}
+
+/// A solver crate's own field may be left out: it takes the crate's
+/// default, as every other field of `pso::Settings` and `sqp::Settings`.
+#[test]
+fn absent_solver_fields_take_the_solver_defaults() {
     let text = edit(&static_text(), "swarm_size = 100\n", "");
-    expect_missing(&text, "pso.swarm_size");
+    let text = edit(&text, "max_iterations = 400\n", "");
+    let s = Scenario::parse(&text, Path::new(FILE)).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.pso.solver.swarm_size, pso::Settings::default().swarm_size);
+    assert_eq!(
+        s.sqp.solver.max_iterations,
+        sqp::Settings::default().max_iterations
+    );
+}
+
+/// Every field of the SQP crate's settings is settable from a scenario.
+#[test]
+fn a_solver_field_beyond_the_bundled_ones_is_read_and_validated() {
+    let text = edit(&static_text(), "[sqp]\n", "[sqp]\nstall_iterations = 7\n");
+    let s = Scenario::parse(&text, Path::new(FILE)).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.sqp.solver.stall_iterations, 7);
+    let text = edit(
+        &static_text(),
+        "[sqp]\n",
+        "[sqp]\ntrust_radius_min = -1.0\n",
+    );
+    expect(&text, "sqp.trust_radius_min", &["> 0"]);
+    let text = edit(&static_text(), "[sqp]\n", "[sqp]\ntrust_radius = 1.0\n");
+    expect(
+        &text,
+        "sqp.trust_radius",
+        &["unknown field", "trust_radius_min", "`starts`"],
+    );
 }
 
 #[test]
@@ -575,12 +610,15 @@ fn unknown_bound_handling_and_preset() {
 fn the_paper_preset_and_every_bound_handling_are_accepted() {
     let text = edit(&static_text(), "# preset = \"paper\"", "preset = \"paper\"");
     let bundled = Scenario::parse(&text, Path::new(FILE)).unwrap_or_else(|e| panic!("{e}"));
-    assert_eq!(bundled.pso.preset.as_deref(), Some("paper"));
-    let line = format!("\nbound_handling = \"{}\"", bundled.pso.bound_handling);
+    assert_eq!(bundled.pso.stages.preset, Some(PsoPreset::Paper));
+    let line = format!(
+        "\nbound_handling = \"{}\"",
+        bundled.pso.solver.bound_handling
+    );
     for b in ["absorb", "reflect", "redraw"] {
         let text = text.replacen(&line, &format!("\nbound_handling = \"{b}\""), 1);
         let s = Scenario::parse(&text, Path::new(FILE)).unwrap_or_else(|e| panic!("{e}"));
-        assert_eq!(s.pso.bound_handling, b);
+        assert_eq!(s.pso.solver.bound_handling.to_string(), b);
     }
 }
 
@@ -601,14 +639,20 @@ fn unknown_constraint_handling() {
 #[test]
 fn both_constraint_handlings_are_accepted() {
     let graded = Scenario::parse(&static_text(), Path::new(FILE)).unwrap();
-    assert_eq!(graded.pso.constraint_handling, "graded");
+    assert_eq!(
+        graded.pso.solver.constraint_handling,
+        ConstraintHandling::Graded
+    );
     let text = edit(
         &static_text(),
         "constraint_handling = \"graded\"",
         "constraint_handling = \"flat\"",
     );
     let flat = Scenario::parse(&text, Path::new(FILE)).unwrap_or_else(|e| panic!("{e}"));
-    assert_eq!(flat.pso.constraint_handling, "flat");
+    assert_eq!(
+        flat.pso.solver.constraint_handling,
+        ConstraintHandling::Flat
+    );
 }
 
 #[test]

@@ -59,25 +59,19 @@ impl RunSettings {
     /// replaces the swarm's dynamics by the paper's; explicit bound-handling
     /// and clamp overrides apply on top of it.
     pub fn new(scenario: &Scenario, overrides: &Overrides) -> RunSettings {
-        let p = &scenario.pso;
-        let parsed = "validated with the scenario";
+        let p = &scenario.pso.solver;
         let seed = overrides.seed.unwrap_or(p.seed);
         let mut pso = pso::Settings {
             swarm_size: overrides.swarm_size.unwrap_or(p.swarm_size),
             iterations: overrides.iterations.unwrap_or(p.iterations),
-            inertia_start: p.inertia_start,
-            inertia_end: p.inertia_end,
-            c1: p.c1,
-            c2: p.c2,
-            velocity_clamp: p.velocity_clamp,
             constraint_handling: overrides
                 .constraint_handling
-                .unwrap_or(p.constraint_handling.parse().expect(parsed)),
-            bound_handling: p.bound_handling.parse().expect(parsed),
-            infeasible_score: p.infeasible_score,
+                .unwrap_or(p.constraint_handling),
             seed,
+            ..p.clone()
         };
-        let paper = p.preset.is_some() || overrides.paper_pso;
+        let stages = &scenario.pso.stages;
+        let paper = stages.preset.is_some() || overrides.paper_pso;
         if paper {
             pso = pso.paper();
         }
@@ -88,13 +82,12 @@ impl RunSettings {
             if paper {
                 return (bounds, clamp);
             }
-            let parse = |b: &String| b.parse().expect(parsed);
             (
-                own.bound_handling.as_ref().map_or(bounds, parse),
+                own.bound_handling.unwrap_or(bounds),
                 own.velocity_clamp.unwrap_or(clamp),
             )
         };
-        let (bounds2, clamp2) = stage(&p.phase2);
+        let (bounds2, clamp2) = stage(&stages.phase2);
         RunSettings {
             seed,
             points: overrides.points.unwrap_or(scenario.collocation.points),
@@ -102,7 +95,7 @@ impl RunSettings {
                 overrides.phase2_bound_handling.unwrap_or(bounds2),
                 overrides.phase2_velocity_clamp.unwrap_or(clamp2),
             ),
-            whole: stage(&p.whole),
+            whole: stage(&stages.whole),
             pso,
         }
     }

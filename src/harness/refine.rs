@@ -35,13 +35,9 @@ pub struct Refinement {
     pub starts: usize,
 }
 
-/// The refinement's solver settings from the scenario.
+/// The refinement's solver settings: the scenario's `[sqp]` solver fields.
 fn solver_settings(scenario: &Scenario) -> sqp::Settings {
-    sqp::Settings {
-        max_iterations: scenario.sqp.max_iterations,
-        feasibility_tolerance: scenario.sqp.feasibility_tolerance,
-        ..sqp::Settings::default()
-    }
+    scenario.sqp.solver.clone()
 }
 
 /// Refines `x0` on `problem` with the scenario's SQP (`sqp.method`).
@@ -53,7 +49,7 @@ pub(crate) fn refine<P: nlp::Smooth + nlp::Lifted + Transcription>(
     let settings = solver_settings(scenario);
     let mut log = nlp::History::default();
     let start = Instant::now();
-    let out = match scenario.sqp.method {
+    let out = match scenario.sqp.refinement.method {
         RefinementMethod::SecondOrder => sqp::solve_lifted(problem, x0, &settings, &mut log)?,
         RefinementMethod::FirstOrder => sqp::solve(problem, x0, &settings, &mut log)?,
     };
@@ -159,7 +155,7 @@ const START_TOLERANCE_M: f64 = 1e-4;
 fn swarm_starts(run: &PhaseRun, scenario: &Scenario) -> Vec<Vec<f64>> {
     std::iter::once(&run.x)
         .chain(&run.runners_up)
-        .take(scenario.sqp.starts.max(1))
+        .take(scenario.sqp.refinement.starts.max(1))
         .cloned()
         .collect()
 }
@@ -193,7 +189,7 @@ pub fn refine_two_phase(
         return Ok(record);
     }
     let (run1, tf1, run2) = match (&pso.phases[..], pso.outcome.tf1) {
-        ([pso_run1, pso_run2], Some(pso_tf1)) if !scenario.sqp.chain_phase1 => {
+        ([pso_run1, pso_run2], Some(pso_tf1)) if !scenario.sqp.refinement.chain_phase1 => {
             record.phase1_refinement = refined1.refinement;
             (pso_run1.clone(), pso_tf1, pso_run2.clone())
         }
@@ -234,7 +230,7 @@ fn repaired_phase1(
 ) -> Result<(PhaseRun, f64), nlp::Error> {
     let (mut run, mut tf1) = refine_phase1(scenario, settings, pso_run1)?;
     let phase1 = Phase1::new(scenario, settings.points);
-    for k in 0..scenario.sqp.phase1_restarts as u64 {
+    for k in 0..scenario.sqp.refinement.phase1_restarts as u64 {
         if run.violations.feasible() {
             break;
         }

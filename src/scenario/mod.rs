@@ -3,6 +3,7 @@
 //! refused with the file, the field and the reason.
 
 mod consistency;
+mod solver_table;
 mod validation;
 
 use crate::model::{ConstraintSet, Limits, Seabed, Sphere, State};
@@ -31,7 +32,7 @@ pub enum ScenarioError {
 
 /// One mission: vehicles, target, obstacles, transcription and solver
 /// settings. Field units are in their names.
-#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
     /// Short name, used in output file names.
@@ -209,79 +210,82 @@ pub struct CollocationSettings {
     pub points: usize,
 }
 
-/// The paper's PSO (SPEC §6).
-#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
+/// The swarm (SPEC §6): every field of the solver crate's own
+/// [`pso::Settings`] (its default where absent), beside the harness's
+/// choices of preset and per-stage dynamics, in one `[pso]` table.
+#[derive(Clone, Debug, PartialEq)]
 pub struct PsoSettings {
-    /// Swarm size N; SPEC: 100.
-    pub swarm_size: usize,
-    /// Iterations; SPEC: 100.
-    pub iterations: usize,
-    /// Seed of the swarm's random draws.
-    pub seed: u64,
-    /// `flat` (the paper's) or `graded` (SPEC §6).
-    pub constraint_handling: String,
-    /// Score of an infeasible particle; the paper's 1000.
-    pub infeasible_score: f64,
-    /// Inertia weight at the first update; SPEC: 0.9.
-    pub inertia_start: f64,
-    /// Inertia weight at the last update; SPEC: 0.4.
-    pub inertia_end: f64,
-    /// Cognitive coefficient c1; SPEC: 2.
-    pub c1: f64,
-    /// Social coefficient c2; SPEC: 2.
-    pub c2: f64,
-    /// Velocity clamp as a fraction of each variable's range; the
-    /// paper's is 1.
-    pub velocity_clamp: f64,
-    /// A component leaving its box: `absorb` (the paper's: on the bound,
-    /// velocity zeroed), `reflect` or `redraw` (SPEC §6). Default `absorb`.
-    #[serde(default = "absorb")]
-    pub bound_handling: String,
-    /// `paper`: the paper's swarm whatever the fields above say (inertia
+    /// The swarm's own settings: budget, seed, dynamics, constraint and
+    /// bound handling.
+    pub solver: pso::Settings,
+    /// The harness's choices.
+    pub stages: PsoStages,
+}
+
+/// The harness's keys of `[pso]`.
+#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PsoStages {
+    /// `paper`: the paper's swarm whatever the solver fields say (inertia
     /// 0.9 → 0.4, c1 = c2 = 2, clamp 1, `absorb`); absent: the fields.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub preset: Option<String>,
+    #[serde(default)]
+    pub preset: Option<PsoPreset>,
     /// Phase 2's own clamp and bound handling, where they differ from the
-    /// fields above (which then serve phase 1):
-    /// measured, phase 1 finds feasibility best with a wide clamp and
-    /// phase 2 its strike best with a narrow one (README). Ignored under
-    /// the paper preset.
+    /// solver fields (which then serve phase 1): measured, phase 1 finds
+    /// feasibility best with a wide clamp and phase 2 its strike best with
+    /// a narrow one (README). Ignored under the paper preset.
     #[serde(default)]
     pub phase2: PsoStageSettings,
     /// The whole method's own clamp and bound handling, likewise (the
-    /// fields above where absent).
+    /// solver fields where absent).
     #[serde(default)]
     pub whole: PsoStageSettings,
 }
 
+impl PsoStages {
+    const KEYS: [&'static str; 3] = ["preset", "phase2", "whole"];
+}
+
+/// A named swarm configuration replacing the scenario's dynamics.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum PsoPreset {
+    /// The paper's swarm ([`pso::Settings::paper`]).
+    Paper,
+}
+
 /// A stage's own swarm dynamics; an absent field keeps `[pso]`'s.
-#[derive(Clone, Debug, Default, PartialEq, Deserialize, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PsoStageSettings {
     /// Velocity clamp as a fraction of each variable's range.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default)]
     pub velocity_clamp: Option<f64>,
     /// `absorb`, `reflect` or `redraw`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub bound_handling: Option<String>,
+    #[serde(default)]
+    pub bound_handling: Option<pso::BoundHandling>,
 }
 
-fn absorb() -> String {
-    "absorb".into()
-}
-
-/// The SQP refinement (SPEC §6).
-#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
+/// The refinement (SPEC §6): every field of the solver crate's own
+/// [`sqp::Settings`] (its default where absent), beside the harness's
+/// choices, in one `[sqp]` table.
+#[derive(Clone, Debug, PartialEq)]
 pub struct SqpSettings {
-    /// Iteration limit of one refinement.
-    pub max_iterations: usize,
-    /// Constraint rows each convex subproblem sees: the most nearly active
-    /// ones (choice; all rows of a 70 s phase 2 are about a thousand).
+    /// The SQP's own settings: iterations, tolerances, trust region,
+    /// penalty, Clarabel's budget.
+    pub solver: sqp::Settings,
+    /// The harness's choices.
+    pub refinement: Refinement,
+}
+
+/// The harness's keys of `[sqp]`.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Refinement {
+    /// Constraint rows each first-order subproblem sees: the most nearly
+    /// active ones (choice; all rows of a 70 s phase 2 are about a
+    /// thousand).
     pub constraint_rows: usize,
-    /// Feasibility tolerance of a refined point, in constraint units.
-    pub feasibility_tolerance: f64,
     /// Refinement starts at most: the PSO's best, then the runners-up of
     /// its final swarm while the result is infeasible or off the bound.
     pub starts: usize,
@@ -301,6 +305,30 @@ pub struct SqpSettings {
     /// first-order one, having no lifted form yet). Default `second-order`.
     #[serde(default)]
     pub method: RefinementMethod,
+}
+
+impl Refinement {
+    const KEYS: [&'static str; 5] = [
+        "constraint_rows",
+        "starts",
+        "chain_phase1",
+        "phase1_restarts",
+        "method",
+    ];
+}
+
+impl<'de> Deserialize<'de> for PsoSettings {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let (stages, solver) = solver_table::split(d, &PsoStages::KEYS)?;
+        Ok(PsoSettings { solver, stages })
+    }
+}
+
+impl<'de> Deserialize<'de> for SqpSettings {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let (refinement, solver) = solver_table::split(d, &Refinement::KEYS)?;
+        Ok(SqpSettings { solver, refinement })
+    }
 }
 
 /// The SQP variants of the refinement (SPEC §6).

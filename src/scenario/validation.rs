@@ -218,73 +218,43 @@ fn transcription(s: &Scenario) -> Check {
             format!("needs at least 2 points, got {}", s.collocation.points),
         );
     }
-    if s.sqp.max_iterations < 1 {
+    s.sqp
+        .solver
+        .validate()
+        .map_err(|e| solver_error("sqp", e))?;
+    if s.sqp.solver.max_iterations < 1 {
         return fail("sqp.max_iterations", "must be at least 1");
     }
-    if s.sqp.starts < 1 {
+    if s.sqp.refinement.starts < 1 {
         return fail("sqp.starts", "must be at least 1");
     }
-    if s.sqp.constraint_rows < 1 {
+    if s.sqp.refinement.constraint_rows < 1 {
         return fail("sqp.constraint_rows", "must be at least 1");
     }
-    positive("sqp.feasibility_tolerance", s.sqp.feasibility_tolerance)?;
     if s.report.subgrid_steps < 1 {
         return fail("report.subgrid_steps", "must be at least 1");
     }
     Ok(())
 }
 
+/// The swarm's own checks ([`pso::Settings::validate`]), then the
+/// harness's stage clamps.
 fn pso(s: &Scenario) -> Check {
     let p = &s.pso;
-    if p.swarm_size < 1 {
-        return fail("pso.swarm_size", "must be at least 1");
-    }
-    if p.iterations < 1 {
-        return fail("pso.iterations", "must be at least 1");
-    }
-    if p.constraint_handling
-        .parse::<pso::ConstraintHandling>()
-        .is_err()
-    {
-        return fail(
-            "pso.constraint_handling",
-            format!(
-                "must be \"flat\" or \"graded\", got \"{}\"",
-                p.constraint_handling
-            ),
-        );
-    }
-    finite("pso.infeasible_score", p.infeasible_score)?;
-    non_negative("pso.inertia_start", p.inertia_start)?;
-    non_negative("pso.inertia_end", p.inertia_end)?;
-    positive("pso.c1", p.c1)?;
-    positive("pso.c2", p.c2)?;
-    positive("pso.velocity_clamp", p.velocity_clamp)?;
-    bound_handling("pso.bound_handling", &p.bound_handling)?;
-    for (name, stage) in [("phase2", &p.phase2), ("whole", &p.whole)] {
-        if let Some(b) = &stage.bound_handling {
-            bound_handling(&format!("pso.{name}.bound_handling"), b)?;
-        }
+    p.solver.validate().map_err(|e| solver_error("pso", e))?;
+    for (name, stage) in [("phase2", &p.stages.phase2), ("whole", &p.stages.whole)] {
         if let Some(c) = stage.velocity_clamp {
             positive(&format!("pso.{name}.velocity_clamp"), c)?;
         }
     }
-    match p.preset.as_deref() {
-        None | Some("paper") => Ok(()),
-        Some(other) => fail(
-            "pso.preset",
-            format!("must be \"paper\" or absent, got \"{other}\""),
-        ),
-    }
+    Ok(())
 }
 
-fn bound_handling(field: &str, value: &str) -> Check {
-    match value.parse::<pso::BoundHandling>() {
-        Ok(_) => Ok(()),
-        Err(_) => fail(
-            field,
-            format!("must be \"absorb\", \"reflect\" or \"redraw\", got \"{value}\""),
-        ),
+/// A solver crate's refusal of one of its settings, as `table.field`.
+fn solver_error(table: &str, e: nlp::Error) -> (String, String) {
+    match e {
+        nlp::Error::InvalidSetting { name, reason } => (format!("{table}.{name}"), reason),
+        other => (table.to_string(), other.to_string()),
     }
 }
 
@@ -294,6 +264,9 @@ fn bound_handling(field: &str, value: &str) -> Check {
 /// is the table's path with `x` appended. Other errors keep serde's path
 /// and the parser's full one-line message (`shown`, with the line).
 pub(crate) fn field_of_error(path: &str, message: &str, shown: &str) -> (String, String) {
+    if let Some((inner, reason)) = nested_error(message) {
+        return field_of_error(&format!("{path}.{inner}"), reason, reason);
+    }
     let missing = message
         .strip_prefix("missing field `")
         .and_then(|rest| rest.strip_suffix('`'));
@@ -302,4 +275,12 @@ pub(crate) fn field_of_error(path: &str, message: &str, shown: &str) -> (String,
         Some(name) => (format!("{path}.{name}"), "missing field".into()),
         None => (path.to_string(), shown.to_string()),
     }
+}
+
+/// The inner path and reason of an error raised inside a solver table
+/// (`super::solver_table`).
+fn nested_error(message: &str) -> Option<(&str, &str)> {
+    message
+        .strip_prefix(super::solver_table::NESTED)?
+        .split_once("`: ")
 }

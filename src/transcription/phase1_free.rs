@@ -35,8 +35,9 @@ impl Phase1FreeTime {
         Phase1FreeTime {
             phase1,
             bounds,
-            slots: row_slots(samples, scenario.debris.len()).min(scenario.sqp.constraint_rows),
-            backoff: 2.0 * scenario.sqp.feasibility_tolerance,
+            slots: row_slots(samples, scenario.debris.len())
+                .min(scenario.sqp.refinement.constraint_rows),
+            backoff: 2.0 * scenario.sqp.solver.feasibility_tolerance,
             envelope: envelope(&scenario.uaav.air, &scenario.uaav.water),
         }
     }

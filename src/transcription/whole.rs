@@ -59,8 +59,8 @@ impl Whole {
                 (tf_max / scenario.mission.dt_s).ceil() as usize + 1,
                 scenario.debris.len(),
             )
-            .min(scenario.sqp.constraint_rows),
-            backoff: 2.0 * scenario.sqp.feasibility_tolerance,
+            .min(scenario.sqp.refinement.constraint_rows),
+            backoff: 2.0 * scenario.sqp.solver.feasibility_tolerance,
             bounds,
         }
     }

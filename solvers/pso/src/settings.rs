@@ -6,6 +6,8 @@ use std::str::FromStr;
 
 /// How an infeasible evaluation is scored against feasible ones.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "lowercase"))]
 pub enum ConstraintHandling {
     /// Every infeasible point scores `infeasible_score`: the swarm gets no
     /// hint of which infeasible point is closer to feasibility.
@@ -50,6 +52,8 @@ impl FromStr for ConstraintHandling {
 
 /// What happens to a position component that leaves its box (SPEC §6).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "lowercase"))]
 pub enum BoundHandling {
     /// The paper's: put on the nearest bound with its velocity zeroed. The
     /// bound then absorbs: a particle stays there until the pulls move it,
@@ -102,7 +106,13 @@ impl FromStr for BoundHandling {
 
 /// Parameters of the swarm. The defaults are those of Wu (2019), whose
 /// inertia schedule and acceleration constants follow Shi & Eberhart (1998).
+///
+/// With the `serde` feature the settings read from any serde format, every
+/// field optional (its default) and unknown fields refused; check them
+/// with [`Settings::validate`].
 #[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct Settings {
     /// Number of particles (count, ≥ 1). Default `100`.
     pub swarm_size: usize,

@@ -8,7 +8,13 @@ use nlp::Error;
 /// by its scale (the width of its bound box, or `max(1, |x0_j|)` when the box
 /// is unbounded or degenerate), so a trust radius of `0.1` lets every variable
 /// move by a tenth of its range.
+///
+/// With the `serde` feature the settings read from any serde format, every
+/// field optional (its default) and unknown fields refused; check them
+/// with [`Settings::validate`].
 #[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct Settings {
     /// Iterations (convex subproblems solved) before giving up. Default `50`.
     pub max_iterations: usize,
