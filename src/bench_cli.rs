@@ -6,7 +6,7 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use uaav_auv_bench::harness::gate::{judge, GateConfig};
-use uaav_auv_bench::harness::matrix::{merge, Matrix, Shard, Unit};
+use uaav_auv_bench::harness::matrix::{merge, Matrix, Shard, Unit, CLOSED_LOOP_SOLVERS};
 use uaav_auv_bench::harness::{Method, Overrides};
 use uaav_auv_bench::report::journal::{read_finished_rows, Journal, OutputLock};
 use uaav_auv_bench::report::lockfile::crate_versions;
@@ -90,9 +90,13 @@ pub struct BenchRunArgs {
     #[arg(long = "method", value_parser = ["two-phase", "whole"])]
     pub methods: Vec<String>,
     /// Solver(s): `pso`, `pso-paper` (the paper's swarm in every stage),
-    /// `pso+sqp`; default all three.
-    #[arg(long = "solver", value_parser = ["pso", "pso-paper", "pso+sqp"])]
+    /// `pso+sqp`, and the closed loops `pso-closed-loop`,
+    /// `pso+sqp-closed-loop` (two-phase only); default the first three.
+    #[arg(long = "solver", value_parser = ["pso", "pso-paper", "pso+sqp", "pso-closed-loop", "pso+sqp-closed-loop"])]
     pub solvers: Vec<String>,
+    /// Add both closed-loop solvers (issue 13) to the solvers run.
+    #[arg(long)]
+    pub closed_loop: bool,
     /// Run only the K-th of N slices of the matrix (e.g. 3/8), for a batch scheduler.
     #[arg(long, value_name = "K/N")]
     pub shard: Option<Shard>,
@@ -164,18 +168,23 @@ pub fn bench_run(
             })
             .collect()
     };
-    let solvers = if args.solvers.is_empty() {
+    let mut solvers: Vec<String> = if args.solvers.is_empty() {
         vec!["pso".into(), "pso-paper".into(), "pso+sqp".into()]
     } else {
         args.solvers.clone()
     };
+    if args.closed_loop {
+        solvers.extend(CLOSED_LOOP_SOLVERS.map(String::from));
+    }
+    solvers.sort();
+    solvers.dedup();
     let scenarios = load(&args.solve.scenarios)?;
     let overrides = args.solve.overrides();
     super::check_limits(
         &super::scenario_paths(&args.solve.scenarios),
         &scenarios,
         &overrides,
-        solvers.iter().any(|s| s == "pso+sqp"),
+        solvers.iter().any(|s| s.starts_with("pso+sqp")),
         args.solve.allow_large,
     )?;
     let matrix = Matrix {
@@ -294,7 +303,7 @@ fn resumed(out: &Path, matrix: &Matrix, units: &[Unit]) -> Result<(Vec<RunRow>, 
         check_row_settings(out, line, row, &matrix.row_settings(&units[i]))?;
         found[i] += 1;
     }
-    let complete = |i: usize| found[i] == matrix.solvers.len();
+    let complete = |i: usize| found[i] == matrix.solvers_for(units[i].method).count();
     let keep: Vec<RunRow> = rows
         .into_iter()
         .filter(|r| complete(owner[&r.sort_key()]))
@@ -307,7 +316,9 @@ fn resumed(out: &Path, matrix: &Matrix, units: &[Unit]) -> Result<(Vec<RunRow>, 
         "resuming {}: {} finished runs kept, {} to run",
         out.display(),
         keep.len(),
-        todo.len() * matrix.solvers.len()
+        todo.iter()
+            .map(|u| matrix.solvers_for(u.method).count())
+            .sum::<usize>()
     ));
     Ok((keep, todo))
 }

@@ -53,6 +53,58 @@ pub struct Scenario {
     pub pso: PsoSettings,
     pub sqp: SqpSettings,
     pub report: ReportSettings,
+    /// The closed loop (issue 13); absent, its defaults serve `--closed-loop`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub closed_loop: Option<ClosedLoopSettings>,
+}
+
+/// The closed loop (SPEC §7, "Closed loop"): during the mission the target
+/// is observed once per Δt with `target.kalman`'s noise, and the rest of
+/// the mission is re-solved every `period_s` from the vehicles' states.
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClosedLoopSettings {
+    /// Replanning period (s): a whole number of sampling intervals Δt, so
+    /// that every replanning moment is a sampling moment. Default 1 s.
+    #[serde(default = "one_second")]
+    pub period_s: f64,
+    /// Iteration limit of one replan's SQP (`pso+sqp`). Default 30.
+    #[serde(default = "thirty")]
+    pub sqp_max_iterations: usize,
+    /// Observation model during the mission: `kalman` (one fix per Δt,
+    /// the noise of the window before t0, the same stream) or `none` (the
+    /// filter keeps its estimate from the plan time; a control experiment).
+    #[serde(default)]
+    pub observation: Observation,
+}
+
+impl Default for ClosedLoopSettings {
+    fn default() -> Self {
+        ClosedLoopSettings {
+            period_s: one_second(),
+            sqp_max_iterations: thirty(),
+            observation: Observation::default(),
+        }
+    }
+}
+
+/// What the closed loop observes of the target during the mission.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Observation {
+    /// One position fix per Δt from the run's noise stream (`target.kalman`).
+    #[default]
+    Kalman,
+    /// No observation after the first plan.
+    None,
+}
+
+fn one_second() -> f64 {
+    1.0
+}
+
+fn thirty() -> usize {
+    30
 }
 
 /// Mission-wide settings.
@@ -155,8 +207,10 @@ pub struct KalmanConfig {
     pub process_accel_sigma_mps2: f64,
     /// Prior σ of the velocity (m/s).
     pub initial_velocity_sigma_mps: f64,
-    /// Seed of the measurement noise.
-    pub noise_seed: u64,
+    /// Seed of the measurement noise; absent (the default), each run's
+    /// noise is derived from its seed (`harness::noise_seed`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noise_seed: Option<u64>,
 }
 
 /// Strike geometry (Eqs. 7, 13, 14).
@@ -396,6 +450,11 @@ impl Scenario {
     /// The triangle bound J2 ≥ d_safe / 2 (SPEC §4).
     pub fn lower_bound_m(&self) -> f64 {
         0.5 * self.strike.d_safe_m
+    }
+
+    /// The closed loop's settings: the scenario's table or the defaults.
+    pub fn closed_loop_settings(&self) -> ClosedLoopSettings {
+        self.closed_loop.clone().unwrap_or_default()
     }
 
     /// Range checks after parsing: `Err((field, reason))`.

@@ -90,7 +90,43 @@ pub fn validate(s: &Scenario) -> Check {
     environment(s)?;
     transcription(s)?;
     pso(s)?;
-    crate::scenario_consistency::consistent(s)
+    crate::scenario_consistency::consistent(s)?;
+    closed_loop(s)
+}
+
+/// The `[closed_loop]` table: a period of whole sampling intervals, no
+/// longer than the longest mission (phase 1's time limit plus the
+/// whole method's largest final time), and a replan budget.
+fn closed_loop(s: &Scenario) -> Check {
+    let Some(c) = &s.closed_loop else {
+        return Ok(());
+    };
+    positive("closed_loop.period_s", c.period_s)?;
+    let steps = c.period_s / s.mission.dt_s;
+    if (steps - steps.round()).abs() > 1e-9 * steps.max(1.0) {
+        return fail(
+            "closed_loop.period_s",
+            format!(
+                "must be a whole number of sampling intervals (mission.dt_s = {}), got {}",
+                s.mission.dt_s, c.period_s
+            ),
+        );
+    }
+    let longest =
+        s.phase1.max_time_s + crate::transcription::final_time_box::whole_box(s, &s.true_track()).1;
+    if c.period_s >= longest {
+        return fail(
+            "closed_loop.period_s",
+            format!(
+                "{} s is not shorter than the longest mission ({longest:.1} s): it would never replan",
+                c.period_s
+            ),
+        );
+    }
+    if c.sqp_max_iterations < 1 {
+        return fail("closed_loop.sqp_max_iterations", "must be at least 1");
+    }
+    Ok(())
 }
 
 fn mission(s: &Scenario) -> Check {

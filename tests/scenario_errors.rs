@@ -684,7 +684,10 @@ fn kalman_table_with_knowledge_kalman_is_accepted() {
     );
     let s = Scenario::parse(&text, Path::new(FILE)).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(s.target.knowledge, Knowledge::Kalman);
-    assert_eq!(s.target.kalman.as_ref().map(|k| k.noise_seed), Some(7));
+    assert_eq!(
+        s.target.kalman.as_ref().map(|k| k.noise_seed),
+        Some(Some(7))
+    );
 }
 
 #[test]

@@ -5,8 +5,8 @@
 //! its seed only, never on the thread count or on the other units.
 
 use super::{
-    refine_two_phase, refine_whole, run_two_phase, run_whole, Method, Overrides, RunRecord,
-    RunSettings,
+    closed_loop_solver, refine_two_phase, refine_whole, run_closed_loop, run_two_phase, run_whole,
+    Method, Overrides, RunRecord, RunSettings,
 };
 use crate::report::runs_csv::{Provenance, RowSettings, RunRow};
 use crate::scenario::Scenario;
@@ -15,6 +15,14 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 
 /// The solvers of the matrix.
 pub const SOLVERS: [&str; 2] = ["pso", "pso+sqp"];
+
+/// The closed-loop solvers (issue 13): the two-phase method only.
+pub const CLOSED_LOOP_SOLVERS: [&str; 2] = ["pso-closed-loop", "pso+sqp-closed-loop"];
+
+/// Whether `solver` runs for `method` (the closed loop has no whole method).
+pub fn runs_for(solver: &str, method: Method) -> bool {
+    method == Method::TwoPhase || !CLOSED_LOOP_SOLVERS.contains(&solver)
+}
 
 /// One unit of work: a scenario, a method and a seed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -127,8 +135,7 @@ impl Matrix {
     /// [`RunRow::sort_key`] has them.
     pub fn unit_keys(&self, unit: &Unit) -> Vec<(String, String, u64, String)> {
         let name = &self.scenarios[unit.scenario].name;
-        self.solvers
-            .iter()
+        self.solvers_for(unit.method)
             .map(|s| {
                 (
                     name.clone(),
@@ -138,6 +145,11 @@ impl Matrix {
                 )
             })
             .collect()
+    }
+
+    /// The solvers that make rows for units of `method`.
+    pub fn solvers_for(&self, method: Method) -> impl Iterator<Item = &String> {
+        self.solvers.iter().filter(move |s| runs_for(s, method))
     }
 
     fn run_unit(&self, unit: &Unit, provenance: &Provenance) -> Vec<RunRow> {
@@ -165,8 +177,7 @@ impl Matrix {
             Ok(Err(e)) => e.to_string(),
             Err(panic) => panic_message(&panic),
         };
-        self.solvers
-            .iter()
+        self.solvers_for(unit.method)
             .map(|s| {
                 RunRow::failed(
                     (&scenario.name, unit.method, s, unit.seed),
@@ -192,28 +203,43 @@ fn solve_unit(
     settings: &RunSettings,
     solvers: &[String],
 ) -> Result<Vec<RunRecord>, nlp::Error> {
+    let wants = |name: &str| solvers.iter().any(|s| s == name) && runs_for(name, method);
     let pso = match method {
         Method::TwoPhase => run_two_phase(scenario, settings)?,
         Method::Whole => run_whole(scenario, settings)?,
     };
-    let mut records = Vec::new();
-    if solvers.iter().any(|s| s == "pso+sqp") {
-        records.push(match method {
+    let closed_sqp = closed_loop_solver("pso+sqp");
+    let refined = if wants("pso+sqp") || wants(&closed_sqp) {
+        Some(match method {
             Method::TwoPhase => refine_two_phase(scenario, settings, &pso)?,
             Method::Whole => refine_whole(scenario, settings, &pso)?,
-        });
+        })
+    } else {
+        None
+    };
+    let mut records = Vec::new();
+    if wants("pso") {
+        records.push(pso.clone());
     }
-    if solvers.iter().any(|s| s == PAPER_SOLVER) {
+    if wants(PAPER_SOLVER) {
         let paper = settings.paper();
         let mut record = match method {
             Method::TwoPhase => run_two_phase(scenario, &paper)?,
             Method::Whole => run_whole(scenario, &paper)?,
         };
         record.solver = PAPER_SOLVER.into();
-        records.insert(0, record);
+        records.push(record);
     }
-    if solvers.iter().any(|s| s == "pso") {
-        records.insert(0, pso);
+    if wants(&closed_loop_solver("pso")) {
+        records.push(run_closed_loop(scenario, settings, &pso)?);
+    }
+    if let Some(refined) = refined {
+        if wants(&closed_sqp) {
+            records.push(run_closed_loop(scenario, settings, &refined)?);
+        }
+        if wants("pso+sqp") {
+            records.push(refined);
+        }
     }
     Ok(records)
 }

@@ -2,6 +2,7 @@
 //! reports need: per-phase results, trajectories, timings, evaluations,
 //! and the verdict (feasibility per family, J2, gap to the bound, hit).
 
+pub mod closed_loop;
 pub mod gate;
 mod knowledge;
 pub mod matrix;
@@ -11,7 +12,8 @@ mod subgrid;
 mod two_phase;
 mod whole;
 
-pub use knowledge::{planner_track, PlannerTrack};
+pub use closed_loop::{closed_loop_solver, run_closed_loop, ClosedLoopLog, Replan};
+pub use knowledge::{noise_seed, planner_track, planner_track_for_seed, PlannerTrack};
 pub use record::{MissionOutcome, PhaseRun, RunRecord, SwarmCensus};
 pub use refine::{refine_two_phase, refine_whole, Refinement};
 pub use subgrid::between_samples;

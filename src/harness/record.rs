@@ -113,6 +113,8 @@ pub struct RunRecord {
     /// Phase 1 refined to a continuous tf1 but not chained into the
     /// mission (`sqp.chain_phase1 = false`): reported beside it.
     pub phase1_refinement: Option<super::Refinement>,
+    /// The closed loop's replans, for a closed-loop run.
+    pub closed_loop: Option<super::ClosedLoopLog>,
 }
 
 impl RunRecord {
@@ -132,6 +134,7 @@ impl RunRecord {
             phases: Vec::new(),
             outcome: super::two_phase::no_strike(&Violations::default(), "not solved"),
             phase1_refinement: None,
+            closed_loop: None,
         }
     }
 

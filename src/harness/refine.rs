@@ -292,7 +292,7 @@ pub fn refine_whole(
 ) -> Result<RunRecord, nlp::Error> {
     let mut record = pso.clone();
     record.solver = "pso+sqp".into();
-    let planned = super::planner_track(scenario, 0.0);
+    let planned = super::planner_track_for_seed(scenario, settings.seed, 0.0);
     let problem = Whole::new(scenario, settings.points, planned.track);
     let run = &pso.phases[0];
     let (x, refinement) = refine_first_order(&problem, &run.x, scenario)?;

@@ -1,8 +1,10 @@
 //! The two-phase method (SPEC §1): plan phase 1, then phase 2 from phase
 //! 1's end, each with its own swarm of the same size and budget.
 
-use super::{between_samples, combine, last_sample, phase_run, planner_track, solve_with_pso};
-use super::{Method, MissionOutcome, PhaseRun, PlannerTrack, RunRecord, RunSettings};
+use super::{between_samples, combine, last_sample, phase_run, planner_track_for_seed};
+use super::{
+    solve_with_pso, Method, MissionOutcome, PhaseRun, PlannerTrack, RunRecord, RunSettings,
+};
 use crate::scenario::Scenario;
 use crate::target::Track;
 use crate::transcription::phase2::Strike;
@@ -111,7 +113,7 @@ pub(crate) fn phase2_problem(
     tf1: f64,
 ) -> (Phase2, PlannerTrack) {
     let start = (last_sample(&run1.samples).uaav, scenario.auv.start.state());
-    let planned = planner_track(scenario, tf1);
+    let planned = planner_track_for_seed(scenario, settings.seed, tf1);
     let phase2 = Phase2::new(scenario, settings.points, start, tf1, planned.track);
     (phase2, planned)
 }

@@ -3,7 +3,8 @@
 
 use super::two_phase::{no_strike, strike_outcome};
 use super::{
-    between_samples, phase_run, planner_track, solve_with_pso, Method, RunRecord, RunSettings,
+    between_samples, phase_run, planner_track_for_seed, solve_with_pso, Method, RunRecord,
+    RunSettings,
 };
 use super::{MissionOutcome, PhaseRun};
 use crate::scenario::Scenario;
@@ -15,7 +16,7 @@ use crate::transcription::Whole;
 /// measurements up to t0 = 0 (SPEC §7).
 pub fn run_whole(scenario: &Scenario, settings: &RunSettings) -> Result<RunRecord, nlp::Error> {
     settings.validate()?;
-    let planned = planner_track(scenario, 0.0);
+    let planned = planner_track_for_seed(scenario, settings.seed, 0.0);
     let problem = Whole::new(scenario, settings.points, planned.track);
     let (outcome, history, wall) = solve_with_pso(&problem, &settings.pso_for_stage(3))?;
     let (end, recorder) = problem.record(&outcome.solution.x);

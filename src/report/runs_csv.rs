@@ -69,13 +69,30 @@ pub struct RunRow {
     pub pso_iterations: usize,
     pub points: usize,
     pub constraint_handling: String,
+    /// Closed-loop runs (issue 13): replans made and kept (the previous
+    /// plan flew on), each replan's wall time (s) and SQP or PSO
+    /// iterations, space-separated in time order, and the prediction error
+    /// of the strike point at tf1 and at the last replan (m).
+    #[serde(default)]
+    pub replans: Option<usize>,
+    #[serde(default)]
+    pub replans_kept: Option<usize>,
+    #[serde(default)]
+    pub replan_times_s: Option<String>,
+    #[serde(default)]
+    pub replan_iterations: Option<String>,
+    #[serde(default)]
+    pub prediction_error_first_m: Option<f64>,
+    #[serde(default)]
+    pub prediction_error_last_m: Option<f64>,
     pub commit: String,
     pub cpu: String,
     pub cores: usize,
 }
 
 /// The columns that hold timings: they differ from run to run.
-pub const TIMING_COLUMNS: [&str; 11] = [
+pub const TIMING_COLUMNS: [&str; 12] = [
+    "replan_times_s",
     "time_phase1_s",
     "time_phase2_s",
     "time_pso_s",
@@ -160,6 +177,19 @@ impl<'a> Refinements<'a> {
             .map(|f| part(&f.timing))
             .sum()
     }
+}
+
+fn joined(items: impl Iterator<Item = String>) -> String {
+    items.collect::<Vec<_>>().join(" ")
+}
+
+/// The numbers of a space-separated column (`replan_times_s`, …).
+pub fn numbers(field: Option<&str>) -> Vec<f64> {
+    field
+        .unwrap_or("")
+        .split_whitespace()
+        .filter_map(|v| v.parse().ok())
+        .collect()
 }
 
 fn terminal(s: &crate::model::State<f64>) -> String {
@@ -263,6 +293,29 @@ impl RunRow {
             pso_iterations: settings.pso_iterations,
             points: settings.points,
             constraint_handling: r.constraint_handling.to_string(),
+            replans: r.closed_loop.as_ref().map(|l| l.replans().len()),
+            replans_kept: r
+                .closed_loop
+                .as_ref()
+                .map(|l| l.replans().iter().filter(|p| !p.accepted).count()),
+            replan_times_s: r
+                .closed_loop
+                .as_ref()
+                .map(|l| joined(l.replans().iter().map(|p| format!("{:.6}", p.solve_time_s)))),
+            replan_iterations: r
+                .closed_loop
+                .as_ref()
+                .map(|l| joined(l.replans().iter().map(|p| p.iterations.to_string()))),
+            prediction_error_first_m: r
+                .closed_loop
+                .as_ref()
+                .and_then(|l| l.replans.first())
+                .map(|p| p.prediction_error_m),
+            prediction_error_last_m: r
+                .closed_loop
+                .as_ref()
+                .and_then(|l| l.replans.last())
+                .map(|p| p.prediction_error_m),
             commit: provenance.commit.clone(),
             cpu: provenance.cpu.clone(),
             cores: provenance.cores,
@@ -324,6 +377,12 @@ impl RunRow {
             pso_iterations: settings.pso_iterations,
             points: settings.points,
             constraint_handling: String::new(),
+            replans: None,
+            replans_kept: None,
+            replan_times_s: None,
+            replan_iterations: None,
+            prediction_error_first_m: None,
+            prediction_error_last_m: None,
             commit: provenance.commit.clone(),
             cpu: provenance.cpu.clone(),
             cores: provenance.cores,

@@ -121,6 +121,45 @@ impl Phase2 {
         self.start_time
     }
 
+    /// Widens the box of tf2 to hold `tf` (s): a replan of the closed loop
+    /// must be able to keep its warm start's final time, which a box
+    /// derived for a strike at the bound may exclude.
+    pub fn include_final_time(&mut self, tf: f64) {
+        let last = self.lower.len() - 1;
+        self.lower[last] = self.lower[last].min(tf);
+        self.upper[last] = self.upper[last].max(tf);
+    }
+
+    /// The plan `x` from phase time `elapsed` on, as a decision vector of a
+    /// phase 2 of `points` points over the remaining `tf2 − elapsed`: each
+    /// control channel read (Eq. 19) at the new collocation points' times
+    /// (the closed loop's warm start, "the previous plan shifted in time").
+    pub fn shifted(&self, x: &[f64], elapsed: f64, points: usize) -> Vec<f64> {
+        let d = self.collocation.points();
+        let tf = x[6 * d];
+        let remaining = tf - elapsed;
+        let nodes = Collocation::new(points);
+        let at: Vec<_> = nodes
+            .nodes()
+            .iter()
+            .map(|u| self.collocation.locate((elapsed + u * remaining) / tf))
+            .collect();
+        let mut out = Vec::with_capacity(6 * points + 1);
+        for first in [0, 3] {
+            let controls: Vec<_> = at.iter().map(|s| control_at(s, x, d, first)).collect();
+            out.extend(controls.iter().map(|u| u.q));
+            out.extend(controls.iter().map(|u| u.r));
+            out.extend(controls.iter().map(|u| u.a));
+        }
+        out.push(remaining);
+        out
+    }
+
+    /// The planned target track.
+    pub fn target(&self) -> &Track {
+        &self.target
+    }
+
     /// Simulates both vehicles over [0, tf2], streaming every constraint
     /// into `sink`: Eqs. 3–5, 9–13 at every sampling moment, Eq. 6 over
     /// every interval, Eq. 14 at tf2.
