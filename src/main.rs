@@ -7,7 +7,9 @@ use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use uaav_auv_bench::harness::{refine_two_phase, refine_whole, run_two_phase, run_whole};
+use uaav_auv_bench::harness::{
+    refine_two_phase, refine_whole, run_closed_loop, run_two_phase, run_whole,
+};
 use uaav_auv_bench::harness::{Overrides, RunRecord, RunSettings};
 use uaav_auv_bench::limits::{self, Estimate};
 use uaav_auv_bench::report::{summary_markdown, trajectory_csv, write_atomic};
@@ -87,6 +89,10 @@ struct RunArgs {
     /// SQP on Clarabel); default both.
     #[arg(long = "solver", value_name = "SOLVER", value_parser = ["pso", "pso+sqp"])]
     solvers: Vec<String>,
+    /// Also fly each two-phase run in the closed loop (issue 13): rows
+    /// `<solver>-closed-loop`, replanned per the scenario's `[closed_loop]`.
+    #[arg(long)]
+    closed_loop: bool,
     /// Folder the reports are written to.
     #[arg(long, default_value = "reports")]
     out_dir: PathBuf,
@@ -147,7 +153,14 @@ fn run(args: &RunArgs) -> Result<()> {
     let solved: Vec<Result<Vec<RunRecord>>> = with_progress(&estimate, || {
         scenarios
             .par_iter()
-            .map(|scenario| solve_scenario(scenario, &overrides, wants_pso, wants_sqp))
+            .map(|scenario| {
+                solve_scenario(
+                    scenario,
+                    &overrides,
+                    (wants_pso, wants_sqp),
+                    args.closed_loop,
+                )
+            })
             .collect()
     });
     let mut records = Vec::new();
@@ -175,8 +188,8 @@ fn run(args: &RunArgs) -> Result<()> {
 fn solve_scenario(
     scenario: &Scenario,
     overrides: &Overrides,
-    wants_pso: bool,
-    wants_sqp: bool,
+    (wants_pso, wants_sqp): (bool, bool),
+    closed_loop: bool,
 ) -> Result<Vec<RunRecord>> {
     let settings = RunSettings::new(scenario, overrides);
     let context = || format!("solving scenario {}", scenario.name);
@@ -192,7 +205,14 @@ fn solve_scenario(
             .then(|| refine_two_phase(scenario, &settings, &pso))
             .transpose()
             .with_context(context)?;
-        Ok(keep(pso, refined))
+        let mut closed = Vec::new();
+        if closed_loop {
+            let open = [wants_pso.then_some(&pso), refined.as_ref()];
+            for open in open.into_iter().flatten() {
+                closed.push(run_closed_loop(scenario, &settings, open).with_context(context)?);
+            }
+        }
+        Ok(keep(pso, refined).into_iter().chain(closed).collect())
     };
     let whole = || -> Result<Vec<RunRecord>> {
         let pso = run_whole(scenario, &settings).with_context(context)?;
@@ -336,7 +356,13 @@ fn write_plots(out_dir: &Path, record: &RunRecord, scenario: &Scenario) -> Resul
         ("distance", plots::distance_svg(record, scenario)),
         ("convergence", plots::convergence_svg(record)),
     ];
-    for (kind, svg) in figures {
+    let replans = record.closed_loop.as_ref().map(|_| {
+        (
+            "replans",
+            uaav_auv_bench::report::closed_loop::replans_svg(record),
+        )
+    });
+    for (kind, svg) in figures.into_iter().chain(replans) {
         let svg = svg.with_context(|| format!("plotting {stem} {kind}"))?;
         let path = out_dir.join("plots").join(format!("{stem}-{kind}.svg"));
         write_atomic(&path, svg.as_bytes())

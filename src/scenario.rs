@@ -68,9 +68,17 @@ pub struct ClosedLoopSettings {
     /// that every replanning moment is a sampling moment. Default 1 s.
     #[serde(default = "one_second")]
     pub period_s: f64,
-    /// Iteration limit of one replan's SQP (`pso+sqp`). Default 30.
-    #[serde(default = "thirty")]
+    /// Iteration limit of one replan's SQP (`pso+sqp`). Default 3:
+    /// measured on moving-kalman over 30 seeds, 3 hit on 30 of 30 with a
+    /// median of 3 iterations, 1 (a real-time iteration) on 28 of 30 with
+    /// a quarter of the time (README, "Closed loop").
+    #[serde(default = "three")]
     pub sqp_max_iterations: usize,
+    /// First trust radius of a replan's SQP (scaled variables, as
+    /// `sqp::Settings::trust_radius_initial`): a warm start sits near its
+    /// optimum, so a smaller first step than a PSO start's. Default 0.1.
+    #[serde(default = "tenth")]
+    pub sqp_trust_radius_initial: f64,
     /// Observation model during the mission: `kalman` (one fix per Δt,
     /// the noise of the window before t0, the same stream) or `none` (the
     /// filter keeps its estimate from the plan time; a control experiment).
@@ -82,7 +90,8 @@ impl Default for ClosedLoopSettings {
     fn default() -> Self {
         ClosedLoopSettings {
             period_s: one_second(),
-            sqp_max_iterations: thirty(),
+            sqp_max_iterations: three(),
+            sqp_trust_radius_initial: tenth(),
             observation: Observation::default(),
         }
     }
@@ -103,8 +112,8 @@ fn one_second() -> f64 {
     1.0
 }
 
-fn thirty() -> usize {
-    30
+fn tenth() -> f64 {
+    0.1
 }
 
 /// Mission-wide settings.

@@ -126,7 +126,10 @@ fn closed_loop(s: &Scenario) -> Check {
     if c.sqp_max_iterations < 1 {
         return fail("closed_loop.sqp_max_iterations", "must be at least 1");
     }
-    Ok(())
+    positive(
+        "closed_loop.sqp_trust_radius_initial",
+        c.sqp_trust_radius_initial,
+    )
 }
 
 fn mission(s: &Scenario) -> Check {

@@ -93,7 +93,7 @@ fn shard_specifications_are_checked() {
 /// rewrite the snapshot after an intended change.
 #[test]
 fn the_readme_matches_its_snapshot() {
-    let mut m = small_matrix(&["pso"], 0..2);
+    let mut m = small_matrix(&["pso", "pso-closed-loop"], 0..2);
     m.overrides.swarm_size = Some(40);
     m.overrides.iterations = Some(40);
     let rows = m.run(&m.units(), &|| {});
@@ -112,6 +112,8 @@ fn the_readme_matches_its_snapshot() {
         std::fs::read_to_string(path).expect("snapshot exists (UPDATE_SNAPSHOTS=1 writes it)");
     assert_eq!(md, expected);
     assert!(md.contains("| static | two-phase | pso | 2 |"));
+    assert!(md.contains("## Closed loop against open loop"));
+    assert!(md.contains("| moving-kalman | pso-closed-loop | 2 |"));
 }
 
 fn row(solver: &str, seed: u64, feasible: bool, hit: bool, gap: f64) -> RunRow {

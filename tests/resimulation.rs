@@ -937,3 +937,30 @@ fn trajectories_resimulate_and_verdicts_hold() {
         "no feasible two-phase run among {runs}: the verdict checks were vacuous"
     );
 }
+
+/// The closed loop's executed trajectory (issue 13) passes the same
+/// independent checks: it re-simulates from its own rows, its verdict
+/// holds, and its J2 is against the true target.
+#[test]
+fn closed_loop_trajectories_resimulate_and_verdicts_hold() {
+    let sc = load("moving-kalman");
+    let mut findings = Vec::new();
+    let mut checked = 0;
+    for seed in 0..3 {
+        let open = small_run(&sc, seed, false);
+        let settings = RunSettings::new(
+            &sc,
+            &Overrides {
+                swarm_size: Some(SWARM),
+                iterations: Some(ITERATIONS),
+                seed: Some(seed),
+                ..Default::default()
+            },
+        );
+        let closed = uaav_auv_bench::harness::run_closed_loop(&sc, &settings, &open).unwrap();
+        checked += usize::from(closed.closed_loop.is_some());
+        findings.extend(check_run(&sc, &closed, false).findings);
+    }
+    assert!(checked >= 1, "no seed reached phase 2: nothing checked");
+    assert!(findings.is_empty(), "{}", findings.join("\n"));
+}

@@ -39,6 +39,7 @@ pub fn readme_markdown(rows: &[RunRow], inputs: &ReadmeInputs) -> String {
     methods_verdict(&mut md, &stats);
     refinement_cost(&mut md, rows, inputs);
     planned_against_realised(&mut md, rows);
+    super::closed_loop::readme_section(&mut md, rows, inputs.mask_timings);
     ecdf(&mut md, &stats);
     families(&mut md, rows);
     terminal_states(&mut md, rows);

@@ -27,6 +27,7 @@ pub fn summary_markdown(records: &[RunRecord], command: &str) -> String {
     terminal_section(&mut md, records);
     census_section(&mut md, records);
     prediction_section(&mut md, records);
+    super::closed_loop::summary_section(&mut md, records);
     let _ = writeln!(md, "\nFor comparison, {INDEPENDENT_STATIC}.");
     md
 }

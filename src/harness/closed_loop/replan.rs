@@ -32,9 +32,11 @@ pub struct SqpReplanner {
 impl SqpReplanner {
     /// The scenario's SQP with `closed_loop.sqp_max_iterations`.
     pub fn new(scenario: &Scenario) -> Self {
+        let own = scenario.closed_loop_settings();
         SqpReplanner {
             settings: sqp::Settings {
-                max_iterations: scenario.closed_loop_settings().sqp_max_iterations,
+                max_iterations: own.sqp_max_iterations,
+                trust_radius_initial: own.sqp_trust_radius_initial,
                 feasibility_tolerance: scenario.sqp.feasibility_tolerance,
                 ..sqp::Settings::default()
             },
@@ -106,7 +108,7 @@ impl Plan {
     pub fn new(problem: Phase2, x: Vec<f64>) -> Plan {
         let (_, recorder) = problem.record(&x);
         Plan {
-            feasible: recorder.violations.feasible(),
+            feasible: recorder.violations.feasible() && x.iter().all(|v| v.is_finite()),
             samples: recorder.samples,
             problem,
             x,
