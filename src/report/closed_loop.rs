@@ -5,7 +5,7 @@
 
 use super::runs_csv::{numbers, RunRow};
 use super::stats::quantile;
-use crate::harness::{Replan, RunRecord};
+use crate::harness::{Method, Replan, RunRecord, Solver};
 use plotters::prelude::*;
 use std::fmt::Write;
 
@@ -145,7 +145,7 @@ fn span(values: impl Iterator<Item = f64>) -> (f64, f64) {
 pub fn readme_section(md: &mut String, rows: &[RunRow], mask_timings: bool) {
     let closed: Vec<&RunRow> = rows
         .iter()
-        .filter(|r| r.solver.ends_with("-closed-loop"))
+        .filter(|r| Solver::CLOSED_LOOP.contains(&r.solver))
         .collect();
     if closed.is_empty() {
         return;
@@ -164,22 +164,23 @@ pub fn readme_section(md: &mut String, rows: &[RunRow], mask_timings: bool) {
         "| scenario | solver | runs | feasible | hits | hit rate | planned J2 | realised J2 | realised gap |"
     );
     let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
-    let mut keys: Vec<(&str, &str)> = closed
+    let mut keys: Vec<(&str, Solver)> = closed
         .iter()
         .flat_map(|r| {
-            let open = r.solver.trim_end_matches("-closed-loop");
             [
-                (r.scenario.as_str(), open),
-                (r.scenario.as_str(), r.solver.as_str()),
+                (r.scenario.as_str(), r.solver.open_loop()),
+                (r.scenario.as_str(), r.solver),
             ]
         })
         .collect();
-    keys.sort_unstable();
+    keys.sort_by_key(|&(scenario, s)| (scenario, s.open_loop(), s != s.open_loop()));
     keys.dedup();
     for (scenario, solver) in &keys {
         let group: Vec<&RunRow> = rows
             .iter()
-            .filter(|r| r.method == "two-phase" && r.scenario == *scenario && r.solver == *solver)
+            .filter(|r| {
+                r.method == Method::TwoPhase && r.scenario == *scenario && r.solver == *solver
+            })
             .collect();
         if group.is_empty() {
             continue;
@@ -222,9 +223,9 @@ fn replan_cost(md: &mut String, closed: &[&RunRow], mask_timings: bool) {
         "| scenario | solver | replans | kept | time median (ms) | p95 (ms) | max (ms) | iterations median | error at tf1 | error at last replan |"
     );
     let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
-    let mut keys: Vec<(&str, &str)> = closed
+    let mut keys: Vec<(&str, Solver)> = closed
         .iter()
-        .map(|r| (r.scenario.as_str(), r.solver.as_str()))
+        .map(|r| (r.scenario.as_str(), r.solver))
         .collect();
     keys.sort_unstable();
     keys.dedup();

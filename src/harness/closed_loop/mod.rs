@@ -31,7 +31,7 @@ pub use execute::resimulate;
 pub use replan::{PsoReplanner, Replanner, Solved, SqpReplanner};
 
 use super::two_phase::{phase2_problem, two_phase_outcome};
-use super::{last_sample, planner_track_for_seed, RunRecord, RunSettings};
+use super::{last_sample, planner_track_for_seed, RunRecord, RunSettings, Solver};
 use crate::model::State;
 use crate::scenario::{Observation, Scenario};
 use crate::target::Track;
@@ -81,11 +81,6 @@ impl ClosedLoopLog {
     }
 }
 
-/// The solver name of `solver`'s closed-loop row.
-pub fn closed_loop_solver(solver: &str) -> String {
-    format!("{solver}-closed-loop")
-}
-
 /// The closed loop run from `open`, a two-phase run of `pso` or
 /// `pso+sqp`, with that solver's replanner ([`SqpReplanner`] or
 /// [`PsoReplanner`]).
@@ -94,16 +89,16 @@ pub fn run_closed_loop(
     settings: &RunSettings,
     open: &RunRecord,
 ) -> Result<RunRecord, nlp::Error> {
-    if open.solver == "pso+sqp" {
+    if open.solver == Solver::PsoSqp {
         close_loop(scenario, settings, open, &SqpReplanner::new(scenario))
     } else {
         close_loop(scenario, settings, open, &PsoReplanner::new(settings))
     }
 }
 
-/// The closed loop from the open-loop run `open` with `replanner`. A run
-/// whose open loop never reached a phase-2 plan is returned as it is,
-/// renamed (nothing to close the loop on).
+/// The closed loop from the open-loop run `open` with `replanner`, as the
+/// row of `open`'s closed-loop solver. A run whose open loop never reached
+/// a phase-2 plan is returned as it is (nothing to close the loop on).
 pub fn close_loop(
     scenario: &Scenario,
     settings: &RunSettings,
@@ -111,7 +106,7 @@ pub fn close_loop(
     replanner: &dyn Replanner,
 ) -> Result<RunRecord, nlp::Error> {
     let mut record = open.clone();
-    record.solver = closed_loop_solver(&open.solver);
+    record.solver = open.solver.closed_loop().unwrap_or(open.solver);
     let (Some(tf1), [run1, run2]) = (open.outcome.tf1, &open.phases[..]) else {
         return Ok(record);
     };

@@ -4,7 +4,7 @@
 
 use crate::harness::derive_seed;
 use crate::scenario::Scenario;
-use crate::transcription::Phase2;
+use crate::transcription::{Phase2, Transcription};
 
 /// What a replan's solver returned.
 #[derive(Clone, Debug)]

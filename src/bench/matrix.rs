@@ -4,25 +4,14 @@
 //! recorded as failed and the others go on. A unit's result depends on
 //! its seed only, never on the thread count or on the other units.
 
-use super::{
-    closed_loop_solver, refine_two_phase, refine_whole, run_closed_loop, run_two_phase, run_whole,
-    Method, Overrides, RunRecord, RunSettings,
+use crate::harness::{
+    refine_two_phase, refine_whole, run_closed_loop, run_two_phase, run_whole, Method, Overrides,
+    RunRecord, RunSettings, Solver,
 };
 use crate::report::runs_csv::{Provenance, RowSettings, RunRow};
 use crate::scenario::Scenario;
 use rayon::prelude::*;
 use std::panic::{catch_unwind, AssertUnwindSafe};
-
-/// The solvers of the matrix.
-pub const SOLVERS: [&str; 2] = ["pso", "pso+sqp"];
-
-/// The closed-loop solvers (issue 13): the two-phase method only.
-pub const CLOSED_LOOP_SOLVERS: [&str; 2] = ["pso-closed-loop", "pso+sqp-closed-loop"];
-
-/// Whether `solver` runs for `method` (the closed loop has no whole method).
-pub fn runs_for(solver: &str, method: Method) -> bool {
-    method == Method::TwoPhase || !CLOSED_LOOP_SOLVERS.contains(&solver)
-}
 
 /// One unit of work: a scenario, a method and a seed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -37,7 +26,7 @@ pub struct Unit {
 pub struct Matrix {
     pub scenarios: Vec<Scenario>,
     pub methods: Vec<Method>,
-    pub solvers: Vec<String>,
+    pub solvers: Vec<Solver>,
     pub seeds: Vec<u64>,
     pub overrides: Overrides,
 }
@@ -133,23 +122,19 @@ impl Matrix {
 
     /// The row keys (scenario, method, seed, solver) of a unit, as
     /// [`RunRow::sort_key`] has them.
-    pub fn unit_keys(&self, unit: &Unit) -> Vec<(String, String, u64, String)> {
+    pub fn unit_keys(&self, unit: &Unit) -> Vec<(String, Method, u64, Solver)> {
         let name = &self.scenarios[unit.scenario].name;
         self.solvers_for(unit.method)
-            .map(|s| {
-                (
-                    name.clone(),
-                    unit.method.name().to_string(),
-                    unit.seed,
-                    s.clone(),
-                )
-            })
+            .map(|s| (name.clone(), unit.method, unit.seed, s))
             .collect()
     }
 
     /// The solvers that make rows for units of `method`.
-    pub fn solvers_for(&self, method: Method) -> impl Iterator<Item = &String> {
-        self.solvers.iter().filter(move |s| runs_for(s, method))
+    pub fn solvers_for(&self, method: Method) -> impl Iterator<Item = Solver> + '_ {
+        self.solvers
+            .iter()
+            .copied()
+            .filter(move |s| s.runs_for(method))
     }
 
     fn run_unit(&self, unit: &Unit, provenance: &Provenance) -> Vec<RunRow> {
@@ -190,26 +175,21 @@ impl Matrix {
     }
 }
 
-/// The PSO with the paper's swarm in every stage (`RunSettings::paper`),
-/// a solver of its own in the run matrix so that reports show it beside
-/// the default `pso`.
-pub const PAPER_SOLVER: &str = "pso-paper";
-
 /// The PSO run of a unit and, when asked for, its refinement and the
-/// paper's swarm.
-fn solve_unit(
+/// paper's swarm (`Solver::PsoPaper`, a solver of its own so that reports
+/// show it beside the default `pso`).
+pub fn solve_unit(
     scenario: &Scenario,
     method: Method,
     settings: &RunSettings,
-    solvers: &[String],
+    solvers: &[Solver],
 ) -> Result<Vec<RunRecord>, nlp::Error> {
-    let wants = |name: &str| solvers.iter().any(|s| s == name) && runs_for(name, method);
+    let wants = |solver: Solver| solvers.contains(&solver) && solver.runs_for(method);
     let pso = match method {
         Method::TwoPhase => run_two_phase(scenario, settings)?,
         Method::Whole => run_whole(scenario, settings)?,
     };
-    let closed_sqp = closed_loop_solver("pso+sqp");
-    let refined = if wants("pso+sqp") || wants(&closed_sqp) {
+    let refined = if wants(Solver::PsoSqp) || wants(Solver::PsoSqpClosedLoop) {
         Some(match method {
             Method::TwoPhase => refine_two_phase(scenario, settings, &pso)?,
             Method::Whole => refine_whole(scenario, settings, &pso)?,
@@ -218,28 +198,28 @@ fn solve_unit(
         None
     };
     let mut records = Vec::new();
-    if wants("pso") {
-        records.push(pso.clone());
-    }
-    if wants(PAPER_SOLVER) {
+    if wants(Solver::PsoPaper) {
         let paper = settings.paper();
         let mut record = match method {
             Method::TwoPhase => run_two_phase(scenario, &paper)?,
             Method::Whole => run_whole(scenario, &paper)?,
         };
-        record.solver = PAPER_SOLVER.into();
+        record.solver = Solver::PsoPaper;
         records.push(record);
     }
-    if wants(&closed_loop_solver("pso")) {
+    if wants(Solver::PsoClosedLoop) {
         records.push(run_closed_loop(scenario, settings, &pso)?);
     }
     if let Some(refined) = refined {
-        if wants(&closed_sqp) {
+        if wants(Solver::PsoSqpClosedLoop) {
             records.push(run_closed_loop(scenario, settings, &refined)?);
         }
-        if wants("pso+sqp") {
+        if wants(Solver::PsoSqp) {
             records.push(refined);
         }
+    }
+    if wants(Solver::Pso) {
+        records.insert(0, pso);
     }
     Ok(records)
 }
