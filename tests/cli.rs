@@ -116,6 +116,27 @@ fn bad_scenario_is_refused_naming_file_and_field() {
     assert!(!out_dir.join(TWO_PHASE_CSV).exists());
 }
 
+/// A malformed `[closed_loop]` table (issue 13) stops the run with exit
+/// code 1, the file, the dotted field and the reason, and no output.
+#[test]
+fn bad_closed_loop_table_is_refused_with_exit_code_1() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = format!("{}\n[closed_loop]\nperiod_s = -2.0\n", static_text());
+    let bad = write(dir.path(), "bad-loop.toml", &text);
+    let out_dir = dir.path().join("out");
+    let out = tiny_run(&bad, &out_dir, &["--closed-loop"]);
+    assert_refused(
+        &out,
+        &[
+            &bad.display().to_string(),
+            "closed_loop.period_s",
+            "positive",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(1));
+    assert!(!out_dir.join("summary.md").exists());
+}
+
 #[test]
 fn unknown_field_is_refused_naming_file_and_field() {
     let dir = tempfile::tempdir().unwrap();
