@@ -900,7 +900,11 @@ fn trajectories_resimulate_and_verdicts_hold() {
     let mut feasible_whole = 0usize;
     let mut feasible_independent = 0usize;
     let files = scenario_files();
-    assert_eq!(files.len(), 4, "bundled scenarios: {files:?}");
+    assert_eq!(
+        files.len(),
+        5,
+        "bundled scenarios (SPEC §7, offset, moving-kalman-noisy): {files:?}"
+    );
     for file in &files {
         let sc = Scenario::load(file).expect("bundled scenario");
         for seed in SEEDS {
