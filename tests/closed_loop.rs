@@ -221,6 +221,11 @@ fn bad_closed_loop_tables_are_refused() {
             "positive",
         ),
         (
+            "sqp_subproblem_tolerance = 0.5",
+            "closed_loop.sqp_subproblem_tolerance",
+            "below 1e-2",
+        ),
+        (
             "observation = \"radar\"",
             "closed_loop.observation",
             "unknown variant",

@@ -82,6 +82,10 @@ pub struct ClosedLoopSettings {
     /// optimum, so a smaller first step than a PSO start's. Default 0.1.
     #[serde(default = "tenth")]
     pub sqp_trust_radius_initial: f64,
+    /// Clarabel's tolerances in a replan's subproblems (as
+    /// `sqp::Settings::subproblem_tolerance`). Default 1e-9, the refinement's.
+    #[serde(default = "clarabel_tolerance")]
+    pub sqp_subproblem_tolerance: f64,
     /// Observation model during the mission: `kalman` (one fix per Δt,
     /// the noise of the window before t0, the same stream) or `none` (the
     /// filter keeps its estimate from the plan time; a control experiment).
@@ -95,6 +99,7 @@ impl Default for ClosedLoopSettings {
             period_s: one_second(),
             sqp_max_iterations: three(),
             sqp_trust_radius_initial: tenth(),
+            sqp_subproblem_tolerance: clarabel_tolerance(),
             observation: Observation::default(),
         }
     }
@@ -117,6 +122,10 @@ fn one_second() -> f64 {
 
 fn tenth() -> f64 {
     0.1
+}
+
+fn clarabel_tolerance() -> f64 {
+    1e-9
 }
 
 /// Mission-wide settings.

@@ -129,7 +129,16 @@ fn closed_loop(s: &Scenario) -> Check {
     positive(
         "closed_loop.sqp_trust_radius_initial",
         c.sqp_trust_radius_initial,
-    )
+    )?;
+    let tolerance = "closed_loop.sqp_subproblem_tolerance";
+    positive(tolerance, c.sqp_subproblem_tolerance)?;
+    if c.sqp_subproblem_tolerance >= 1e-2 {
+        return fail(
+            tolerance,
+            "must be below 1e-2 for the subproblems to mean anything",
+        );
+    }
+    Ok(())
 }
 
 fn mission(s: &Scenario) -> Check {

@@ -37,6 +37,7 @@ impl SqpReplanner {
             settings: sqp::Settings {
                 max_iterations: own.sqp_max_iterations,
                 trust_radius_initial: own.sqp_trust_radius_initial,
+                subproblem_tolerance: own.sqp_subproblem_tolerance,
                 feasibility_tolerance: scenario.sqp.feasibility_tolerance,
                 ..sqp::Settings::default()
             },
