@@ -5,8 +5,8 @@
 //! its seed only, never on the thread count or on the other units.
 
 use crate::harness::{
-    refine_two_phase, refine_whole, run_two_phase, run_whole, Method, Overrides, RunRecord,
-    RunSettings, Solver,
+    refine_two_phase, refine_whole, run_closed_loop, run_two_phase, run_whole, Method, Overrides,
+    RunRecord, RunSettings, Solver,
 };
 use crate::report::runs_csv::{Provenance, RowSettings, RunRow};
 use crate::scenario::Scenario;
@@ -124,10 +124,17 @@ impl Matrix {
     /// [`RunRow::sort_key`] has them.
     pub fn unit_keys(&self, unit: &Unit) -> Vec<(String, Method, u64, Solver)> {
         let name = &self.scenarios[unit.scenario].name;
+        self.solvers_for(unit.method)
+            .map(|s| (name.clone(), unit.method, unit.seed, s))
+            .collect()
+    }
+
+    /// The solvers that make rows for units of `method`.
+    pub fn solvers_for(&self, method: Method) -> impl Iterator<Item = Solver> + '_ {
         self.solvers
             .iter()
-            .map(|&s| (name.clone(), unit.method, unit.seed, s))
-            .collect()
+            .copied()
+            .filter(move |s| s.runs_for(method))
     }
 
     fn run_unit(&self, unit: &Unit, provenance: &Provenance) -> Vec<RunRow> {
@@ -155,9 +162,8 @@ impl Matrix {
             Ok(Err(e)) => e.to_string(),
             Err(panic) => panic_message(&panic),
         };
-        self.solvers
-            .iter()
-            .map(|&s| {
+        self.solvers_for(unit.method)
+            .map(|s| {
                 RunRow::failed(
                     (&scenario.name, unit.method, s, unit.seed),
                     &reason,
@@ -178,27 +184,41 @@ pub fn solve_unit(
     settings: &RunSettings,
     solvers: &[Solver],
 ) -> Result<Vec<RunRecord>, nlp::Error> {
+    let wants = |solver: Solver| solvers.contains(&solver) && solver.runs_for(method);
     let pso = match method {
         Method::TwoPhase => run_two_phase(scenario, settings)?,
         Method::Whole => run_whole(scenario, settings)?,
     };
-    let mut records = Vec::new();
-    if solvers.contains(&Solver::PsoSqp) {
-        records.push(match method {
+    let refined = if wants(Solver::PsoSqp) || wants(Solver::PsoSqpClosedLoop) {
+        Some(match method {
             Method::TwoPhase => refine_two_phase(scenario, settings, &pso)?,
             Method::Whole => refine_whole(scenario, settings, &pso)?,
-        });
-    }
-    if solvers.contains(&Solver::PsoPaper) {
+        })
+    } else {
+        None
+    };
+    let mut records = Vec::new();
+    if wants(Solver::PsoPaper) {
         let paper = settings.paper();
         let mut record = match method {
             Method::TwoPhase => run_two_phase(scenario, &paper)?,
             Method::Whole => run_whole(scenario, &paper)?,
         };
         record.solver = Solver::PsoPaper;
-        records.insert(0, record);
+        records.push(record);
     }
-    if solvers.contains(&Solver::Pso) {
+    if wants(Solver::PsoClosedLoop) {
+        records.push(run_closed_loop(scenario, settings, &pso)?);
+    }
+    if let Some(refined) = refined {
+        if wants(Solver::PsoSqpClosedLoop) {
+            records.push(run_closed_loop(scenario, settings, &refined)?);
+        }
+        if wants(Solver::PsoSqp) {
+            records.push(refined);
+        }
+    }
+    if wants(Solver::Pso) {
         records.insert(0, pso);
     }
     Ok(records)

@@ -65,6 +65,15 @@ pub enum Solver {
     #[serde(rename = "pso+sqp")]
     #[value(name = "pso+sqp")]
     PsoSqp,
+    /// `pso+sqp`'s run flown in the closed loop (issue 13), replanned by
+    /// the warm-started SQP.
+    #[serde(rename = "pso+sqp-closed-loop")]
+    #[value(name = "pso+sqp-closed-loop")]
+    PsoSqpClosedLoop,
+    /// `pso`'s run flown in the closed loop, replanned by the PSO.
+    #[serde(rename = "pso-closed-loop")]
+    #[value(name = "pso-closed-loop")]
+    PsoClosedLoop,
     /// The PSO with the paper's swarm in every stage (`RunSettings::paper`).
     #[serde(rename = "pso-paper")]
     #[value(name = "pso-paper")]
@@ -72,8 +81,35 @@ pub enum Solver {
 }
 
 impl Solver {
-    /// Every solver of the run matrix.
+    /// Every solver of the run matrix by default.
     pub const ALL: [Solver; 3] = [Solver::Pso, Solver::PsoSqp, Solver::PsoPaper];
+
+    /// The closed-loop solvers (issue 13), two-phase only.
+    pub const CLOSED_LOOP: [Solver; 2] = [Solver::PsoClosedLoop, Solver::PsoSqpClosedLoop];
+
+    /// The solver that flies `self`'s runs in the closed loop, if any.
+    pub fn closed_loop(self) -> Option<Solver> {
+        match self {
+            Solver::Pso => Some(Solver::PsoClosedLoop),
+            Solver::PsoSqp => Some(Solver::PsoSqpClosedLoop),
+            _ => None,
+        }
+    }
+
+    /// The open-loop solver a closed-loop solver starts from.
+    pub fn open_loop(self) -> Solver {
+        match self {
+            Solver::PsoClosedLoop => Solver::Pso,
+            Solver::PsoSqpClosedLoop => Solver::PsoSqp,
+            other => other,
+        }
+    }
+
+    /// Whether `self` makes rows for `method` (the closed loop has no
+    /// whole method).
+    pub fn runs_for(self, method: Method) -> bool {
+        method == Method::TwoPhase || !Solver::CLOSED_LOOP.contains(&self)
+    }
 
     /// Name used in files and tables.
     pub fn name(self) -> &'static str {
@@ -81,6 +117,8 @@ impl Solver {
             Solver::Pso => "pso",
             Solver::PsoPaper => "pso-paper",
             Solver::PsoSqp => "pso+sqp",
+            Solver::PsoSqpClosedLoop => "pso+sqp-closed-loop",
+            Solver::PsoClosedLoop => "pso-closed-loop",
         }
     }
 }
@@ -104,7 +142,7 @@ mod tests {
 
     #[test]
     fn one_spelling_for_the_command_line_the_csv_and_the_tables() {
-        for solver in Solver::ALL {
+        for solver in Solver::ALL.into_iter().chain(Solver::CLOSED_LOOP) {
             let value = solver.to_possible_value().expect("not skipped");
             assert_eq!(value.get_name(), solver.name());
             let json = serde_spelling(&solver);

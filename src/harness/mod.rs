@@ -3,6 +3,7 @@
 //! and the verdict (feasibility per family, J2, gap to the bound, hit).
 
 mod choice;
+pub mod closed_loop;
 mod knowledge;
 mod record;
 mod refine;
@@ -11,7 +12,8 @@ mod two_phase;
 mod whole;
 
 pub use choice::{Method, Solver};
-pub use knowledge::{planner_track, PlannerTrack};
+pub use closed_loop::{run_closed_loop, ClosedLoopLog, Replan};
+pub use knowledge::{noise_seed, planner_track, planner_track_for_seed, PlannerTrack};
 pub use record::{MissionOutcome, PhaseRun, RunRecord, SwarmCensus};
 pub use refine::{refine_two_phase, refine_whole, Refinement};
 pub use subgrid::between_samples;
