@@ -569,26 +569,16 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
 
     fn on_failure(&mut self) -> Option<Status> {
         self.failures += 1;
-        self.radius *= self.settings.shrink_factor;
-        if self.failures >= self.settings.max_subproblem_failures {
-            Some(Status::SubproblemFailed)
-        } else {
-            (self.radius < self.settings.trust_radius_min).then_some(Status::Stalled)
-        }
+        let (radius, end) = self.settings.after_failure(self.failures, self.radius);
+        self.radius = radius;
+        end
     }
 
     /// No predicted progress: converged if feasible; otherwise raise the
     /// penalty, or stall at its limit.
     fn on_stationary(&mut self) -> Option<Status> {
-        let s = self.settings;
-        if self.current.values.max_violation <= s.feasibility_tolerance {
-            Some(Status::Converged)
-        } else if self.penalty < s.penalty_max {
-            self.penalty = (self.penalty * s.penalty_growth).min(s.penalty_max);
-            None
-        } else {
-            Some(Status::Stalled)
-        }
+        let violation = self.current.values.max_violation;
+        self.settings.after_stationary(violation, &mut self.penalty)
     }
 
     fn next_radius(&self, ratio: f64, taken: f64, binding: bool) -> f64 {

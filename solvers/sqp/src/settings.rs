@@ -1,6 +1,6 @@
 //! Tuning of the refinement solver.
 
-use nlp::Error;
+use nlp::{Error, Status};
 
 /// Settings of [`crate::solve`].
 ///
@@ -166,6 +166,33 @@ impl Settings {
             radius
         };
         next.min(self.trust_radius_max)
+    }
+
+    /// A failed Clarabel solve: the trust radius shrinks, and the solve
+    /// ends after `max_subproblem_failures` failures or below the minimum
+    /// radius. Returns the new radius and the end, if any.
+    pub(crate) fn after_failure(&self, failures: usize, radius: f64) -> (f64, Option<Status>) {
+        let radius = radius * self.shrink_factor;
+        let end = if failures >= self.max_subproblem_failures {
+            Some(Status::SubproblemFailed)
+        } else {
+            (radius < self.trust_radius_min).then_some(Status::Stalled)
+        };
+        (radius, end)
+    }
+
+    /// The model predicts no progress: converged if the point is feasible;
+    /// otherwise the penalty rises, or the solve stalls at its limit (a
+    /// stationary point of the violation).
+    pub(crate) fn after_stationary(&self, max_violation: f64, penalty: &mut f64) -> Option<Status> {
+        if max_violation <= self.feasibility_tolerance {
+            Some(Status::Converged)
+        } else if *penalty < self.penalty_max {
+            *penalty = (*penalty * self.penalty_growth).min(self.penalty_max);
+            None
+        } else {
+            Some(Status::Stalled)
+        }
     }
 
     /// Checks every field against its documented range.

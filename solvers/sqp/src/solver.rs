@@ -356,12 +356,9 @@ impl<'a, P: Smooth + ?Sized> Run<'a, P> {
     /// end the solve.
     fn on_failure(&mut self) -> Option<Status> {
         self.failures += 1;
-        self.radius *= self.ctx.settings.shrink_factor;
-        if self.failures >= self.ctx.settings.max_subproblem_failures {
-            Some(Status::SubproblemFailed)
-        } else {
-            (self.radius < self.ctx.settings.trust_radius_min).then_some(Status::Stalled)
-        }
+        let (radius, end) = self.ctx.settings.after_failure(self.failures, self.radius);
+        self.radius = radius;
+        end
     }
 
     /// The model predicts no progress. That proves stationarity only if its
@@ -385,15 +382,10 @@ impl<'a, P: Smooth + ?Sized> Run<'a, P> {
     /// feasible; otherwise raise the penalty, or stall at its limit (a
     /// stationary point of the violation).
     fn on_stationary(&mut self) -> Option<Status> {
-        let settings = self.ctx.settings;
-        if self.current.values.max_violation <= settings.feasibility_tolerance {
-            Some(Status::Converged)
-        } else if self.penalty < settings.penalty_max {
-            self.penalty = (self.penalty * settings.penalty_growth).min(settings.penalty_max);
-            None
-        } else {
-            Some(Status::Stalled)
-        }
+        let violation = self.current.values.max_violation;
+        self.ctx
+            .settings
+            .after_stationary(violation, &mut self.penalty)
     }
 
     /// Evaluates the trial point (and, if it fails, a second-order
