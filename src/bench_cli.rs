@@ -13,7 +13,7 @@ use uaav_auv_bench::report::lockfile::crate_versions;
 use uaav_auv_bench::report::readme::{readme_markdown, ReadmeInputs};
 use uaav_auv_bench::report::runs_csv::{read_csv, to_csv, RowSettings, RunRow};
 use uaav_auv_bench::report::write_atomic;
-use uaav_auv_bench::scenario::Scenario;
+use uaav_auv_bench::scenario::{PsoPreset, Scenario};
 
 /// Settings shared by the solving commands.
 #[derive(Args, Debug, Clone)]
@@ -58,13 +58,6 @@ pub struct SolveArgs {
     pub allow_large: bool,
 }
 
-/// A named swarm configuration replacing the scenario's `pso.*` dynamics.
-#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
-pub enum PsoPreset {
-    /// The paper's swarm (`pso::Settings::paper`).
-    Paper,
-}
-
 impl SolveArgs {
     /// The flags as overrides of the scenario's settings, with `seed`.
     pub(crate) fn overrides(&self, seed: Option<u64>) -> Overrides {
@@ -98,9 +91,13 @@ pub struct BenchRunArgs {
     #[arg(long = "method", value_name = "METHOD")]
     pub methods: Vec<Method>,
     /// Solver(s): `pso`, `pso-paper` (the paper's swarm in every stage),
-    /// `pso+sqp`; default all three.
+    /// `pso+sqp`, and the closed loops `pso-closed-loop`, `pso+sqp-closed-loop`
+    /// (two-phase only); default the first three.
     #[arg(long = "solver", value_name = "SOLVER")]
     pub solvers: Vec<Solver>,
+    /// Add both closed-loop solvers (issue 13) to the solvers run.
+    #[arg(long)]
+    pub closed_loop: bool,
     /// Run only the K-th of N slices of the matrix (e.g. 3/8), for a batch scheduler.
     #[arg(long, value_name = "K/N")]
     pub shard: Option<Shard>,
@@ -171,14 +168,19 @@ pub fn bench_run(
     load: impl Fn(&[PathBuf]) -> Result<Vec<Scenario>>,
 ) -> Result<()> {
     let methods = or_all(&args.methods, &Method::ALL);
-    let solvers = or_all(&args.solvers, &Solver::ALL);
+    let mut solvers = or_all(&args.solvers, &Solver::ALL);
+    if args.closed_loop {
+        solvers.extend(Solver::CLOSED_LOOP);
+    }
+    solvers.sort();
+    solvers.dedup();
     let scenarios = load(&args.solve.scenarios)?;
     let overrides = args.solve.overrides(None);
     super::check_limits(
         &super::scenario_paths(&args.solve.scenarios),
         &scenarios,
         &overrides,
-        solvers.contains(&Solver::PsoSqp),
+        solvers.iter().any(|s| s.open_loop() == Solver::PsoSqp),
         args.solve.allow_large,
     )?;
     let matrix = Matrix {
@@ -297,7 +299,7 @@ fn resumed(out: &Path, matrix: &Matrix, units: &[Unit]) -> Result<(Vec<RunRow>, 
         check_row_settings(out, line, row, &matrix.row_settings(&units[i]))?;
         found[i] += 1;
     }
-    let complete = |i: usize| found[i] == matrix.solvers.len();
+    let complete = |i: usize| found[i] == matrix.solvers_for(units[i].method).count();
     let keep: Vec<RunRow> = rows
         .into_iter()
         .filter(|r| complete(owner[&r.sort_key()]))
@@ -310,7 +312,9 @@ fn resumed(out: &Path, matrix: &Matrix, units: &[Unit]) -> Result<(Vec<RunRow>, 
         "resuming {}: {} finished runs kept, {} to run",
         out.display(),
         keep.len(),
-        todo.len() * matrix.solvers.len()
+        todo.iter()
+            .map(|u| matrix.solvers_for(u.method).count())
+            .sum::<usize>()
     ));
     Ok((keep, todo))
 }

@@ -60,6 +60,11 @@ struct RunArgs {
     /// default `pso` and `pso+sqp`.
     #[arg(long = "solver", value_name = "SOLVER")]
     solvers: Vec<Solver>,
+    /// Also fly each two-phase run of the solvers above in the closed loop
+    /// (issue 13): rows `<solver>-closed-loop`, replanned per the
+    /// scenario's `[closed_loop]`.
+    #[arg(long)]
+    closed_loop: bool,
     /// Folder the reports are written to.
     #[arg(long, default_value = "reports")]
     out_dir: PathBuf,
@@ -95,9 +100,13 @@ fn run(args: &RunArgs) -> Result<()> {
     configure_threads(solve.threads)?;
     let scenarios = load_scenarios(&solve.scenarios)?;
     let overrides = solve.overrides(args.seed);
-    let solvers = bench_cli::or_all(&args.solvers, &[Solver::Pso, Solver::PsoSqp]);
+    let mut solvers = bench_cli::or_all(&args.solvers, &[Solver::Pso, Solver::PsoSqp]);
+    if args.closed_loop {
+        let closed: Vec<Solver> = solvers.iter().filter_map(|s| s.closed_loop()).collect();
+        solvers.extend(closed);
+    }
     let paths = scenario_paths(&solve.scenarios);
-    let with_sqp = solvers.contains(&Solver::PsoSqp);
+    let with_sqp = solvers.iter().any(|s| s.open_loop() == Solver::PsoSqp);
     let estimate = check_limits(&paths, &scenarios, &overrides, with_sqp, solve.allow_large)?;
     use rayon::prelude::*;
     let solved: Vec<Result<Vec<RunRecord>>> = with_progress(&estimate, || {
@@ -272,7 +281,13 @@ fn write_plots(out_dir: &Path, record: &RunRecord, scenario: &Scenario) -> Resul
         ("distance", plots::distance_svg(record, scenario)),
         ("convergence", plots::convergence_svg(record)),
     ];
-    for (kind, svg) in figures {
+    let replans = record.closed_loop.as_ref().map(|_| {
+        (
+            "replans",
+            uaav_auv_bench::report::closed_loop::replans_svg(record),
+        )
+    });
+    for (kind, svg) in figures.into_iter().chain(replans) {
         let svg = svg.with_context(|| format!("plotting {stem} {kind}"))?;
         let path = out_dir.join("plots").join(format!("{stem}-{kind}.svg"));
         write_atomic(&path, svg.as_bytes())

@@ -3,6 +3,7 @@
 //! refused with the file, the field and the reason.
 
 mod consistency;
+mod solver_table;
 mod validation;
 
 use crate::model::{ConstraintSet, Limits, Seabed, Sphere, State};
@@ -31,7 +32,7 @@ pub enum ScenarioError {
 
 /// One mission: vehicles, target, obstacles, transcription and solver
 /// settings. Field units are in their names.
-#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
     /// Short name, used in output file names.
@@ -56,6 +57,76 @@ pub struct Scenario {
     pub pso: PsoSettings,
     pub sqp: SqpSettings,
     pub report: ReportSettings,
+    /// The closed loop (issue 13); absent, its defaults serve `--closed-loop`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub closed_loop: Option<ClosedLoopSettings>,
+}
+
+/// The closed loop (SPEC §7, "Closed loop"): during the mission the target
+/// is observed once per Δt with `target.kalman`'s noise, and the rest of
+/// the mission is re-solved every `period_s` from the vehicles' states.
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClosedLoopSettings {
+    /// Replanning period (s): a whole number of sampling intervals Δt, so
+    /// that every replanning moment is a sampling moment. Default 1 s.
+    #[serde(default = "one_second")]
+    pub period_s: f64,
+    /// Iteration limit of one replan's SQP (`pso+sqp`). Default 3:
+    /// measured on moving-kalman over 30 seeds, 3 hit on 30 of 30 with a
+    /// median of 3 iterations, 1 (a real-time iteration) on 28 of 30 with
+    /// a quarter of the time (README, "Closed loop").
+    #[serde(default = "three")]
+    pub sqp_max_iterations: usize,
+    /// First trust radius of a replan's SQP (scaled variables, as
+    /// `sqp::Settings::trust_radius_initial`): a warm start sits near its
+    /// optimum, so a smaller first step than a PSO start's. Default 0.1.
+    #[serde(default = "tenth")]
+    pub sqp_trust_radius_initial: f64,
+    /// Clarabel's tolerances in a replan's subproblems (as
+    /// `sqp::Settings::subproblem_tolerance`). Default 1e-9, the refinement's.
+    #[serde(default = "clarabel_tolerance")]
+    pub sqp_subproblem_tolerance: f64,
+    /// Observation model during the mission: `kalman` (one fix per Δt,
+    /// the noise of the window before t0, the same stream) or `none` (the
+    /// filter keeps its estimate from the plan time; a control experiment).
+    #[serde(default)]
+    pub observation: Observation,
+}
+
+impl Default for ClosedLoopSettings {
+    fn default() -> Self {
+        ClosedLoopSettings {
+            period_s: one_second(),
+            sqp_max_iterations: three(),
+            sqp_trust_radius_initial: tenth(),
+            sqp_subproblem_tolerance: clarabel_tolerance(),
+            observation: Observation::default(),
+        }
+    }
+}
+
+/// What the closed loop observes of the target during the mission.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Observation {
+    /// One position fix per Δt from the run's noise stream (`target.kalman`).
+    #[default]
+    Kalman,
+    /// No observation after the first plan.
+    None,
+}
+
+fn one_second() -> f64 {
+    1.0
+}
+
+fn tenth() -> f64 {
+    0.1
+}
+
+fn clarabel_tolerance() -> f64 {
+    1e-9
 }
 
 /// Mission-wide settings.
@@ -158,8 +229,10 @@ pub struct KalmanConfig {
     pub process_accel_sigma_mps2: f64,
     /// Prior σ of the velocity (m/s).
     pub initial_velocity_sigma_mps: f64,
-    /// Seed of the measurement noise.
-    pub noise_seed: u64,
+    /// Seed of the measurement noise; absent (the default), each run's
+    /// noise is derived from its seed (`harness::noise_seed`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noise_seed: Option<u64>,
 }
 
 /// Strike geometry (Eqs. 7, 13, 14).
@@ -209,79 +282,82 @@ pub struct CollocationSettings {
     pub points: usize,
 }
 
-/// The paper's PSO (SPEC §6).
-#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
+/// The swarm (SPEC §6): every field of the solver crate's own
+/// [`pso::Settings`] (its default where absent), beside the harness's
+/// choices of preset and per-stage dynamics, in one `[pso]` table.
+#[derive(Clone, Debug, PartialEq)]
 pub struct PsoSettings {
-    /// Swarm size N; SPEC: 100.
-    pub swarm_size: usize,
-    /// Iterations; SPEC: 100.
-    pub iterations: usize,
-    /// Seed of the swarm's random draws.
-    pub seed: u64,
-    /// `flat` (the paper's) or `graded` (SPEC §6).
-    pub constraint_handling: String,
-    /// Score of an infeasible particle; the paper's 1000.
-    pub infeasible_score: f64,
-    /// Inertia weight at the first update; SPEC: 0.9.
-    pub inertia_start: f64,
-    /// Inertia weight at the last update; SPEC: 0.4.
-    pub inertia_end: f64,
-    /// Cognitive coefficient c1; SPEC: 2.
-    pub c1: f64,
-    /// Social coefficient c2; SPEC: 2.
-    pub c2: f64,
-    /// Velocity clamp as a fraction of each variable's range; the
-    /// paper's is 1.
-    pub velocity_clamp: f64,
-    /// A component leaving its box: `absorb` (the paper's: on the bound,
-    /// velocity zeroed), `reflect` or `redraw` (SPEC §6). Default `absorb`.
-    #[serde(default = "absorb")]
-    pub bound_handling: String,
-    /// `paper`: the paper's swarm whatever the fields above say (inertia
+    /// The swarm's own settings: budget, seed, dynamics, constraint and
+    /// bound handling.
+    pub solver: pso::Settings,
+    /// The harness's choices.
+    pub stages: PsoStages,
+}
+
+/// The harness's keys of `[pso]`.
+#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PsoStages {
+    /// `paper`: the paper's swarm whatever the solver fields say (inertia
     /// 0.9 → 0.4, c1 = c2 = 2, clamp 1, `absorb`); absent: the fields.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub preset: Option<String>,
+    #[serde(default)]
+    pub preset: Option<PsoPreset>,
     /// Phase 2's own clamp and bound handling, where they differ from the
-    /// fields above (which then serve phase 1):
-    /// measured, phase 1 finds feasibility best with a wide clamp and
-    /// phase 2 its strike best with a narrow one (README). Ignored under
-    /// the paper preset.
+    /// solver fields (which then serve phase 1): measured, phase 1 finds
+    /// feasibility best with a wide clamp and phase 2 its strike best with
+    /// a narrow one (README). Ignored under the paper preset.
     #[serde(default)]
     pub phase2: PsoStageSettings,
     /// The whole method's own clamp and bound handling, likewise (the
-    /// fields above where absent).
+    /// solver fields where absent).
     #[serde(default)]
     pub whole: PsoStageSettings,
 }
 
+impl PsoStages {
+    const KEYS: [&'static str; 3] = ["preset", "phase2", "whole"];
+}
+
+/// A named swarm configuration replacing the scenario's dynamics.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum PsoPreset {
+    /// The paper's swarm ([`pso::Settings::paper`]).
+    Paper,
+}
+
 /// A stage's own swarm dynamics; an absent field keeps `[pso]`'s.
-#[derive(Clone, Debug, Default, PartialEq, Deserialize, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PsoStageSettings {
     /// Velocity clamp as a fraction of each variable's range.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default)]
     pub velocity_clamp: Option<f64>,
     /// `absorb`, `reflect` or `redraw`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub bound_handling: Option<String>,
+    #[serde(default)]
+    pub bound_handling: Option<pso::BoundHandling>,
 }
 
-fn absorb() -> String {
-    "absorb".into()
-}
-
-/// The SQP refinement (SPEC §6).
-#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
+/// The refinement (SPEC §6): every field of the solver crate's own
+/// [`sqp::Settings`] (its default where absent), beside the harness's
+/// choices, in one `[sqp]` table.
+#[derive(Clone, Debug, PartialEq)]
 pub struct SqpSettings {
-    /// Iteration limit of one refinement.
-    pub max_iterations: usize,
-    /// Constraint rows each convex subproblem sees: the most nearly active
-    /// ones (choice; all rows of a 70 s phase 2 are about a thousand).
+    /// The SQP's own settings: iterations, tolerances, trust region,
+    /// penalty, Clarabel's budget.
+    pub solver: sqp::Settings,
+    /// The harness's choices.
+    pub refinement: Refinement,
+}
+
+/// The harness's keys of `[sqp]`.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Refinement {
+    /// Constraint rows each first-order subproblem sees: the most nearly
+    /// active ones (choice; all rows of a 70 s phase 2 are about a
+    /// thousand).
     pub constraint_rows: usize,
-    /// Feasibility tolerance of a refined point, in constraint units.
-    pub feasibility_tolerance: f64,
     /// Refinement starts at most: the PSO's best, then the runners-up of
     /// its final swarm while the result is infeasible or off the bound.
     pub starts: usize,
@@ -301,6 +377,30 @@ pub struct SqpSettings {
     /// first-order one, having no lifted form yet). Default `second-order`.
     #[serde(default)]
     pub method: RefinementMethod,
+}
+
+impl Refinement {
+    const KEYS: [&'static str; 5] = [
+        "constraint_rows",
+        "starts",
+        "chain_phase1",
+        "phase1_restarts",
+        "method",
+    ];
+}
+
+impl<'de> Deserialize<'de> for PsoSettings {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let (stages, solver) = solver_table::split(d, &PsoStages::KEYS)?;
+        Ok(PsoSettings { solver, stages })
+    }
+}
+
+impl<'de> Deserialize<'de> for SqpSettings {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let (refinement, solver) = solver_table::split(d, &Refinement::KEYS)?;
+        Ok(SqpSettings { solver, refinement })
+    }
 }
 
 /// The SQP variants of the refinement (SPEC §6).
@@ -399,6 +499,11 @@ impl Scenario {
     /// The triangle bound J2 ≥ d_safe / 2 (SPEC §4).
     pub fn lower_bound_m(&self) -> f64 {
         0.5 * self.strike.d_safe_m
+    }
+
+    /// The closed loop's settings: the scenario's table or the defaults.
+    pub fn closed_loop_settings(&self) -> ClosedLoopSettings {
+        self.closed_loop.clone().unwrap_or_default()
     }
 
     /// Range checks after parsing: `Err((field, reason))`.

@@ -105,6 +105,13 @@ impl DecisionBox {
         self.upper.push(hi);
     }
 
+    /// Widens the final time's bounds to hold `tf`.
+    fn include_final_time(&mut self, tf: f64) {
+        let last = self.lower.len() - 1;
+        self.lower[last] = self.lower[last].min(tf);
+        self.upper[last] = self.upper[last].max(tf);
+    }
+
     /// The bounds of the last variable, the final time.
     fn final_time(&self) -> (f64, f64) {
         (
