@@ -392,11 +392,7 @@ fn bench_iterations(c: &mut Criterion) {
 fn sqp_scaling(c: &mut Criterion, group_name: &str, budgets: &[(usize, RunSettings)]) {
     let scenario = static_scenario();
     let contact = phase1_contact(&scenario);
-    let sqp_settings = sqp::Settings {
-        max_iterations: scenario.sqp.max_iterations,
-        feasibility_tolerance: scenario.sqp.feasibility_tolerance,
-        ..sqp::Settings::default()
-    };
+    let sqp_settings = scenario.sqp.solver.clone();
     let mut group = c.benchmark_group(group_name);
     group.sampling_mode(SamplingMode::Flat);
     group.sample_size(10);
@@ -436,7 +432,10 @@ fn sqp_scaling(c: &mut Criterion, group_name: &str, budgets: &[(usize, RunSettin
 /// from a PSO point at the scenario's budget and that D.
 fn bench_sqp_points(c: &mut Criterion) {
     let scenario = static_scenario();
-    let (n, iterations) = (scenario.pso.swarm_size, scenario.pso.iterations);
+    let (n, iterations) = (
+        scenario.pso.solver.swarm_size,
+        scenario.pso.solver.iterations,
+    );
     let budgets: Vec<(usize, RunSettings)> = POINTS
         .iter()
         .map(|&d| (d, scaled(&scenario, n, iterations, d)))
@@ -449,7 +448,7 @@ fn bench_sqp_points(c: &mut Criterion) {
 /// on N directly, only through how good a start the swarm hands it.
 fn bench_sqp_swarm(c: &mut Criterion) {
     let scenario = static_scenario();
-    let (d, iterations) = (scenario.collocation.points, scenario.pso.iterations);
+    let (d, iterations) = (scenario.collocation.points, scenario.pso.solver.iterations);
     let budgets: Vec<(usize, RunSettings)> = SIZES
         .iter()
         .map(|&n| (n, scaled(&scenario, n, iterations, d)))
