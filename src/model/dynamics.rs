@@ -146,37 +146,18 @@ fn rotate<T: Real>(sa: T, ca: T, sb: T, cb: T) -> (T, T) {
 /// reference the fast step is tested against (not used by the model).
 #[doc(hidden)]
 pub fn textbook_rk4_step(s: &State<f64>, u: &Control<f64>, h: f64) -> State<f64> {
-    let x = to_vec(s);
-    let f = |y: [f64; 6]| derivative(&from_vec(y), u);
+    let x = s.components();
+    let f = |y: [f64; 6]| derivative(&State::from_components(y), u);
     let add = |y: [f64; 6], k: [f64; 6], c: f64| std::array::from_fn(|i| y[i] + c * k[i]);
     let k1 = f(x);
     let k2 = f(add(x, k1, h / 2.0));
     let k3 = f(add(x, k2, h / 2.0));
     let k4 = f(add(x, k3, h));
-    from_vec(std::array::from_fn(|i| {
+    State::from_components(std::array::from_fn(|i| {
         x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
     }))
 }
 
-fn to_vec(s: &State<f64>) -> [f64; 6] {
-    [
-        s.position[0],
-        s.position[1],
-        s.position[2],
-        s.speed,
-        s.theta,
-        s.phi,
-    ]
-}
-
-fn from_vec(v: [f64; 6]) -> State<f64> {
-    State {
-        position: [v[0], v[1], v[2]],
-        speed: v[3],
-        theta: v[4],
-        phi: v[5],
-    }
-}
 /// Right-hand side of Eq. 1, for tests and independent checks.
 pub fn derivative(s: &State<f64>, u: &Control<f64>) -> [f64; 6] {
     let (st, ct) = s.theta.sin_cos();
@@ -198,7 +179,7 @@ mod tests {
     /// Largest difference of `ours` from `theirs`, relative to the size of
     /// each part of the state (position, speed, each angle; at least 1).
     fn relative_difference(ours: &State<f64>, theirs: &State<f64>) -> f64 {
-        let (a, b) = (to_vec(ours), to_vec(theirs));
+        let (a, b) = (ours.components(), theirs.components());
         let scale = [
             b[0].hypot(b[1]).hypot(b[2]).max(1.0),
             b[3].abs().max(1.0),
@@ -226,8 +207,8 @@ mod tests {
             (0.8, -1.5, 3.0, 1.0),
         ] {
             let u = Control { q, r, a };
-            let ours = to_vec(&rk4_step(&s, &u, h));
-            let theirs = to_vec(&textbook_rk4_step(&s, &u, h));
+            let ours = rk4_step(&s, &u, h).components();
+            let theirs = textbook_rk4_step(&s, &u, h).components();
             for i in 0..6 {
                 assert!(
                     (ours[i] - theirs[i]).abs() < 1e-10,

@@ -21,6 +21,25 @@ pub struct Control<T> {
     pub a: T,
 }
 
+impl<T: Copy> State<T> {
+    /// The six components in the order x, y, z, V, θ, φ (the order of the
+    /// trajectory files and of the lifted states).
+    pub fn components(&self) -> [T; 6] {
+        let [x, y, z] = self.position;
+        [x, y, z, self.speed, self.theta, self.phi]
+    }
+
+    /// The state of six components in the order of [`State::components`].
+    pub fn from_components([x, y, z, speed, theta, phi]: [T; 6]) -> State<T> {
+        State {
+            position: [x, y, z],
+            speed,
+            theta,
+            phi,
+        }
+    }
+}
+
 impl<T: Real> State<T> {
     /// Depth `z` (m); negative in air.
     pub fn z(&self) -> T {

@@ -31,18 +31,8 @@ fn row(
     s: &State<f64>,
     u: &Control<f64>,
 ) -> Result<(), csv::Error> {
-    let values = [
-        t,
-        s.position[0],
-        s.position[1],
-        s.position[2],
-        s.speed,
-        s.theta,
-        s.phi,
-        u.q,
-        u.r,
-        u.a,
-    ];
+    let [x, y, z, speed, theta, phi] = s.components();
+    let values = [t, x, y, z, speed, theta, phi, u.q, u.r, u.a];
     let mut fields = vec![phase.to_string(), vehicle.to_string()];
     // `{:?}` prints the shortest text that reads back to the same f64.
     fields.extend(values.iter().map(|v| format!("{v:?}")));

@@ -158,7 +158,7 @@ impl Layout {
         for t in trajectories {
             offsets.push(dim + aux.len());
             for s in &t[1..] {
-                aux.extend(components(s));
+                aux.extend(s.components());
             }
         }
         (Layout { offsets }, aux)
@@ -176,17 +176,6 @@ pub fn local_state<T: Copy>(v: &[T]) -> State<T> {
         theta: v[4],
         phi: v[5],
     }
-}
-
-fn components<T: Copy>(s: &State<T>) -> [T; 6] {
-    [
-        s.position[0],
-        s.position[1],
-        s.position[2],
-        s.speed,
-        s.theta,
-        s.phi,
-    ]
 }
 
 /// A block's inputs: values, seeded scalars and their columns.
@@ -219,7 +208,7 @@ fn seed_inputs<T: Seeded>(
         match *input {
             Input::Decision(j) => seeded(x[j], Some(j), &mut values),
             Input::State { vehicle, moment } => {
-                let s = components(&trajectories[vehicle][moment]);
+                let s = trajectories[vehicle][moment].components();
                 for (i, v) in s.into_iter().enumerate() {
                     let column = (moment > 0).then(|| layout.column(vehicle, moment) + i);
                     seeded(v, column, &mut values);
@@ -366,8 +355,8 @@ fn scatter_block<P: Blocks, T: Seeded>(
     }
     for (vehicle, moment, state) in &emitted.defects {
         let column = layout.column(*vehicle, *moment);
-        let lifted = components(&trajectories[*vehicle][*moment]);
-        for (i, value) in components(state).iter().enumerate() {
+        let lifted = trajectories[*vehicle][*moment].components();
+        for (i, value) in state.components().iter().enumerate() {
             let row = out.equalities.len();
             value.add_hessian(weights.get(|m| &m.equalities, row), hessian);
             push_row(
