@@ -1,9 +1,7 @@
 //! The `pso+sqp` solver on the mission: it reaches the triangle bound
 //! where the PSO stops far from it, and never returns a worse point.
 
-mod common;
-
-use common::bundled;
+use crate::support::bundled;
 use nlp::Problem;
 use rand::{Rng, SeedableRng};
 use uaav_auv_bench::harness::{refine_two_phase, run_two_phase, Overrides, RunSettings};

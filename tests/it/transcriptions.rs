@@ -1,9 +1,7 @@
 //! The three transcriptions on hand-built decision vectors: sampling
 //! moments, the fractional final step, contact, the static AUV, J2.
 
-mod common;
-
-use common::{bundled, edited};
+use crate::support::{bundled, edited};
 use nlp::Problem;
 use uaav_auv_bench::model::Family;
 use uaav_auv_bench::transcription::Transcription;

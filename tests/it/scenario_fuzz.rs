@@ -7,13 +7,21 @@
 //! subset, a tiny solve (swarm 4, 2 iterations, 4 points, PSO only, one
 //! thread). Seeded (ChaCha8), so every case is reproducible.
 //!
-//! `cargo test --release --test scenario_fuzz` runs the fast variant;
-//! `-- --ignored` runs the long one (10^6 cases).
+//! `cargo test --release --test it scenario_fuzz` runs the fast variant;
+//! `cargo test --release --test it -- --ignored scenario_fuzz` the long
+//! one (10^6 cases).
+//!
+//! The caught panics are kept quiet by a panic hook that is silent only
+//! on the fuzz's own threads (see [`quiet_on_marked_threads`]), so that
+//! the other tests of this binary, running beside it, keep their messages.
 
+use crate::support::scenario_text;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use std::cell::Cell;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
+use std::sync::Once;
 use toml::{Table, Value};
 use uaav_auv_bench::harness::{run_two_phase, run_whole, Overrides, RunSettings};
 use uaav_auv_bench::limits::{self, LIMITS};
@@ -274,6 +282,26 @@ fn exercise(s: &Scenario, solve: bool) -> Result<bool, String> {
     Ok(true)
 }
 
+thread_local! {
+    /// Whether a panic on this thread is one the fuzz catches and counts.
+    static QUIET: Cell<bool> = const { Cell::new(false) };
+}
+
+/// Installs, once per process, a panic hook that prints nothing on a
+/// thread marked [`QUIET`] and hands every other panic to the hook it
+/// replaced (libtest's default one).
+fn quiet_on_marked_threads() {
+    static HOOK: Once = Once::new();
+    HOOK.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if !QUIET.get() {
+                previous(info);
+            }
+        }));
+    });
+}
+
 fn panic_text(p: &Box<dyn std::any::Any + Send>) -> String {
     p.downcast_ref::<&str>()
         .map(|s| s.to_string())
@@ -284,11 +312,10 @@ fn panic_text(p: &Box<dyn std::any::Any + Send>) -> String {
 /// Runs `cases` mutants from `seed`; every `solve_every`-th loaded mutant
 /// (at most `max_solves`) is also solved.
 fn fuzz(cases: usize, seed: u64, solve_every: usize, max_solves: usize) -> Stats {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
     let sources: Vec<(String, Value)> = BUNDLED
         .iter()
         .map(|n| {
-            let text = std::fs::read_to_string(dir.join(format!("{n}.toml"))).expect("read");
+            let text = scenario_text(n);
             (
                 n.to_string(),
                 Value::Table(text.parse::<Table>().expect("bundled parses")),
@@ -299,9 +326,11 @@ fn fuzz(cases: usize, seed: u64, solve_every: usize, max_solves: usize) -> Stats
     let mut stats = Stats::default();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
+        .start_handler(|_| QUIET.set(true))
         .build()
         .expect("a one-thread pool");
-    std::panic::set_hook(Box::new(|_| {}));
+    quiet_on_marked_threads();
+    QUIET.set(true);
     for case in 0..cases {
         let (name, text) = mutant(&sources, &mut rng);
         let file = PathBuf::from(format!("fuzz/{name}-{case}.toml"));
@@ -324,7 +353,7 @@ fn fuzz(cases: usize, seed: u64, solve_every: usize, max_solves: usize) -> Stats
                 .push(format!("case {case} ({name}): {}\n{text}", panic_text(&p))),
         }
     }
-    let _ = std::panic::take_hook();
+    QUIET.set(false);
     stats
 }
 

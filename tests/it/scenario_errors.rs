@@ -1,35 +1,11 @@
 //! Scenario files: the bundled ones load, and each class of bad input is
 //! refused with the file, the exact dotted field path and a reason.
 
-use std::path::{Path, PathBuf};
+use crate::support::{edit, edits, manifest, static_text};
+use std::path::Path;
 use uaav_auv_bench::scenario::{Knowledge, Scenario, ScenarioError};
 
 const FILE: &str = "bad/static-edited.toml";
-
-fn manifest(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
-}
-
-fn static_text() -> String {
-    std::fs::read_to_string(manifest("scenarios/static.toml")).expect("read scenarios/static.toml")
-}
-
-/// `text` with `from` replaced by `to` exactly once; panics when `from`
-/// does not occur exactly once, so a test cannot pass on an unedited file.
-fn edit(text: &str, from: &str, to: &str) -> String {
-    let n = text.matches(from).count();
-    assert_eq!(n, 1, "`{from}` occurs {n} times, expected once");
-    let edited = text.replacen(from, to, 1);
-    assert_ne!(edited, text, "replacement of `{from}` changed nothing");
-    edited
-}
-
-/// Applies several edits in turn.
-fn edits(text: &str, pairs: &[(&str, &str)]) -> String {
-    pairs
-        .iter()
-        .fold(text.to_string(), |t, (from, to)| edit(&t, from, to))
-}
 
 /// Parses `text`, expects an `Invalid` error, checks the file is named in
 /// it and in its Display, and returns (field, reason).

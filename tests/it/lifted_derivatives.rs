@@ -1,17 +1,17 @@
 //! The lifted model's sparse Jacobians and block Hessian against central
 //! differences, for phase 2 and phase 1 with a free tf1, at seeded random
-//! points and multipliers.
+//! points and multipliers, by `support::central`'s differences.
 
+use crate::support::central::{self, probe, relative_error, Side};
 use nlp::{Multipliers, Problem, SparseModel, Triplets};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use std::path::Path;
 use uaav_auv_bench::scenario::Scenario;
 use uaav_auv_bench::transcription::lifted::{model_at, Blocks};
 use uaav_auv_bench::transcription::{Phase1FreeTime, Phase2};
 
 fn scenario() -> Scenario {
-    Scenario::load(Path::new("scenarios/static.toml")).expect("bundled scenario")
+    crate::support::bundled("static")
 }
 
 fn phase2(s: &Scenario) -> Phase2 {
@@ -65,23 +65,10 @@ fn dense_hessian(m: &SparseModel, columns: usize) -> Vec<Vec<f64>> {
     h
 }
 
-/// The model at `(x, aux)` with column `j` of the lifted vector moved by `step`.
-fn moved<P: Blocks>(
-    p: &P,
-    x: &[f64],
-    aux: &[f64],
-    j: usize,
-    step: f64,
-    w: Option<&Multipliers>,
-) -> SparseModel {
-    let (mut x, mut aux) = (x.to_vec(), aux.to_vec());
-    if j < x.len() {
-        x[j] += step;
-    } else {
-        aux[j - x.len()] += step;
-    }
+/// The model at the lifted vector `z` = (x, aux), the first `n` entries x.
+fn model_of<P: Blocks>(p: &P, z: &[f64], n: usize, w: Option<&Multipliers>) -> SparseModel {
     let mut m = SparseModel::default();
-    model_at(p, &x, Some(&aux), w, &mut m);
+    model_at(p, &z[..n], Some(&z[n..]), w, &mut m);
     m
 }
 
@@ -119,25 +106,28 @@ fn check<P: Blocks>(p: &P, seed: u64, points: usize) -> (f64, f64) {
         model_at(p, &x, Some(&aux), Some(&w), &mut m);
         let jac = dense_jacobian(&m, columns);
         let hess = dense_hessian(&m, columns);
+        let z = [&x[..], &aux].concat();
         for _ in 0..12 {
             let j = rng.random_range(0..columns);
-            let value = if j < x.len() { x[j] } else { aux[j - x.len()] };
-            let eps = 1e-6 * value.abs().max(1.0);
-            let (plus, minus) = (
-                moved(p, &x, &aux, j, eps, Some(&w)),
-                moved(p, &x, &aux, j, -eps, Some(&w)),
-            );
+            let (mut plus, mut minus) = (SparseModel::default(), SparseModel::default());
+            let steps = probe(&z, j, central::step(z[j], 1e-6), |side, zs| {
+                let m = model_of(p, zs, x.len(), Some(&w));
+                match side {
+                    Side::Plus => plus = m,
+                    Side::Minus => minus = m,
+                }
+            });
             for (r, (a, b)) in rows(&plus).iter().zip(rows(&minus)).enumerate() {
-                let fd = (a - b) / (2.0 * eps);
-                jac_err = jac_err.max((fd - jac[r][j]).abs() / (1.0 + fd.abs()));
+                let fd = steps.central(b, *a);
+                jac_err = jac_err.max(relative_error(jac[r][j], fd));
             }
             let (gp, gm) = (
                 lagrangian_gradient(&plus, &w, columns),
                 lagrangian_gradient(&minus, &w, columns),
             );
             for c in 0..columns {
-                let fd = (gp[c] - gm[c]) / (2.0 * eps);
-                hess_err = hess_err.max((fd - hess[c][j]).abs() / (1.0 + fd.abs()));
+                let fd = steps.central(gm[c], gp[c]);
+                hess_err = hess_err.max(relative_error(hess[c][j], fd));
             }
         }
     }

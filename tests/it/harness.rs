@@ -1,9 +1,7 @@
 //! Runs of the harness: a seed fixes every result whatever the thread
 //! count, and the reports are generated from the run records.
 
-mod common;
-
-use common::bundled;
+use crate::support::bundled;
 use uaav_auv_bench::harness::{run_two_phase, run_whole, Overrides, RunRecord, RunSettings};
 use uaav_auv_bench::report::summary_markdown;
 

@@ -14,11 +14,7 @@ use uaav_auv_bench::transcription::final_time_box::{
 };
 use uaav_auv_bench::transcription::Phase2;
 
-fn scenario(name: &str) -> Scenario {
-    let path =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenarios/{name}.toml"));
-    Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"))
-}
+use crate::support::bundled as scenario;
 
 fn distance(a: [f64; 3], b: [f64; 3]) -> f64 {
     (0..3).map(|i| (a[i] - b[i]).powi(2)).sum::<f64>().sqrt()

@@ -1,9 +1,7 @@
 //! The benchmark harness: the run matrix, its rows, shards and merge, the
 //! README generated from rows, and the CI gate's verdict.
 
-mod common;
-
-use common::bundled;
+use crate::support::bundled;
 use std::path::Path;
 use uaav_auv_bench::bench::gate::{judge, GateConfig};
 use uaav_auv_bench::bench::matrix::{merge, Matrix, Shard};
@@ -88,9 +86,12 @@ fn shard_specifications_are_checked() {
     }
 }
 
-/// The README is a function of the rows: compared with a committed
-/// snapshot, timings, machine and commit masked. Set UPDATE_SNAPSHOTS=1 to
-/// rewrite the snapshot after an intended change.
+/// The README is a function of the rows: compared with the committed
+/// insta snapshot `snapshots/it__benchmark__readme.snap`, timings, machine
+/// and commit masked (`mask_timings`). After an intended change review it
+/// with `cargo insta review` (cargo-insta) or rewrite it with
+/// `INSTA_UPDATE=always cargo test --test it benchmark::`; under CI=true a
+/// mismatch fails and nothing is written.
 #[test]
 fn the_readme_matches_its_snapshot() {
     let mut m = small_matrix(&[Solver::Pso], 0..2);
@@ -104,13 +105,7 @@ fn the_readme_matches_its_snapshot() {
         mask_timings: true,
     };
     let md = readme_markdown(&rows, &inputs);
-    let path = Path::new("tests/snapshots/readme.md");
-    if std::env::var_os("UPDATE_SNAPSHOTS").is_some() {
-        std::fs::write(path, &md).unwrap();
-    }
-    let expected =
-        std::fs::read_to_string(path).expect("snapshot exists (UPDATE_SNAPSHOTS=1 writes it)");
-    assert_eq!(md, expected);
+    insta::assert_snapshot!("readme", md);
     assert!(md.contains("| static | two-phase | pso | 2 |"));
 }
 

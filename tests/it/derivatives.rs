@@ -30,14 +30,23 @@
 //! entries must stay under 1 % of those compared. Run with
 //! `-- --nocapture` for the measured errors and counts.
 //!
-//! Known defect, checked by an ignored test: without contact the whole
-//! method's Eq. 7 row (the miss distance) has a zero dual gradient.
+//! Without contact the whole method's Eq. 7 row (the miss distance, the
+//! smallest contact value over the sampling moments) is exempt from the
+//! tally of `whole_jacobians_without_contact_match_central_differences`
+//! and checked on its own, without kink skips, by
+//! `whole_miss_distance_row_has_its_gradient`. (It once had a zero dual
+//! gradient: the minimum was folded on real parts and emitted as a
+//! constant; `Whole::simulate` now keeps the minimising dual value.)
+//!
+//! The differences, the steps and the verdict on an entry are
+//! `support::central`'s, shared with `lifted_derivatives`.
 
+use crate::support::central::{self, judge, probe, relative_error, Entry, Side};
+use crate::support::{edit, scenario_path, scenario_text};
 use nlp::{Linearization, Problem, Smooth};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
-use std::path::Path;
 use uaav_auv_bench::harness::{planner_track, run_two_phase, run_whole, Overrides, RunSettings};
 use uaav_auv_bench::model::{Family, Sink, State, FAMILY_COUNT};
 use uaav_auv_bench::scenario::Scenario;
@@ -66,14 +75,15 @@ const ALL_ROWS: usize = 100_000;
 
 /// A bundled scenario, with `constraint_rows` replaced when `rows` is given.
 fn scenario(name: &str, rows: Option<usize>) -> Scenario {
-    let path = format!("scenarios/{name}.toml");
-    let mut text = std::fs::read_to_string(&path).unwrap();
+    let mut text = scenario_text(name);
     if let Some(rows) = rows {
-        let from = "constraint_rows = 60";
-        assert!(text.contains(from), "{path} has no `{from}`");
-        text = text.replacen(from, &format!("constraint_rows = {rows}"), 1);
+        text = edit(
+            &text,
+            "constraint_rows = 60",
+            &format!("constraint_rows = {rows}"),
+        );
     }
-    let mut s = Scenario::parse(&text, Path::new(&path)).expect("edited scenario is valid");
+    let mut s = Scenario::parse(&text, &scenario_path(name)).expect("edited scenario is valid");
     // The fixed final times and the kink tallies below were chosen for the
     // former hand-set boxes; derivatives do not depend on the box.
     s.phase2.tf_min_s = Some(20.0);
@@ -512,35 +522,6 @@ impl Tally {
     }
 }
 
-/// Verdict on one entry of a Jacobian.
-enum Entry {
-    Pass(f64),
-    Kink(String),
-    Fail(f64, String),
-}
-
-/// Compares a dual derivative with the differences of `f` at x − h, x, x + h.
-fn judge(ad: f64, (fm, f0, fp): (f64, f64, f64), (hm, hp): (f64, f64)) -> Entry {
-    let fd = (fp - fm) / (hp + hm);
-    let scale = fd.abs().max(1.0);
-    let error = (ad - fd).abs() / scale;
-    if error <= TOLERANCE {
-        return Entry::Pass(error);
-    }
-    let (forward, backward) = ((fp - f0) / hp, (f0 - fm) / hm);
-    let spread = (forward - backward).abs();
-    let one_sided = (ad - forward).abs().min((ad - backward).abs()) / ad.abs().max(1.0);
-    let detail = format!(
-        "dual {ad:.9e}, central {fd:.9e}, forward {forward:.9e}, \
-         backward {backward:.9e}, value {f0:.6e}, relative error {error:.2e}"
-    );
-    if spread >= (ad - fd).abs() && spread > 1e-3 * scale && one_sided <= 1e-4 {
-        Entry::Kink(detail)
-    } else {
-        Entry::Fail(error, detail)
-    }
-}
-
 /// Whether row `i` of `lin` has a zero gradient: a row that cannot move
 /// (an initial state's, say), which `linearize` does not tighten by the
 /// backoff; every other row is the true value plus the backoff.
@@ -552,7 +533,7 @@ fn depends_not(lin: &Linearization, i: usize, n: usize) -> bool {
 
 /// The difference step of variable `j` of `x`.
 fn step(x: &[f64], j: usize) -> f64 {
-    STEP * x[j].abs().max(1.0)
+    central::step(x[j], STEP)
 }
 
 /// Checks the terms and constraint Jacobians of `case` against central
@@ -606,25 +587,23 @@ fn check_case<P: Subject>(case: &Case<P>, exempt: Option<Family>) -> Tally {
     };
     let mut lp = Linearization::for_problem(p);
     let mut lm = Linearization::for_problem(p);
-    let mut xs = x.clone();
     for j in 0..n {
         let class = (j / points).min(6);
-        let h = step(x, j);
-        xs[j] = x[j] + h;
-        let hp = xs[j] - x[j];
-        p.linearize(&xs, &mut lp);
-        let same_p = p.plain(&xs).1.families == rows.families;
-        xs[j] = x[j] - h;
-        let hm = x[j] - xs[j];
-        p.linearize(&xs, &mut lm);
-        let same_m = p.plain(&xs).1.families == rows.families;
-        xs[j] = x[j];
+        let (mut same_p, mut same_m) = (false, false);
+        let steps = probe(x, j, step(x, j), |side, xs| {
+            let (lin, same) = match side {
+                Side::Plus => (&mut lp, &mut same_p),
+                Side::Minus => (&mut lm, &mut same_m),
+            };
+            p.linearize(xs, lin);
+            *same = p.plain(xs).1.families == rows.families;
+        });
 
         for k in 0..lin.terms.len() {
             let ad = lin.terms_jacobian[k * n + j];
             let f = (lm.terms[k], lin.terms[k], lp.terms[k]);
             let what = || format!("{}: term {k} wrt {}", case.label, variable(j, points));
-            tally.note(judge(ad, f, (hm, hp)), None, class, what);
+            tally.note(judge(ad, f, steps, TOLERANCE), None, class, what);
         }
         if !(same_p && same_m) {
             tally.structural_columns += 1;
@@ -642,7 +621,8 @@ fn check_case<P: Subject>(case: &Case<P>, exempt: Option<Family>) -> Tally {
                     variable(j, points)
                 )
             };
-            tally.note(judge(ad, f, (hm, hp)), Some(rows.families[i]), class, what);
+            let verdict = judge(ad, f, steps, TOLERANCE);
+            tally.note(verdict, Some(rows.families[i]), class, what);
         }
     }
     tally
@@ -748,12 +728,14 @@ fn whole_jacobians_without_contact_match_central_differences() {
     assert_tally("whole without contact", &tally, cases.len());
 }
 
-/// Known defect: without contact the whole method emits its Eq. 7 row as
-/// `T::cst(miss)`, the smallest contact value over the sampling moments,
-/// folded on real parts, so its dual gradient is zero while the value
-/// moves with every control and with tf. A refinement started from a
-/// particle that misses (refine_whole does start from one) sees a violated
-/// row it cannot reduce to first order.
+/// Without contact the whole method's Eq. 7 row is the miss distance, the
+/// smallest contact value over the sampling moments; its value moves with
+/// every control and with tf, and so must its dual gradient, or a
+/// refinement started from a particle that misses (refine_whole does
+/// start from one) sees a violated row it cannot reduce to first order.
+/// Every entry of the row must match the central difference of the plain
+/// simulation's row, no kink skipped. (The row was once emitted as a
+/// constant, with a zero gradient; this test guards the fix.)
 #[test]
 fn whole_miss_distance_row_has_its_gradient() {
     let cases = no_contact_cases(2);
@@ -770,21 +752,22 @@ fn whole_miss_distance_row_has_its_gradient() {
         let mut lin = Linearization::for_problem(p);
         p.linearize(x, &mut lin);
         let gradient = &lin.constraints_jacobian[i * n..(i + 1) * n];
-        let mut xs = x.clone();
-        for j in 0..n {
-            let h = step(x, j);
-            xs[j] = x[j] + h;
-            let (hp, fp) = (xs[j] - x[j], p.plain(&xs).1.values[i]);
-            xs[j] = x[j] - h;
-            let (hm, fm) = (x[j] - xs[j], p.plain(&xs).1.values[i]);
-            xs[j] = x[j];
-            let fd = (fp - fm) / (hp + hm);
-            if (gradient[j] - fd).abs() > TOLERANCE * fd.abs().max(1.0) {
+        for (j, &dual) in gradient.iter().enumerate() {
+            let (mut fp, mut fm) = (0.0, 0.0);
+            let steps = probe(x, j, step(x, j), |side, xs| {
+                let value = p.plain(xs).1.values[i];
+                match side {
+                    Side::Plus => fp = value,
+                    Side::Minus => fm = value,
+                }
+            });
+            let fd = steps.central(fm, fp);
+            if relative_error(dual, fd) > TOLERANCE {
                 failures.push(format!(
                     "{}: contact (miss) row {i} wrt {}: dual {:e}, central {fd:e}",
                     case.label,
                     variable(j, (n - 1) / 6),
-                    gradient[j]
+                    dual
                 ));
             }
         }
@@ -889,14 +872,7 @@ fn smooth_region_boxes_the_final_time_to_its_sampling_interval() {
     );
 
     // A sampling interval of 0.5 s.
-    let path = "scenarios/static.toml";
-    let text = std::fs::read_to_string(path).unwrap();
-    assert!(text.contains("dt_s = 1.0"));
-    let mut half = Scenario::parse(
-        &text.replacen("dt_s = 1.0", "dt_s = 0.5", 1),
-        Path::new(path),
-    )
-    .expect("dt 0.5 is valid");
+    let mut half = crate::support::edited("static", &[("dt_s = 1.0", "dt_s = 0.5")]);
     (half.phase2.tf_min_s, half.phase2.tf_max_s) = (Some(20.0), Some(70.0));
     (half.whole.tf_min_s, half.whole.tf_max_s) = (Some(20.0), Some(160.0));
     let fine = [

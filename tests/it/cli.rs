@@ -2,94 +2,31 @@
 //! a tiny run writes the summary and the trajectory CSVs, and the output
 //! does not depend on the run or the thread count.
 
+use crate::support::cli::{assert_refused, assert_success, command, run, text_of, write};
+use crate::support::{edit, static_text};
 use std::collections::BTreeMap;
+use std::ffi::OsString;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
-const BIN: &str = env!("CARGO_BIN_EXE_uaav-auv-bench");
 const HEADER: &str = "phase,vehicle,t,x,y,z,V,theta,phi,q,r,a";
 const TWO_PHASE_CSV: &str = "trajectories/static-two-phase-pso.csv";
 const WHOLE_CSV: &str = "trajectories/static-whole-pso.csv";
 
-fn manifest(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
-}
-
-fn static_text() -> String {
-    std::fs::read_to_string(manifest("scenarios/static.toml")).expect("read scenarios/static.toml")
-}
-
-/// `text` with `from` replaced by `to`; `from` must occur exactly once.
-fn edit(text: &str, from: &str, to: &str) -> String {
-    let n = text.matches(from).count();
-    assert_eq!(n, 1, "`{from}` occurs {n} times, expected once");
-    let edited = text.replacen(from, to, 1);
-    assert_ne!(edited, text);
-    edited
-}
-
-/// Writes `text` to `dir/name` and returns the path.
-fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let path = dir.join(name);
-    std::fs::write(&path, text).unwrap();
-    path
-}
-
-/// Runs the binary with `args`, in the crate's folder.
-fn run(args: &[&std::ffi::OsStr]) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("spawn the binary")
-}
-
 /// The tiny run of the brief on `scenario`, writing into `out`, plus `extra`.
 fn tiny_run(scenario: &Path, out: &Path, extra: &[&str]) -> Output {
-    let mut args: Vec<&std::ffi::OsStr> = vec![
-        "--scenario".as_ref(),
-        scenario.as_os_str(),
-        "--iterations".as_ref(),
-        "3".as_ref(),
-        "--swarm-size".as_ref(),
-        "8".as_ref(),
-        "--out-dir".as_ref(),
-        out.as_os_str(),
+    let mut args: Vec<OsString> = vec![
+        "--scenario".into(),
+        scenario.into(),
+        "--iterations".into(),
+        "3".into(),
+        "--swarm-size".into(),
+        "8".into(),
+        "--out-dir".into(),
+        out.into(),
     ];
-    args.extend(extra.iter().map(|s| -> &std::ffi::OsStr { s.as_ref() }));
+    args.extend(extra.iter().map(Into::into));
     run(&args)
-}
-
-fn text_of(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
-
-fn assert_success(out: &Output) {
-    assert!(
-        out.status.success(),
-        "exit {:?}\nstdout:\n{}\nstderr:\n{}",
-        out.status,
-        text_of(&out.stdout),
-        text_of(&out.stderr)
-    );
-}
-
-/// A failed run: non-zero exit, no panic, stderr containing every `needle`.
-fn assert_refused(out: &Output, needles: &[&str]) {
-    let stderr = text_of(&out.stderr);
-    assert!(
-        !out.status.success(),
-        "a bad scenario was accepted\nstdout:\n{}\nstderr:\n{stderr}",
-        text_of(&out.stdout)
-    );
-    assert_ne!(out.status.code(), None, "killed by a signal: {stderr}");
-    assert!(
-        !stderr.contains("panicked"),
-        "the binary panicked:\n{stderr}"
-    );
-    for n in needles {
-        assert!(stderr.contains(n), "stderr lacks `{n}`:\n{stderr}");
-    }
 }
 
 // -------------------------------------------------------- bad scenarios
@@ -657,18 +594,13 @@ fn quick_scenario(dir: &Path) -> PathBuf {
 const TINY: [&str; 6] = ["--seeds", "3", "--swarm-size", "4", "--iterations", "2"];
 
 /// `bench-run` of a tiny matrix into `out`, plus `extra`.
-fn bench_args(scenario: &Path, out: &Path, extra: &[&str]) -> Vec<std::ffi::OsString> {
+fn bench_args(scenario: &Path, out: &Path, extra: &[&str]) -> Vec<OsString> {
     budget_args(scenario, out, &TINY, extra)
 }
 
 /// `bench-run` of both methods with `budget` into `out`, plus `extra`.
-fn budget_args(
-    scenario: &Path,
-    out: &Path,
-    budget: &[&str],
-    extra: &[&str],
-) -> Vec<std::ffi::OsString> {
-    let mut a: Vec<std::ffi::OsString> = [
+fn budget_args(scenario: &Path, out: &Path, budget: &[&str], extra: &[&str]) -> Vec<OsString> {
+    let mut a: Vec<OsString> = [
         "bench-run",
         "--method",
         "two-phase",
@@ -695,11 +627,6 @@ fn budget_args(
     ]);
     a.extend(extra.iter().map(Into::into));
     a
-}
-
-fn run_os(args: &[std::ffi::OsString]) -> Output {
-    let refs: Vec<&std::ffi::OsStr> = args.iter().map(|a| a.as_os_str()).collect();
-    run(&refs)
 }
 
 /// The rows of a runs CSV with their timings blanked.
@@ -741,14 +668,14 @@ fn an_interrupted_bench_run_resumes_to_the_same_rows() {
     let dir = tempfile::tempdir().unwrap();
     let scenario = quick_scenario(dir.path());
     let full = dir.path().join("full/runs.csv");
-    assert_success(&run_os(&bench_args(&scenario, &full, &[])));
+    assert_success(&run(&bench_args(&scenario, &full, &[])));
     let reference = untimed(&full);
     assert_eq!(reference.len(), 12, "2 methods × 3 seeds × 2 solvers");
     // Cut after 3 rows: a unit whose pso row is in but not its pso+sqp row
     // is run again; the half-written fourth line is dropped.
     let cut = dir.path().join("cut/runs.csv");
     interrupted_copy(&full, &cut, 3);
-    let out = run_os(&bench_args(&scenario, &cut, &["--resume"]));
+    let out = run(&bench_args(&scenario, &cut, &["--resume"]));
     assert_success(&out);
     assert!(
         text_of(&out.stdout).contains("2 finished runs kept"),
@@ -758,7 +685,7 @@ fn an_interrupted_bench_run_resumes_to_the_same_rows() {
     assert_eq!(untimed(&cut), reference);
     assert!(!cut.with_file_name("runs.csv.lock").exists());
     // Resuming a finished study runs nothing and keeps its rows.
-    assert_success(&run_os(&bench_args(&scenario, &cut, &["--resume"])));
+    assert_success(&run(&bench_args(&scenario, &cut, &["--resume"])));
     assert_eq!(untimed(&cut), reference);
 }
 
@@ -768,12 +695,10 @@ fn a_killed_bench_run_resumes_to_the_same_rows() {
     let scenario = quick_scenario(dir.path());
     let budget = ["--seeds", "8", "--swarm-size", "30", "--iterations", "10"];
     let full = dir.path().join("full/runs.csv");
-    assert_success(&run_os(&budget_args(&scenario, &full, &budget, &[])));
+    assert_success(&run(&budget_args(&scenario, &full, &budget, &[])));
     let killed = dir.path().join("killed/runs.csv");
     let args = budget_args(&scenario, &killed, &budget, &[]);
-    let mut child = Command::new(BIN)
-        .args(&args[..])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
+    let mut child = command(&args)
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
         .spawn()
@@ -791,7 +716,7 @@ fn a_killed_bench_run_resumes_to_the_same_rows() {
     let _ = child.wait();
     let mut resume = args.clone();
     resume.push("--resume".into());
-    assert_success(&run_os(&resume));
+    assert_success(&run(&resume));
     assert_eq!(untimed(&killed), untimed(&full));
 }
 
@@ -803,7 +728,7 @@ fn a_second_writer_to_the_same_output_is_refused() {
     let lock = dir.path().join("runs.csv.lock");
     // This test's own process: alive while the binary runs.
     std::fs::write(&lock, format!("{}\n", std::process::id())).unwrap();
-    let o = run_os(&bench_args(&scenario, &out, &[]));
+    let o = run(&bench_args(&scenario, &out, &[]));
     assert_refused(&o, &[&lock.display().to_string(), "another bench-run"]);
     assert_eq!(o.status.code(), Some(1));
     assert!(lock.exists(), "the other writer's lock was removed");
@@ -815,9 +740,9 @@ fn resuming_with_other_settings_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     let scenario = quick_scenario(dir.path());
     let out = dir.path().join("runs.csv");
-    assert_success(&run_os(&bench_args(&scenario, &out, &["--solver", "pso"])));
+    assert_success(&run(&bench_args(&scenario, &out, &["--solver", "pso"])));
     let before = std::fs::read(&out).unwrap();
-    let o = run_os(&bench_args(
+    let o = run(&bench_args(
         &scenario,
         &out,
         &["--solver", "pso", "--resume", "--points", "6"],

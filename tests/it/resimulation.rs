@@ -22,10 +22,12 @@
 // `!(x <= tol)` is deliberate throughout: a NaN counts as a violation.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+use crate::support::{bundled, scenario_files};
 use std::f64::consts::PI;
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
-use uaav_auv_bench::harness::{run_two_phase, run_whole, Overrides, RunRecord, RunSettings};
+use uaav_auv_bench::harness::{
+    run_two_phase, run_whole, MissionOutcome, Overrides, RunRecord, RunSettings,
+};
 // `Family` only names the record's verdict families; nothing of the model
 // is called to simulate or to check.
 use uaav_auv_bench::model::Family;
@@ -437,36 +439,128 @@ fn check_run(sc: &Scenario, record: &RunRecord, whole: bool) -> RunSummary {
     }
 }
 
+/// The findings of one run, each prefixed with the run's name.
+struct Findings {
+    name: String,
+    list: Vec<String>,
+}
+
+impl Findings {
+    fn fail(&mut self, finding: String) {
+        self.list.push(format!("[{}] {finding}", self.name));
+    }
+}
+
+/// One run as the checks see it: the scenario, the record and its
+/// trajectory CSV, parsed (at least one phase).
+struct Run<'a> {
+    sc: &'a Scenario,
+    record: &'a RunRecord,
+    whole: bool,
+    phases: &'a [Phase],
+}
+
+impl Run<'_> {
+    fn out(&self) -> &MissionOutcome {
+        &self.record.outcome
+    }
+    fn phase(&self, label: &str) -> Option<&Phase> {
+        self.phases.iter().find(|p| p.label == label)
+    }
+    /// The phase that ends at the strike: phase 2, or the whole mission.
+    fn strike_phase(&self) -> Option<&Phase> {
+        self.phases
+            .iter()
+            .find(|p| p.label == "2" || p.label == "whole")
+    }
+    fn labels(&self) -> Vec<&str> {
+        self.phases.iter().map(|p| p.label.as_str()).collect()
+    }
+    /// The AUV's start state, as the scenario gives it.
+    fn auv_start(&self) -> St {
+        start_state(&self.sc.auv.start)
+    }
+}
+
 /// Every check of one run, on its parsed trajectory.
 fn check_phases(sc: &Scenario, record: &RunRecord, whole: bool, phases: &[Phase]) -> RunSummary {
-    let name = run_name(sc, record, whole);
-    let mut findings: Vec<String> = Vec::new();
-    let mut fail = |s: String| findings.push(format!("[{name}] {s}"));
-    let out = &record.outcome;
-    let dt = sc.mission.dt_s;
+    let mut f = Findings {
+        name: run_name(sc, record, whole),
+        list: Vec::new(),
+    };
     if phases.is_empty() {
-        fail("no rows".into());
+        f.fail("no rows".into());
         return RunSummary {
-            feasible_record: out.feasible,
+            feasible_record: record.outcome.feasible,
             feasible_independent: false,
-            findings,
-            summary: name,
+            findings: f.list,
+            summary: f.name,
         };
     }
-    let labels: Vec<&str> = phases.iter().map(|p| p.label.as_str()).collect();
-    let expected: &[&[&str]] = if whole {
+    let run = Run {
+        sc,
+        record,
+        whole,
+        phases,
+    };
+    check_labels(&run, &mut f);
+    check_sampling_times(&run, &mut f);
+    check_start_states(&run, &mut f);
+    let worst_resim = check_resimulation(&run, &mut f);
+    check_continuity(&run, &mut f);
+    let verdict = check_constraint_verdict(&run, &mut f);
+    check_families(&run, &verdict.worst, &mut f);
+    check_terminal_states(&run, &mut f);
+    check_hit_and_gap(&run, &mut f);
+    check_j2(&run, &mut f);
+
+    let out = run.out();
+    let violated = verdict.worst.violated();
+    let feasible_independent = violated.is_empty();
+    let mut summary = String::new();
+    let _ = write!(
+        summary,
+        "{}: rows {}, feasible record={} independent={}, tf1={:?}, strike={:?}, \
+         J2={:?}, worst re-simulation error {worst_resim:.2e}",
+        f.name,
+        phases.iter().map(|p| p.uaav.len()).sum::<usize>(),
+        out.feasible,
+        feasible_independent,
+        out.tf1,
+        out.strike_time,
+        out.j2
+    );
+    if !feasible_independent {
+        let _ = write!(summary, "; violated: {}", violated.join("; "));
+    }
+    RunSummary {
+        feasible_record: out.feasible,
+        feasible_independent,
+        findings: f.list,
+        summary,
+    }
+}
+
+/// The phases are `1` or `1, 2` (two-phase) or `whole`.
+fn check_labels(run: &Run, f: &mut Findings) {
+    let labels = run.labels();
+    let expected: &[&[&str]] = if run.whole {
         &[&["whole"]]
     } else {
         &[&["1"], &["1", "2"]]
     };
     if !expected.contains(&labels.as_slice()) {
-        fail(format!("phase labels {labels:?}"));
+        f.fail(format!("phase labels {labels:?}"));
     }
+}
 
-    // --- 5. Times: paired rows, Δt apart, a shorter final interval only.
-    for ph in phases {
+/// Check 5, times: paired rows, Δt apart, a shorter final interval only; the
+/// mission starts at t = 0 and ends at `outcome.strike_time`.
+fn check_sampling_times(run: &Run, f: &mut Findings) {
+    let dt = run.sc.mission.dt_s;
+    for ph in run.phases {
         if ph.uaav.len() != ph.auv.len() || ph.uaav.is_empty() {
-            fail(format!(
+            f.fail(format!(
                 "phase {}: {} UAAV rows, {} AUV rows",
                 ph.label,
                 ph.uaav.len(),
@@ -476,7 +570,7 @@ fn check_phases(sc: &Scenario, record: &RunRecord, whole: bool, phases: &[Phase]
         }
         for (k, (ru, ra)) in ph.uaav.iter().zip(&ph.auv).enumerate() {
             if ru.t != ra.t {
-                fail(format!(
+                f.fail(format!(
                     "phase {} row {k}: UAAV t={} AUV t={}",
                     ph.label, ru.t, ra.t
                 ));
@@ -492,7 +586,7 @@ fn check_phases(sc: &Scenario, record: &RunRecord, whole: bool, phases: &[Phase]
                 (h - dt).abs() <= TIME_TOL
             };
             if !ok {
-                fail(format!(
+                f.fail(format!(
                     "phase {}: interval {} -> {} is {h} s (Δt = {dt})",
                     ph.label,
                     ph.uaav[k - 1].t,
@@ -501,38 +595,43 @@ fn check_phases(sc: &Scenario, record: &RunRecord, whole: bool, phases: &[Phase]
             }
         }
     }
-    let first_phase = &phases[0];
+    let first_phase = &run.phases[0];
     if first_phase.uaav.first().map(|r| r.t) != Some(0.0) {
-        fail(format!(
+        f.fail(format!(
             "mission does not start at t = 0 ({:?})",
             first_phase.uaav.first().map(|r| r.t)
         ));
     }
-    let strike_phase = phases.iter().find(|p| p.label == "2" || p.label == "whole");
-    let final_t = strike_phase.and_then(|p| p.uaav.last()).map(|r| r.t);
-    match (out.strike_time, final_t) {
+    let final_t = run.strike_phase().and_then(|p| p.uaav.last()).map(|r| r.t);
+    match (run.out().strike_time, final_t) {
         (Some(ts), Some(tf)) if !((ts - tf).abs() <= TIME_TOL) => {
-            fail(format!("final row t={tf}, outcome.strike_time={ts}"))
+            f.fail(format!("final row t={tf}, outcome.strike_time={ts}"))
         }
-        (Some(ts), None) => fail(format!("outcome.strike_time={ts} but no strike phase")),
-        (None, Some(tf)) if !whole => fail(format!("phase 2 ends at t={tf}, no strike_time")),
+        (Some(ts), None) => f.fail(format!("outcome.strike_time={ts} but no strike phase")),
+        (None, Some(tf)) if !run.whole => f.fail(format!("phase 2 ends at t={tf}, no strike_time")),
         _ => {}
     }
+}
 
-    // The start states are the scenario's.
-    let (u0, a0) = (start_state(&sc.uaav.start), start_state(&sc.auv.start));
+/// The start states are the scenario's.
+fn check_start_states(run: &Run, f: &mut Findings) {
+    let (u0, a0) = (start_state(&run.sc.uaav.start), run.auv_start());
+    let first_phase = &run.phases[0];
     if let (Some(ru), Some(ra)) = (first_phase.uaav.first(), first_phase.auv.first()) {
         if ru.s != u0 {
-            fail(format!("UAAV starts at {:?}, scenario says {u0:?}", ru.s));
+            f.fail(format!("UAAV starts at {:?}, scenario says {u0:?}", ru.s));
         }
         if ra.s != a0 {
-            fail(format!("AUV starts at {:?}, scenario says {a0:?}", ra.s));
+            f.fail(format!("AUV starts at {:?}, scenario says {a0:?}", ra.s));
         }
     }
+}
 
-    // --- 1. Re-simulation from each phase's first row.
+/// Check 1: re-simulation of each vehicle of each phase from its first row, the
+/// rows' controls held; returns the largest state error.
+fn check_resimulation(run: &Run, f: &mut Findings) -> f64 {
     let mut worst_resim = 0.0f64;
-    for ph in phases {
+    for ph in run.phases {
         for (vehicle, rows) in [("UAAV", &ph.uaav), ("AUV", &ph.auv)] {
             let Some(first) = rows.first() else { continue };
             let mut s = first.s;
@@ -542,7 +641,7 @@ fn check_phases(sc: &Scenario, record: &RunRecord, whole: bool, phases: &[Phase]
                 let d = state_close(&s, &rows[k].s, 0.0).map_or(0.0, |x| x.1);
                 worst_resim = worst_resim.max(d);
                 if let Some((i, d)) = state_close(&s, &rows[k].s, STATE_TOL) {
-                    fail(format!(
+                    f.fail(format!(
                         "re-simulation: phase {} {vehicle} t={}: {} differs by {d:.3e} \
                          (re-simulated {:?}, CSV {:?})",
                         ph.label, rows[k].t, STATE_NAMES[i], s, rows[k].s
@@ -552,19 +651,21 @@ fn check_phases(sc: &Scenario, record: &RunRecord, whole: bool, phases: &[Phase]
             }
         }
     }
+    worst_resim
+}
 
-    // --- 2. Continuity and the static AUV.
-    if let (Some(p1), Some(p2)) = (
-        phases.iter().find(|p| p.label == "1"),
-        phases.iter().find(|p| p.label == "2"),
-    ) {
+/// Check 2: phase 2 starts exactly where phase 1 ended, at `outcome.tf1`; the
+/// AUV is static in phase 1 and, in the whole method, up to tf1.
+fn check_continuity(run: &Run, f: &mut Findings) {
+    let out = run.out();
+    if let (Some(p1), Some(p2)) = (run.phase("1"), run.phase("2")) {
         for (vehicle, a, b) in [
             ("UAAV", p1.uaav.last(), p2.uaav.first()),
             ("AUV", p1.auv.last(), p2.auv.first()),
         ] {
             if let (Some(a), Some(b)) = (a, b) {
                 if a.t != b.t || a.s != b.s {
-                    fail(format!(
+                    f.fail(format!(
                         "{vehicle}: phase 1 ends at t={} {:?}, phase 2 starts at t={} {:?}",
                         a.t, a.s, b.t, b.s
                     ));
@@ -572,14 +673,15 @@ fn check_phases(sc: &Scenario, record: &RunRecord, whole: bool, phases: &[Phase]
             }
         }
         if Some(p1.uaav.last().map_or(f64::NAN, |r| r.t)) != out.tf1 {
-            fail(format!(
+            f.fail(format!(
                 "phase 1 ends at t={:?}, outcome.tf1={:?}",
                 p1.uaav.last().map(|r| r.t),
                 out.tf1
             ));
         }
     }
-    for ph in phases {
+    let a0 = run.auv_start();
+    for ph in run.phases {
         let until = match ph.label.as_str() {
             "1" => f64::INFINITY,
             "whole" => out.tf1.unwrap_or(f64::INFINITY),
@@ -587,7 +689,7 @@ fn check_phases(sc: &Scenario, record: &RunRecord, whole: bool, phases: &[Phase]
         };
         for r in ph.auv.iter().filter(|r| r.t <= until) {
             if r.s != a0 {
-                fail(format!(
+                f.fail(format!(
                     "AUV moves before contact: phase {} t={} (tf1={:?}) at {:?}",
                     ph.label, r.t, out.tf1, r.s
                 ));
@@ -595,24 +697,27 @@ fn check_phases(sc: &Scenario, record: &RunRecord, whole: bool, phases: &[Phase]
             }
         }
     }
+}
 
-    // --- 4. Independent constraint checks against the record's verdict.
-    let verdict = check_constraints(sc, phases, whole);
+/// Check 4: the independent checks of Eqs. 2–14 against the record's verdict:
+/// the contact moment and feasible iff nothing is violated.
+fn check_constraint_verdict(run: &Run, f: &mut Findings) -> Verdict {
+    let out = run.out();
+    let verdict = check_constraints(run.sc, run.phases, run.whole);
     if verdict.contact != out.tf1 {
-        fail(format!(
+        f.fail(format!(
             "first sampling moment with Eq. 7 here: {:?}; outcome.tf1: {:?}",
             verdict.contact, out.tf1
         ));
     }
     let violated = verdict.worst.violated();
-    let feasible_independent = violated.is_empty();
-    if out.feasible && !feasible_independent {
-        fail(format!(
+    if out.feasible && !violated.is_empty() {
+        f.fail(format!(
             "record says feasible, independent checks find: {violated:?}"
         ));
     }
     if !out.feasible && verdict.worst.max() <= 0.0 {
-        fail(format!(
+        f.fail(format!(
             "record says infeasible ({:?}, note {:?}), independent checks find every \
              equation satisfied (worst {:.3e})",
             out.violations.violated(),
@@ -620,79 +725,97 @@ fn check_phases(sc: &Scenario, record: &RunRecord, whole: bool, phases: &[Phase]
             verdict.worst.max()
         ));
     }
+    verdict
+}
 
-    // The record's verdict family by family: the same families violated
-    // (values within the tolerance of 0 are undecided and skipped), and
-    // the same amount where the units agree (not the control ratios).
-    for f in Family::ALL {
-        let theirs = out.violations.worst(f);
-        let mine = verdict.worst.family(f.name());
+/// Check 4, family by family: the same families violated (values within the
+/// tolerance of 0 are undecided and skipped), and the same amount where
+/// the units agree (not the control ratios).
+fn check_families(run: &Run, worst: &Worst, f: &mut Findings) {
+    let out = run.out();
+    for family in Family::ALL {
+        let theirs = out.violations.worst(family);
+        let mine = worst.family(family.name());
         let their_violated = !(theirs <= 0.0);
         let (my_violated, undecided) = match mine {
             Some(m) => (!(m <= CONSTRAINT_TOL), m.abs() <= CONSTRAINT_TOL),
             None => (false, false),
         };
         if !undecided && their_violated != my_violated {
-            fail(format!(
+            f.fail(format!(
                 "{} ({}): record worst {theirs:.6e}, independent worst {mine:?}",
-                f.name(),
-                f.equation()
+                family.name(),
+                family.equation()
             ));
-        } else if their_violated && my_violated && f.unit() != "ratio" {
+        } else if their_violated && my_violated && family.unit() != "ratio" {
             let m = mine.expect("violated");
             if !((m - theirs).abs() <= STATE_TOL * (1.0 + m.abs())) {
-                fail(format!(
+                f.fail(format!(
                     "{} ({}): record worst {theirs:.9e}, independent worst {m:.9e}",
-                    f.name(),
-                    f.equation()
+                    family.name(),
+                    family.equation()
                 ));
             }
         }
     }
+}
 
-    // Terminal states, hit and gap as recorded.
-    if let (Some(ph), Some((tu, ta))) = (strike_phase, out.terminal) {
-        for (vehicle, rec, rows) in [("UAAV", tu, &ph.uaav), ("AUV", ta, &ph.auv)] {
-            let rec: St = [
-                rec.position[0],
-                rec.position[1],
-                rec.position[2],
-                rec.speed,
-                rec.theta,
-                rec.phi,
-            ];
-            if rows.last().map(|r| r.s) != Some(rec) {
-                fail(format!(
-                    "{vehicle}: outcome.terminal {rec:?}, last row {:?}",
-                    rows.last().map(|r| r.s)
-                ));
-            }
+/// The record's terminal states are the strike phase's last rows.
+fn check_terminal_states(run: &Run, f: &mut Findings) {
+    let (Some(ph), Some((tu, ta))) = (run.strike_phase(), run.out().terminal) else {
+        return;
+    };
+    for (vehicle, rec, rows) in [("UAAV", tu, &ph.uaav), ("AUV", ta, &ph.auv)] {
+        let rec: St = [
+            rec.position[0],
+            rec.position[1],
+            rec.position[2],
+            rec.speed,
+            rec.theta,
+            rec.phi,
+        ];
+        if rows.last().map(|r| r.s) != Some(rec) {
+            f.fail(format!(
+                "{vehicle}: outcome.terminal {rec:?}, last row {:?}",
+                rows.last().map(|r| r.s)
+            ));
         }
     }
+}
+
+/// The strike verdict: hit iff feasible and J2 within the target's radius
+/// plus the tolerance, the gap to the bound as recorded, and no hit or
+/// feasible mission without a J2.
+fn check_hit_and_gap(run: &Run, f: &mut Findings) {
+    let (sc, out) = (run.sc, run.out());
     if let Some(j2) = out.j2 {
         let hit = out.feasible && j2 <= sc.target.radius_m + sc.mission.hit_tolerance_m;
         if out.hit != hit {
-            fail(format!(
+            f.fail(format!(
                 "outcome.hit={} with feasible={} J2={j2}",
                 out.hit, out.feasible
             ));
         }
         let gap = out.feasible.then_some(j2 - 0.5 * sc.strike.d_safe_m);
-        let agree = match (record.gap(), gap) {
+        let agree = match (run.record.gap(), gap) {
             (Some(a), Some(b)) => (a - b).abs() <= 1e-12,
             (a, b) => a.is_none() && b.is_none(),
         };
         if !agree {
-            fail(format!("gap {:?}, expected {gap:?}", record.gap()));
+            f.fail(format!("gap {:?}, expected {gap:?}", run.record.gap()));
         }
     } else if out.hit || out.feasible {
-        fail(format!(
+        f.fail(format!(
             "no J2 but hit={} feasible={}",
             out.hit, out.feasible
         ));
     }
+}
 
-    // --- 3. J2 against the true target.
+/// Check 3: J2 recomputed at the last rows against the TRUE target.
+fn check_j2(run: &Run, f: &mut Findings) {
+    let (sc, out) = (run.sc, run.out());
+    let strike_phase = run.strike_phase();
     if let (Some(ph), Some(j2)) = (strike_phase, out.j2) {
         if let (Some(u), Some(a)) = (ph.uaav.last(), ph.auv.last()) {
             let t = u.t;
@@ -700,45 +823,16 @@ fn check_phases(sc: &Scenario, record: &RunRecord, whole: bool, phases: &[Phase]
                 std::array::from_fn(|i| sc.target.position_m[i] + sc.target.velocity_mps[i] * t);
             let mine = dist_to(&u.s, target).max(dist_to(&a.s, target));
             if !((mine - j2).abs() <= STATE_TOL) {
-                fail(format!("J2: recomputed {mine}, outcome.j2 {j2}"));
+                f.fail(format!("J2: recomputed {mine}, outcome.j2 {j2}"));
             }
         }
-    } else if out.j2.is_some() != strike_phase.is_some() && !whole {
-        fail(format!("outcome.j2={:?} with phases {labels:?}", out.j2));
+    } else if out.j2.is_some() != strike_phase.is_some() && !run.whole {
+        f.fail(format!(
+            "outcome.j2={:?} with phases {:?}",
+            out.j2,
+            run.labels()
+        ));
     }
-
-    let mut summary = String::new();
-    let _ = write!(
-        summary,
-        "{name}: rows {}, feasible record={} independent={}, tf1={:?}, strike={:?}, \
-         J2={:?}, worst re-simulation error {worst_resim:.2e}",
-        phases.iter().map(|p| p.uaav.len()).sum::<usize>(),
-        out.feasible,
-        feasible_independent,
-        out.tf1,
-        out.strike_time,
-        out.j2
-    );
-    if !feasible_independent {
-        let _ = write!(summary, "; violated: {}", violated.join("; "));
-    }
-    RunSummary {
-        feasible_record: out.feasible,
-        feasible_independent,
-        findings,
-        summary,
-    }
-}
-
-fn scenario_files() -> Vec<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .expect("scenarios directory")
-        .map(|e| e.expect("directory entry").path())
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .collect();
-    files.sort();
-    files
 }
 
 // ---------------------------------------------------------------------------
@@ -781,13 +875,6 @@ fn rk4_reimplementation_is_exact_on_closed_forms() {
     assert!((wrap(3.0 * PI / 2.0) + PI / 2.0).abs() < 1e-12);
 }
 
-fn load(name: &str) -> Scenario {
-    let file = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenarios")
-        .join(format!("{name}.toml"));
-    Scenario::load(&file).expect("bundled scenario")
-}
-
 fn small_run(sc: &Scenario, seed: u64, whole: bool) -> RunRecord {
     let settings = RunSettings::new(
         sc,
@@ -810,7 +897,7 @@ fn small_run(sc: &Scenario, seed: u64, whole: bool) -> RunRecord {
 fn independent_checks_catch_the_surface_loophole() {
     // Two samples 15 m either side of the surface at 80 m/s: no sample is
     // in the band |z| ≤ 10 m, but the segment crosses it (SPEC §3).
-    let sc = load("static");
+    let sc = bundled("static");
     let a0 = start_state(&sc.auv.start);
     let row = |t: f64, z: f64, v: f64| Row {
         t,
@@ -847,7 +934,7 @@ fn independent_checks_catch_the_surface_loophole() {
 #[test]
 fn corrupted_trajectories_are_caught() {
     // A feasible two-phase run, then one state or one control changed.
-    let sc = load("static");
+    let sc = bundled("static");
     let record = small_run(&sc, 6, false);
     assert!(
         record.outcome.feasible,
