@@ -13,7 +13,13 @@ const HEADER: &str = "phase,vehicle,t,x,y,z,V,theta,phi,q,r,a";
 const TWO_PHASE_CSV: &str = "trajectories/static-two-phase-pso.csv";
 const WHOLE_CSV: &str = "trajectories/static-whole-pso.csv";
 
-/// The tiny run of the brief on `scenario`, writing into `out`, plus `extra`.
+/// The tiny run of the brief on `scenario`, writing into `out`, plus
+/// `extra`: swarm 8, 3 iterations, and the `pso` solver only. The tests
+/// that use it check argument handling, refusals, the files written and
+/// their determinism, all of the PSO's CSVs; a refinement from such a
+/// swarm's bad start would only add minutes (the refinement's own tests
+/// are in `refinement`, the bench-run tests below run `pso+sqp` through
+/// the binary, and CI's main-job run covers the default solvers).
 fn tiny_run(scenario: &Path, out: &Path, extra: &[&str]) -> Output {
     let mut args: Vec<OsString> = vec![
         "--scenario".into(),
@@ -22,6 +28,8 @@ fn tiny_run(scenario: &Path, out: &Path, extra: &[&str]) -> Output {
         "3".into(),
         "--swarm-size".into(),
         "8".into(),
+        "--solver".into(),
+        "pso".into(),
         "--out-dir".into(),
         out.into(),
     ];
@@ -294,6 +302,8 @@ fn run_subcommand_is_the_default() {
         "3".as_ref(),
         "--swarm-size".as_ref(),
         "8".as_ref(),
+        "--solver".as_ref(),
+        "pso".as_ref(),
         "--seed".as_ref(),
         "3".as_ref(),
         "--out-dir".as_ref(),

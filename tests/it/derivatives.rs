@@ -7,13 +7,13 @@
 //! Method. `linearize` keeps only the `n_constraints()` most active rows,
 //! so the set of rows it returns can change between x and x ± h. Every
 //! derivative check therefore runs on a copy of the scenario with
-//! `constraint_rows = 100000`: the slots then hold every row in emission
-//! order and the rows at x, x + h e_j and x − h e_j align one to one (the
-//! family sequence of the plain simulation is compared to make sure of
-//! it; a column where it changes is skipped and counted). The central
-//! difference reads the `terms` / `constraints` values of `linearize`
-//! itself at x ± h e_j, with h = 3e-6 · max(1, |x_j|) (see [`STEP`]) and
-//! the step actually taken in floating point as the divisor.
+//! `constraint_rows = 10000` ([`ALL_ROWS`]): the slots then hold every
+//! row in emission order and the rows at x, x + h e_j and x − h e_j align
+//! one to one (the family sequence of the plain simulation is compared to
+//! make sure of it; a column where it changes is skipped and counted). The
+//! central difference reads the `terms` / `constraints` values of
+//! `linearize` itself at x ± h e_j, with h = 3e-6 · max(1, |x_j|) (see
+//! [`STEP`]) and the step actually taken in floating point as the divisor.
 //!
 //! An entry passes when |J_ad − J_fd| ≤ 1e-6 · max(1, |J_fd|). The
 //! transcription is only piecewise smooth (medium switches, Eq. 6's
@@ -66,8 +66,12 @@ const TOLERANCE: f64 = 1e-6;
 /// passes 1e-6 near h = 1e-5, where the pitch-rate and final-time columns
 /// start to disagree smoothly.
 const STEP: f64 = 3e-6;
-/// Rows enough for every constraint of any trajectory of the bundled scenarios.
-const ALL_ROWS: usize = 100_000;
+/// Rows enough for every constraint of any trajectory of the bundled
+/// scenarios (a few thousand at most; `check_case` asserts that none
+/// overflows). Every `linearize` fills and scans all slots, so a wider
+/// margin only costs time: 100 000 slots made each call write and read
+/// about 100 MB.
+const ALL_ROWS: usize = 10_000;
 
 // ---------------------------------------------------------------------------
 // Problems and points
