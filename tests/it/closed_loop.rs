@@ -1,9 +1,7 @@
 //! The closed loop (issue 13): replanning phase 2 from the flown states
 //! against the filter's newest prediction.
 
-mod common;
-
-use common::edited;
+use crate::support::edited;
 use std::path::Path;
 use uaav_auv_bench::harness::closed_loop::{close_loop, run_closed_loop, Replanner, Solved};
 use uaav_auv_bench::harness::{refine_two_phase, run_two_phase, Overrides, RunRecord, RunSettings};
@@ -36,8 +34,7 @@ fn pso_run_with_phase2(s: &Scenario, swarm: usize) -> (RunSettings, RunRecord) {
 }
 
 fn values(s: &State<f64>) -> [f64; 6] {
-    let p = s.position;
-    [p[0], p[1], p[2], s.speed, s.theta, s.phi]
+    s.components()
 }
 
 fn state_gap(a: &State<f64>, b: &State<f64>) -> f64 {
