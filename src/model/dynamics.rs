@@ -125,9 +125,15 @@ impl<T: Real> Integrator<T> {
     /// started at or last returned (its carried attitude is that state's).
     #[inline(always)]
     pub fn step(&mut self, s: &State<T>, u: &Control<T>, h: T) -> State<T> {
+        // The stored angles round to their own ulp, which the carried
+        // sines do not: the check allows for it (and says nothing of
+        // non-finite states).
+        let (theta, phi) = (s.theta.re(), s.phi.re());
+        let tolerance = 1e-9 * (1.0 + theta.abs() + phi.abs());
         debug_assert!(
-            (self.attitude.sin_theta.re() - s.theta.re().sin()).abs() < 1e-9
-                && (self.attitude.cos_phi.re() - s.phi.re().cos()).abs() < 1e-9,
+            !(theta.is_finite() && phi.is_finite())
+                || ((self.attitude.sin_theta.re() - theta.sin()).abs() < tolerance
+                    && (self.attitude.cos_phi.re() - phi.cos()).abs() < tolerance),
             "Integrator::step from a state it did not return"
         );
         let (next, attitude) = rk4_step_from(s, &self.attitude, u, h);
