@@ -28,6 +28,7 @@ use nlp::Problem;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use uaav_auv_bench::harness::planner_track;
+use uaav_auv_bench::harness::row_budget;
 use uaav_auv_bench::model::dynamics::textbook_rk4_step;
 use uaav_auv_bench::model::{rk4_step, rk4_step_from, Attitude, Control, State};
 use uaav_auv_bench::scenario::Scenario;
@@ -90,7 +91,8 @@ fn phase2_from_contact(scenario: &Scenario, phase1: &Phase1) -> Phase2 {
             .expect("a simulation records at least its start");
         let start = (last.uaav, phase1.auv_start());
         let track = planner_track(scenario, tf1).track;
-        return Phase2::new(scenario, scenario.collocation.points, start, tf1, track);
+        return Phase2::new(scenario, scenario.collocation.points, start, tf1, track)
+            .with_rows(row_budget(scenario));
     }
     panic!("no phase-1 contact in {CONTACT_TRIES} seeded draws");
 }
@@ -206,7 +208,8 @@ fn bench_whole(c: &mut Criterion) {
         &scenario,
         scenario.collocation.points,
         planner_track(&scenario, 0.0).track,
-    );
+    )
+    .with_rows(row_budget(&scenario));
     let mut rng = ChaCha8Rng::seed_from_u64(SEED ^ 3);
     let xs = draws(&whole, &mut rng, VECTORS);
     let steps: Vec<u64> = xs.iter().map(|x| whole_steps(&whole, x)).collect();
@@ -294,7 +297,8 @@ fn quiet_core(_c: &mut Criterion) {
         &scenario,
         scenario.collocation.points,
         planner_track(&scenario, 0.0).track,
-    );
+    )
+    .with_rows(row_budget(&scenario));
     let mut rng = ChaCha8Rng::seed_from_u64(SEED);
     let xs1 = draws(&phase1, &mut rng, VECTORS);
     let mut rng = ChaCha8Rng::seed_from_u64(SEED ^ 2);

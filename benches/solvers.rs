@@ -39,6 +39,7 @@ use criterion::{
     criterion_group, criterion_main, BenchmarkId, Criterion, SamplingMode, Throughput,
 };
 use nlp::Problem;
+use uaav_auv_bench::harness::row_budget;
 use uaav_auv_bench::harness::{planner_track, Overrides, RunSettings};
 use uaav_auv_bench::model::State;
 use uaav_auv_bench::scenario::Scenario;
@@ -110,7 +111,7 @@ fn phase1_contact(scenario: &Scenario) -> Contact {
 fn phase2(scenario: &Scenario, contact: &Contact, points: usize) -> Phase2 {
     let start = (contact.uaav, scenario.auv.start.state());
     let track = planner_track(scenario, contact.tf1).track;
-    Phase2::new(scenario, points, start, contact.tf1, track)
+    Phase2::new(scenario, points, start, contact.tf1, track).with_rows(row_budget(scenario))
 }
 
 /// Evaluations of one PSO solve.
@@ -178,7 +179,8 @@ fn bench_pso_solves(c: &mut Criterion) {
         &phase2,
         &run.pso_for_stage(STAGE_PHASE2),
     );
-    let whole = Whole::new(&scenario, run.points, planner_track(&scenario, 0.0).track);
+    let whole = Whole::new(&scenario, run.points, planner_track(&scenario, 0.0).track)
+        .with_rows(row_budget(&scenario));
 
     let mut group = c.benchmark_group("pso_solve");
     group.sampling_mode(SamplingMode::Flat);
@@ -230,7 +232,7 @@ fn bench_sqp(c: &mut Criterion) {
     let out =
         sqp::solve_lifted(&phase2, &x0, &sqp_settings, &mut nlp::NoObserver).expect("sqp solves");
     describe_refinement("phase2", &out);
-    let free = Phase1FreeTime::new(&scenario, run.points);
+    let free = Phase1FreeTime::new(&scenario, run.points).with_rows(row_budget(&scenario));
     let x1 = Phase1FreeTime::extend(&contact.x, contact.tf1);
     let out =
         sqp::solve_lifted(&free, &x1, &sqp_settings, &mut nlp::NoObserver).expect("sqp solves");

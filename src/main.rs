@@ -62,7 +62,8 @@ struct RunArgs {
     solvers: Vec<Solver>,
     /// Also fly each two-phase run of the solvers above in the closed loop
     /// (issue 13): rows `<solver>-closed-loop`, replanned per the
-    /// scenario's `[closed_loop]`.
+    /// scenario's `[closed_loop]`. A scenario with its own `[closed_loop]`
+    /// table is flown in the closed loop without the flag.
     #[arg(long)]
     closed_loop: bool,
     /// Folder the reports are written to.
@@ -100,11 +101,7 @@ fn run(args: &RunArgs) -> Result<()> {
     configure_threads(solve.threads)?;
     let scenarios = load_scenarios(&solve.scenarios)?;
     let overrides = solve.overrides(args.seed);
-    let mut solvers = bench_cli::or_all(&args.solvers, &[Solver::Pso, Solver::PsoSqp]);
-    if args.closed_loop {
-        let closed: Vec<Solver> = solvers.iter().filter_map(|s| s.closed_loop()).collect();
-        solvers.extend(closed);
-    }
+    let solvers = bench_cli::or_all(&args.solvers, &[Solver::Pso, Solver::PsoSqp]);
     let paths = scenario_paths(&solve.scenarios);
     let with_sqp = solvers.iter().any(|s| s.open_loop() == Solver::PsoSqp);
     let estimate = check_limits(&paths, &scenarios, &overrides, with_sqp, solve.allow_large)?;
@@ -112,7 +109,10 @@ fn run(args: &RunArgs) -> Result<()> {
     let solved: Vec<Result<Vec<RunRecord>>> = with_progress(&estimate, || {
         scenarios
             .par_iter()
-            .map(|scenario| solve_scenario(scenario, &overrides, &solvers))
+            .map(|scenario| {
+                let solvers = with_closed_loops(scenario, &solvers, args.closed_loop);
+                solve_scenario(scenario, &overrides, &solvers)
+            })
             .collect()
     });
     let mut records = Vec::new();
@@ -133,6 +133,16 @@ fn run(args: &RunArgs) -> Result<()> {
         .with_context(|| format!("writing {}", path.display()))?;
     say(&format!("wrote {}", path.display()));
     Ok(())
+}
+
+/// `solvers` and, when the flag or the scenario's own `[closed_loop]`
+/// table asks for it, their closed loops.
+fn with_closed_loops(scenario: &Scenario, solvers: &[Solver], flag: bool) -> Vec<Solver> {
+    let mut all = solvers.to_vec();
+    if flag || scenario.closed_loop.is_some() {
+        all.extend(solvers.iter().filter_map(|s| s.closed_loop()));
+    }
+    all
 }
 
 /// Both methods on one scenario with `solvers`; the two methods run side

@@ -147,6 +147,16 @@ impl RunSettings {
     }
 }
 
+/// The refinement models' row budget from the scenario's `[sqp]`: its
+/// `constraint_rows`, and rows tightened by twice the SQP's feasibility
+/// tolerance.
+pub fn row_budget(scenario: &Scenario) -> crate::transcription::RowBudget {
+    crate::transcription::RowBudget {
+        max_rows: scenario.sqp.refinement.constraint_rows,
+        backoff: 2.0 * scenario.sqp.solver.feasibility_tolerance,
+    }
+}
+
 /// SplitMix64 of `seed + stage`: independent streams per stage from one seed.
 pub fn derive_seed(seed: u64, stage: u64) -> u64 {
     let mut z = seed.wrapping_add(stage.wrapping_mul(0x9E37_79B9_7F4A_7C15));

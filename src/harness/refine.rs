@@ -259,7 +259,8 @@ fn refine_phase1(
     pso_run1: &PhaseRun,
 ) -> Result<(PhaseRun, f64), nlp::Error> {
     let phase1 = Phase1::new(scenario, settings.points);
-    let free = Phase1FreeTime::new(scenario, settings.points);
+    let free =
+        Phase1FreeTime::new(scenario, settings.points).with_rows(super::row_budget(scenario));
     let with_tf1 = |x: &Vec<f64>| {
         let tf1 = phase1.record(x).0.contact_time;
         Phase1FreeTime::extend(x, tf1.unwrap_or(scenario.phase1.max_time_s))
@@ -288,7 +289,8 @@ pub fn refine_whole(
     let mut record = pso.clone();
     record.solver = Solver::PsoSqp;
     let planned = super::planner_track_for_seed(scenario, settings.seed, 0.0);
-    let problem = Whole::new(scenario, settings.points, planned.track);
+    let problem =
+        Whole::new(scenario, settings.points, planned.track).with_rows(super::row_budget(scenario));
     let run = &pso.phases[0];
     let (x, refinement) = refine_first_order(&problem, &run.x, scenario)?;
     let (end, recorder) = problem.record(&x);

@@ -114,7 +114,8 @@ pub(crate) fn phase2_problem(
 ) -> (Phase2, PlannerTrack) {
     let start = (last_sample(&run1.samples).uaav, scenario.auv.start.state());
     let planned = planner_track_for_seed(scenario, settings.seed, tf1);
-    let phase2 = Phase2::new(scenario, settings.points, start, tf1, planned.track);
+    let phase2 = Phase2::new(scenario, settings.points, start, tf1, planned.track)
+        .with_rows(super::row_budget(scenario));
     (phase2, planned)
 }
 

@@ -17,7 +17,8 @@ use crate::transcription::{Transcription, Whole};
 pub fn run_whole(scenario: &Scenario, settings: &RunSettings) -> Result<RunRecord, nlp::Error> {
     settings.validate()?;
     let planned = planner_track_for_seed(scenario, settings.seed, 0.0);
-    let problem = Whole::new(scenario, settings.points, planned.track);
+    let problem =
+        Whole::new(scenario, settings.points, planned.track).with_rows(super::row_budget(scenario));
     let (outcome, history, wall) = solve_with_pso(&problem, &settings.pso_for_stage(3))?;
     let (end, recorder) = problem.record(&outcome.solution.x);
     let run = phase_run("whole", &problem, &outcome, history, wall, recorder);

@@ -81,6 +81,30 @@ fn control_at<T: Real>(segment: &Segment<T>, x: &[T], points: usize, first: usiz
     }
 }
 
+/// What a refinement model takes from the SQP's settings (SPEC §6): the
+/// most nearly active rows a first-order subproblem sees at most, and how
+/// much every row that depends on the decision vector is tightened, so
+/// that a point the SQP accepts within its feasibility tolerance passes
+/// the strict verdict. The harness derives it from `[sqp]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RowBudget {
+    /// Rows a first-order subproblem sees at most.
+    pub max_rows: usize,
+    /// Tightening of every row that depends on `x` (constraint units).
+    pub backoff: f64,
+}
+
+impl Default for RowBudget {
+    /// Every row, tightened by 2e-6: twice the SQP's default feasibility
+    /// tolerance.
+    fn default() -> Self {
+        RowBudget {
+            max_rows: usize::MAX,
+            backoff: 2e-6,
+        }
+    }
+}
+
 /// The box of a transcription's decision vector: control channels of
 /// `points` values each, then (when free) the final time, the last
 /// variable.

@@ -8,7 +8,7 @@ use super::derivatives::linearize_with;
 use super::lifted::{local_state, Block, BlockOut, Input};
 use super::{
     box_implies, control_local, envelope, final_time_cell, row_slots, split_final_time,
-    DecisionBox, Phase1, Transcription,
+    DecisionBox, Phase1, RowBudget, Transcription,
 };
 use crate::model::{rk4_step, Control, Limits, Real, Sink, State};
 use crate::scenario::Scenario;
@@ -18,13 +18,19 @@ use crate::scenario::Scenario;
 pub struct Phase1FreeTime {
     phase1: Phase1,
     bounds: DecisionBox,
+    /// Rows of the longest phase 1 (tf1 = phase1.max_time_s).
     slots: usize,
-    backoff: f64,
+    rows: RowBudget,
     /// The control box: the larger of the air and water limits.
     envelope: Limits,
 }
 
 impl Phase1FreeTime {
+    /// The same transcription with the refinement's row budget.
+    pub fn with_rows(self, rows: RowBudget) -> Self {
+        Self { rows, ..self }
+    }
+
     /// Phase 1 of `scenario` with `points` collocation points and tf1 free
     /// in [Δt, phase1.max_time_s].
     pub fn new(scenario: &Scenario, points: usize) -> Self {
@@ -35,9 +41,8 @@ impl Phase1FreeTime {
         Phase1FreeTime {
             phase1,
             bounds,
-            slots: row_slots(samples, scenario.debris.len())
-                .min(scenario.sqp.refinement.constraint_rows),
-            backoff: 2.0 * scenario.sqp.solver.feasibility_tolerance,
+            slots: row_slots(samples, scenario.debris.len()),
+            rows: RowBudget::default(),
             envelope: envelope(&scenario.uaav.air, &scenario.uaav.water),
         }
     }
@@ -79,10 +84,10 @@ impl nlp::Smooth for Phase1FreeTime {
         &[1]
     }
     fn n_constraints(&self) -> usize {
-        self.slots
+        self.slots.min(self.rows.max_rows)
     }
     fn linearize(&self, x: &[f64], out: &mut nlp::Linearization) {
-        linearize_with(x, self.backoff, out, |xd, sink| {
+        linearize_with(x, self.rows.backoff, out, |xd, sink| {
             self.simulate(xd, sink);
             vec![xd[xd.len() - 1]]
         });
@@ -115,7 +120,7 @@ impl super::lifted::Blocks for Phase1FreeTime {
     }
 
     fn backoff(&self) -> f64 {
-        self.backoff
+        self.rows.backoff
     }
 
     fn trajectories(&self, x: &[f64]) -> Vec<Vec<State<f64>>> {

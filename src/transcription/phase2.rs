@@ -10,7 +10,7 @@ use super::{
     box_implies, control_at, control_local, final_time_cell, row_slots, smooth_cell,
     split_final_time, DecisionBox,
 };
-use super::{Collocation, Transcription};
+use super::{Collocation, RowBudget, Transcription};
 use crate::model::real::{norm3, sub3};
 use crate::model::{rk4_step, ConstraintSet, Integrator, Real, Sink, State};
 use crate::scenario::Scenario;
@@ -27,8 +27,9 @@ pub struct Phase2 {
     collocation: Collocation,
     dt: f64,
     bounds: DecisionBox,
+    /// Rows of the longest trajectory the final-time box allows.
     slots: usize,
-    backoff: f64,
+    rows: RowBudget,
 }
 
 /// Both vehicles at the strike.
@@ -70,6 +71,11 @@ impl Strike<f64> {
 }
 
 impl Phase2 {
+    /// The same transcription with the refinement's row budget.
+    pub fn with_rows(self, rows: RowBudget) -> Self {
+        Self { rows, ..self }
+    }
+
     /// Phase 2 of `scenario` starting at mission time `start_time` from the
     /// given states, planned against `target`; tf2 boxed by
     /// [`super::final_time_box::phase2_box`] (from these states and this
@@ -98,9 +104,8 @@ impl Phase2 {
             slots: row_slots(
                 (tf_max / scenario.mission.dt_s).ceil() as usize + 1,
                 scenario.debris.len(),
-            )
-            .min(scenario.sqp.refinement.constraint_rows),
-            backoff: 2.0 * scenario.sqp.solver.feasibility_tolerance,
+            ),
+            rows: RowBudget::default(),
             bounds,
         }
     }
@@ -228,10 +233,10 @@ impl nlp::Smooth for Phase2 {
         &[3, 3]
     }
     fn n_constraints(&self) -> usize {
-        self.slots
+        self.slots.min(self.rows.max_rows)
     }
     fn linearize(&self, x: &[f64], out: &mut nlp::Linearization) {
-        linearize_with(x, self.backoff, out, |xd, sink| {
+        linearize_with(x, self.rows.backoff, out, |xd, sink| {
             self.simulate(xd, sink).terms()
         });
     }
@@ -275,7 +280,7 @@ impl super::lifted::Blocks for Phase2 {
     }
 
     fn backoff(&self) -> f64 {
-        self.backoff
+        self.rows.backoff
     }
 
     fn trajectories(&self, x: &[f64]) -> Vec<Vec<State<f64>>> {

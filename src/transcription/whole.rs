@@ -10,7 +10,7 @@ use super::phase2::Strike;
 use super::{
     control_at, envelope, split_final_time, Collocation, DecisionBox, Transcription, Violations,
 };
-use super::{final_time_cell, row_slots, smooth_cell};
+use super::{final_time_cell, row_slots, smooth_cell, RowBudget};
 use crate::model::{ConstraintSet, Control, Family, Integrator, Real, Sink, State};
 use crate::scenario::Scenario;
 use crate::target::Track;
@@ -25,8 +25,9 @@ pub struct Whole {
     collocation: Collocation,
     dt: f64,
     bounds: DecisionBox,
+    /// Rows of the longest trajectory the final-time box allows.
     slots: usize,
-    backoff: f64,
+    rows: RowBudget,
 }
 
 /// How a whole-mission simulation ended.
@@ -39,6 +40,11 @@ pub struct WholeEnd<T> {
 }
 
 impl Whole {
+    /// The same transcription with the refinement's row budget.
+    pub fn with_rows(self, rows: RowBudget) -> Self {
+        Self { rows, ..self }
+    }
+
     /// The whole mission of `scenario` with `points` collocation points,
     /// planned against `target`; tf boxed by
     /// [`super::final_time_box::whole_box`].
@@ -58,9 +64,8 @@ impl Whole {
             slots: row_slots(
                 (tf_max / scenario.mission.dt_s).ceil() as usize + 1,
                 scenario.debris.len(),
-            )
-            .min(scenario.sqp.refinement.constraint_rows),
-            backoff: 2.0 * scenario.sqp.solver.feasibility_tolerance,
+            ),
+            rows: RowBudget::default(),
             bounds,
         }
     }
@@ -181,10 +186,10 @@ impl nlp::Smooth for Whole {
         &[3, 3]
     }
     fn n_constraints(&self) -> usize {
-        self.slots
+        self.slots.min(self.rows.max_rows)
     }
     fn linearize(&self, x: &[f64], out: &mut nlp::Linearization) {
-        linearize_with(x, self.backoff, out, |xd, sink| {
+        linearize_with(x, self.rows.backoff, out, |xd, sink| {
             self.simulate(xd, sink).strike.terms()
         });
     }

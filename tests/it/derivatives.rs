@@ -47,6 +47,7 @@ use nlp::{Linearization, Problem, Smooth};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
+use uaav_auv_bench::harness::row_budget;
 use uaav_auv_bench::harness::{planner_track, run_two_phase, run_whole, Overrides, RunSettings};
 use uaav_auv_bench::model::{Family, Sink, State, FAMILY_COUNT};
 use uaav_auv_bench::scenario::Scenario;
@@ -222,7 +223,8 @@ fn phase2_cases(name: &str, s: &Scenario, seed: u64, count: usize) -> Vec<Case<P
             };
             let track = planner_track(s, tf1).track;
             let points = s.collocation.points;
-            let problem = Phase2::new(s, points, (uaav, s.auv.start.state()), tf1, track);
+            let problem = Phase2::new(s, points, (uaav, s.auv.start.state()), tf1, track)
+                .with_rows(row_budget(s));
             let shrink = if i % 4 < 2 { 1.0 } else { 0.3 };
             let mut x = controls(&mut rng, &problem, shrink);
             let (lo, hi) = problem.final_time_box();
@@ -239,7 +241,7 @@ fn phase2_cases(name: &str, s: &Scenario, seed: u64, count: usize) -> Vec<Case<P
 
 /// The whole problem of `s` as the harness builds it.
 fn whole_problem(s: &Scenario) -> Whole {
-    Whole::new(s, s.collocation.points, planner_track(s, 0.0).track)
+    Whole::new(s, s.collocation.points, planner_track(s, 0.0).track).with_rows(row_budget(s))
 }
 
 /// Best particles of small whole-method runs that make contact.
@@ -849,7 +851,7 @@ fn smooth_region_boxes_the_final_time_to_its_sampling_interval() {
         hand_built_start(&mut ChaCha8Rng::seed_from_u64(1)),
         s.auv.start.state(),
     );
-    let phase2 = Phase2::new(&s, 2, start, 16.0, s.true_track());
+    let phase2 = Phase2::new(&s, 2, start, 16.0, s.true_track()).with_rows(row_budget(&s));
     let common = [
         (37.4, 37.0, 38.0),
         (37.0, 36.0, 38.0),
@@ -870,7 +872,7 @@ fn smooth_region_boxes_the_final_time_to_its_sampling_interval() {
     ]);
     check_region(
         "whole",
-        &Whole::new(&s, 2, planner_track(&s, 0.0).track),
+        &Whole::new(&s, 2, planner_track(&s, 0.0).track).with_rows(row_budget(&s)),
         1.0,
         &w,
     );
@@ -885,11 +887,11 @@ fn smooth_region_boxes_the_final_time_to_its_sampling_interval() {
         (37.5, 37.0, 38.0),
         (20.25, 20.0, 20.5),
     ];
-    let phase2 = Phase2::new(&half, 2, start, 16.0, half.true_track());
+    let phase2 = Phase2::new(&half, 2, start, 16.0, half.true_track()).with_rows(row_budget(&half));
     check_region("phase 2, dt 0.5", &phase2, 0.5, &fine);
     check_region(
         "whole, dt 0.5",
-        &Whole::new(&half, 2, planner_track(&half, 0.0).track),
+        &Whole::new(&half, 2, planner_track(&half, 0.0).track).with_rows(row_budget(&half)),
         0.5,
         &fine,
     );
@@ -906,7 +908,8 @@ fn smooth_region_stops_at_collocation_crossings() {
         hand_built_start(&mut ChaCha8Rng::seed_from_u64(1)),
         s.auv.start.state(),
     );
-    let p = Phase2::new(&s, s.collocation.points, start, 16.0, s.true_track());
+    let p = Phase2::new(&s, s.collocation.points, start, 16.0, s.true_track())
+        .with_rows(row_budget(&s));
     let nodes: Vec<f64> = uaav_auv_bench::transcription::Collocation::new(s.collocation.points)
         .nodes()
         .to_vec();
@@ -1050,7 +1053,7 @@ fn ties_at_the_cut_keep_the_earlier_rows() {
     };
     let make = |s: &Scenario| {
         let start = (uaav, s.auv.start.state());
-        Phase2::new(s, s.collocation.points, start, 16.0, s.true_track())
+        Phase2::new(s, s.collocation.points, start, 16.0, s.true_track()).with_rows(row_budget(s))
     };
     let (ps, pb) = (make(&small), make(&big));
     let mut x = vec![0.0; pb.dim()];

@@ -6,6 +6,7 @@
 //! second, mid-box and at the upper end.
 
 use uaav_auv_bench::harness::planner_track;
+use uaav_auv_bench::harness::row_budget;
 use uaav_auv_bench::model::{rk4_step, Control, Limits, State};
 use uaav_auv_bench::scenario::Scenario;
 use uaav_auv_bench::target::Track;
@@ -147,7 +148,7 @@ fn check_phase2(name: &str, uaav: State<f64>, tf1: f64) {
         slack,
         (lo, hi),
     );
-    let problem = Phase2::new(&s, 20, (uaav, auv), tf1, track);
+    let problem = Phase2::new(&s, 20, (uaav, auv), tf1, track).with_rows(row_budget(&s));
     assert_eq!(problem.final_time_box(), (lo, hi));
 }
 

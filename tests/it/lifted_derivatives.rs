@@ -6,6 +6,7 @@ use crate::support::central::{self, probe, relative_error, Side};
 use nlp::{Multipliers, Problem, SparseModel, Triplets};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use uaav_auv_bench::harness::row_budget;
 use uaav_auv_bench::scenario::Scenario;
 use uaav_auv_bench::transcription::lifted::{model_at, Blocks};
 use uaav_auv_bench::transcription::{Phase1FreeTime, Phase2};
@@ -18,7 +19,7 @@ fn phase2(s: &Scenario) -> Phase2 {
     let mut uaav = s.uaav.start.state();
     uaav.position = [-1000.0, 120.0, 20.0];
     uaav.speed = 30.0;
-    Phase2::new(s, 8, (uaav, s.auv.start.state()), 16.0, s.true_track())
+    Phase2::new(s, 8, (uaav, s.auv.start.state()), 16.0, s.true_track()).with_rows(row_budget(s))
 }
 
 fn random_point<P: Problem>(p: &P, rng: &mut ChaCha8Rng) -> Vec<f64> {
@@ -145,7 +146,7 @@ fn phase2_jacobian_and_hessian_match_central_differences() {
 #[test]
 fn phase1_jacobian_and_hessian_match_central_differences() {
     let s = scenario();
-    let (jac, hess) = check(&Phase1FreeTime::new(&s, 8), 12, 6);
+    let (jac, hess) = check(&Phase1FreeTime::new(&s, 8).with_rows(row_budget(&s)), 12, 6);
     assert!(jac < 1e-6, "Jacobian relative error {jac:e}");
     assert!(hess < 1e-5, "Hessian relative error {hess:e}");
 }

@@ -4,6 +4,7 @@
 use crate::support::bundled;
 use nlp::Problem;
 use rand::{Rng, SeedableRng};
+use uaav_auv_bench::harness::row_budget;
 use uaav_auv_bench::harness::{refine_two_phase, run_two_phase, Overrides, RunSettings};
 use uaav_auv_bench::transcription::{Phase2, Transcription};
 
@@ -125,7 +126,7 @@ fn never_worse_from_random_points(
         pso.phases[0].samples.last().unwrap().uaav,
         s.auv.start.state(),
     );
-    let p2 = Phase2::new(&s, settings.points, start, tf1, s.true_track());
+    let p2 = Phase2::new(&s, settings.points, start, tf1, s.true_track()).with_rows(row_budget(&s));
     let sqp_settings = sqp::Settings {
         max_iterations: 8,
         ..sqp::Settings::default()

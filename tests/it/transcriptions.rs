@@ -3,6 +3,7 @@
 
 use crate::support::{bundled, edited};
 use nlp::Problem;
+use uaav_auv_bench::harness::row_budget;
 use uaav_auv_bench::model::Family;
 use uaav_auv_bench::transcription::Transcription;
 use uaav_auv_bench::transcription::{Phase1, Phase2, Whole};
@@ -63,7 +64,8 @@ fn phase2_from_start(tf: f64) -> (Phase2, Vec<f64>) {
         theta: 0.0,
         phi: 0.0,
     };
-    let p = Phase2::new(&s, D, (uaav, s.auv.start.state()), 17.0, s.true_track());
+    let p = Phase2::new(&s, D, (uaav, s.auv.start.state()), 17.0, s.true_track())
+        .with_rows(row_budget(&s));
     let mut x = vec![0.0; 6 * D + 1];
     x[6 * D] = tf;
     (p, x)
@@ -101,7 +103,7 @@ fn phase2_objective_is_the_larger_distance() {
 #[test]
 fn whole_without_contact_keeps_the_auv_static() {
     let s = bundled("static");
-    let w = Whole::new(&s, D, s.true_track());
+    let w = Whole::new(&s, D, s.true_track()).with_rows(row_budget(&s));
     let mut x = vec![0.0; 6 * D + 1];
     x[6 * D] = 40.0;
     for v in &mut x[5 * D..6 * D] {
@@ -123,7 +125,7 @@ fn whole_without_contact_keeps_the_auv_static() {
 #[test]
 fn whole_with_contact_releases_the_auv_at_contact() {
     let s = near_start();
-    let w = Whole::new(&s, D, s.true_track());
+    let w = Whole::new(&s, D, s.true_track()).with_rows(row_budget(&s));
     let mut x = vec![0.0; 6 * D + 1];
     x[6 * D] = 30.0;
     for v in &mut x[5 * D..6 * D] {

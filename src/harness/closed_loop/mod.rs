@@ -226,7 +226,8 @@ fn replan(
         (now.uaav, now.auv),
         now.t,
         *track,
-    );
+    )
+    .with_rows(super::row_budget(scenario));
     problem.include_final_time(warm[warm.len() - 1]);
     let clock = Instant::now();
     let solved = replanner.solve(&problem, &warm, index);
