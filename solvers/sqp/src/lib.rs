@@ -79,5 +79,5 @@ mod subproblem;
 
 pub use outcome::{IterationRecord, Outcome, Timing};
 pub use second_order::solve_lifted;
-pub use settings::Settings;
+pub use settings::{LinearSolver, Settings};
 pub use solver::solve;

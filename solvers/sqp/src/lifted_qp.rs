@@ -1,6 +1,7 @@
 //! The convex subproblem of the second-order solver, in Clarabel's standard
 //! form, built afresh from a [`SparseModel`] every iteration (the lifted
-//! problem's rows and sparsity may change from one point to the next).
+//! problem's rows and sparsity may change from one point to the next), on
+//! the inequality rows a screen keeps ([`solve_qp`]).
 //!
 //! Clarabel solves `min ½ v'Pv + q'v` subject to `b − Av ∈ K`. With every
 //! lifted variable scaled, `d_j = S_j z_j`, the variables are
@@ -156,18 +157,107 @@ fn hessian_triplets(data: &QpData<'_>, columns: usize) -> Triplets {
     p
 }
 
-/// Builds and solves the subproblem at `model`.
+/// Solves the subproblem at `model`. With `settings.screen_rows`, Clarabel
+/// first sees only the inequality rows within twice the first-order change
+/// of `hint` (the last lifted step) of their bound; the rows it left out
+/// are then checked against the step, and any the step breaks are added
+/// and the subproblem solved again (on every row after [`SCREEN_ROUNDS`]
+/// screened solves). A convex subproblem solved on fewer rows whose
+/// solution satisfies the others is solved on all of them, so the screen
+/// changes the cost, not the step (up to Clarabel's tolerance). Left-out
+/// rows get zero multipliers. Without a hint of the model's length every
+/// row is kept.
 pub(crate) fn solve_qp(
     model: &SparseModel,
     data: &QpData<'_>,
     settings: &crate::Settings,
+    hint: Option<&[f64]>,
+) -> Result<QpSolution, Error> {
+    let m = model.inequalities.len();
+    let mut keep = match hint {
+        Some(d) if settings.screen_rows && d.len() == model.columns(data.dim) => screened(model, d),
+        _ => vec![true; m],
+    };
+    let (mut setup, mut solve, mut iterations) = (0.0, 0.0, 0);
+    let mut round = 0;
+    loop {
+        let mut qp = solve_rows(model, data, settings, &keep)?;
+        setup += qp.setup_time_s;
+        solve += qp.solve_time_s;
+        iterations += qp.iterations;
+        let all = keep.iter().all(|&k| k);
+        let broken = broken_rows(model, &keep, &qp, data.scale);
+        if all || (qp.usable && broken.is_empty()) {
+            (qp.setup_time_s, qp.solve_time_s, qp.iterations) = (setup, solve, iterations);
+            return Ok(qp);
+        }
+        round += 1;
+        if !qp.usable || round >= SCREEN_ROUNDS {
+            keep.iter_mut().for_each(|k| *k = true);
+        } else {
+            broken.into_iter().for_each(|i| keep[i] = true);
+        }
+    }
+}
+
+/// Screened solves before the subproblem is solved on every row.
+const SCREEN_ROUNDS: usize = 3;
+
+/// Rows within twice the first-order change of `d` of their bound.
+fn screened(model: &SparseModel, d: &[f64]) -> Vec<bool> {
+    let mut reach = vec![0.0; model.inequalities.len()];
+    let c = &model.inequalities_jacobian;
+    for ((&r, &col), &v) in c.rows.iter().zip(&c.cols).zip(&c.values) {
+        reach[r] += (v * d[col]).abs();
+    }
+    model
+        .inequalities
+        .iter()
+        .zip(reach)
+        .map(|(&ci, r)| ci + 2.0 * r + SCREEN_MARGIN * (1.0 + ci.abs()) >= 0.0)
+        .collect()
+}
+
+/// Relative margin of the screen: rows this near their bound are kept.
+const SCREEN_MARGIN: f64 = 1e-6;
+
+/// Relative margin of the check of omitted rows (about Clarabel's
+/// feasibility tolerance).
+const CHECK_MARGIN: f64 = 1e-9;
+
+/// Omitted rows the linearised step breaks beyond the elastic slack.
+fn broken_rows(model: &SparseModel, keep: &[bool], qp: &QpSolution, scale: &[f64]) -> Vec<usize> {
+    let d: Vec<f64> = qp.z.iter().zip(scale).map(|(z, s)| z * s).collect();
+    let mut rows = model.inequalities.clone();
+    model.inequalities_jacobian.multiply_add(&d, &mut rows);
+    rows.iter()
+        .enumerate()
+        .filter(|&(i, &v)| {
+            !keep[i] && v > qp.sigma + CHECK_MARGIN * (1.0 + model.inequalities[i].abs())
+        })
+        .map(|(i, _)| i)
+        .collect()
+}
+
+/// Builds and solves the subproblem at `model` on the inequality rows
+/// marked in `keep` (the others get zero multipliers).
+fn solve_rows(
+    model: &SparseModel,
+    data: &QpData<'_>,
+    settings: &crate::Settings,
+    keep: &[bool],
 ) -> Result<QpSolution, Error> {
     let clock = Instant::now();
     let columns = model.columns(data.dim);
     let (s_col, sigma_col) = (columns, columns + 1);
+    let kept: Vec<usize> = (0..keep.len()).filter(|&i| keep[i]).collect();
+    let mut slot = vec![usize::MAX; keep.len()];
+    for (k, &i) in kept.iter().enumerate() {
+        slot[i] = k;
+    }
     let rows = Rows {
         equalities: model.equalities.len(),
-        inequalities: model.inequalities.len(),
+        inequalities: kept.len(),
         dim: data.dim,
     };
     let term_rows: usize = data.term_dims.iter().sum();
@@ -178,16 +268,15 @@ pub(crate) fn solve_qp(
     for (i, e) in model.equalities.iter().enumerate() {
         b[i] = -e;
     }
-    push_scaled(
-        &mut a,
-        &model.inequalities_jacobian,
-        data.scale,
-        rows.equalities,
-        1.0,
-    );
-    for (i, c) in model.inequalities.iter().enumerate() {
-        a.push(rows.inequality(i), sigma_col, -1.0);
-        b[rows.inequality(i)] = -c;
+    let c = &model.inequalities_jacobian;
+    for ((&r, &col), &v) in c.rows.iter().zip(&c.cols).zip(&c.values) {
+        if keep[r] {
+            a.push(rows.inequality(slot[r]), col, v * data.scale[col]);
+        }
+    }
+    for (k, &i) in kept.iter().enumerate() {
+        a.push(rows.inequality(k), sigma_col, -1.0);
+        b[rows.inequality(k)] = -model.inequalities[i];
     }
     a.push(rows.sigma(), sigma_col, -1.0);
     for j in 0..data.dim {
@@ -244,8 +333,15 @@ pub(crate) fn solve_qp(
     let multipliers = Multipliers {
         terms: term_row.iter().map(|&r| -z[r]).collect(),
         equalities: z[..rows.equalities].to_vec(),
-        inequalities: (0..rows.inequalities)
-            .map(|i| z[rows.inequality(i)].max(0.0))
+        inequalities: slot
+            .iter()
+            .map(|&k| {
+                if k == usize::MAX {
+                    0.0
+                } else {
+                    z[rows.inequality(k)].max(0.0)
+                }
+            })
             .collect(),
     };
     Ok(QpSolution {
@@ -290,4 +386,96 @@ fn cone_rows(
         b[term_row[p]] = value;
     }
     term_row
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `min ‖x − (3, 2)‖` over a fan of 40 half-planes `cos θ x₀ + sin θ x₁
+    /// ≤ 1 + k/10` around the origin, in a trust box of 4: the nearest rows
+    /// bind, most are far off, and a tiny hint leaves out rows the step
+    /// then breaks.
+    fn fan() -> SparseModel {
+        let mut model = SparseModel {
+            terms: vec![-3.0, -2.0],
+            ..SparseModel::default()
+        };
+        model.terms_jacobian.push(0, 0, 1.0);
+        model.terms_jacobian.push(1, 1, 1.0);
+        for k in 0..40 {
+            let theta = 0.37 * k as f64;
+            model.inequalities.push(-1.0 - 0.1 * (k % 7) as f64);
+            model.inequalities_jacobian.push(k, 0, theta.cos());
+            model.inequalities_jacobian.push(k, 1, theta.sin());
+        }
+        model
+    }
+
+    fn solve(model: &SparseModel, screen: bool, hint: &[f64]) -> QpSolution {
+        let data = QpData {
+            dim: 2,
+            scale: &[1.0, 1.0],
+            step_lower: &[-4.0, -4.0],
+            step_upper: &[4.0, 4.0],
+            hessian: &[],
+            proximal: 1e-6,
+            penalty: 1e3,
+            term_dims: &[2],
+        };
+        let settings = crate::Settings {
+            screen_rows: screen,
+            ..crate::Settings::default()
+        };
+        solve_qp(model, &data, &settings, Some(hint)).expect("the subproblem solves")
+    }
+
+    #[test]
+    fn screening_keeps_the_step_and_the_multipliers() {
+        let model = fan();
+        let full = solve(&model, false, &[1e-3, 1e-3]);
+        assert!(full.usable, "{}", full.status);
+        for hint in [[1e-3, 1e-3], [0.5, 0.5], [4.0, 4.0]] {
+            let screened = solve(&model, true, &hint);
+            assert!(screened.usable, "{}", screened.status);
+            for (a, b) in screened.z.iter().zip(&full.z) {
+                assert!((a - b).abs() < 1e-6, "{:?} vs {:?}", screened.z, full.z);
+            }
+            let (m, f) = (
+                &screened.multipliers.inequalities,
+                &full.multipliers.inequalities,
+            );
+            assert_eq!(m.len(), 40);
+            for (a, b) in m.iter().zip(f) {
+                assert!((a - b).abs() < 1e-3 * (1.0 + b.abs()), "{m:?} vs {f:?}");
+            }
+        }
+        // Some row binds at the optimum and the full solve is not trivial.
+        assert!(full.multipliers.inequalities.iter().any(|&l| l > 1e-3));
+        assert!(full.z.iter().any(|z| z.abs() > 0.1));
+    }
+
+    #[test]
+    fn a_tiny_hint_leaves_out_rows_and_they_are_added_back() {
+        let model = fan();
+        let keep = screened(&model, &[1e-3, 1e-3]);
+        assert!(keep.iter().all(|&k| !k), "every row is far from its bound");
+        let empty = solve_rows(
+            &model,
+            &QpData {
+                dim: 2,
+                scale: &[1.0, 1.0],
+                step_lower: &[-4.0, -4.0],
+                step_upper: &[4.0, 4.0],
+                hessian: &[],
+                proximal: 1e-6,
+                penalty: 1e3,
+                term_dims: &[2],
+            },
+            &crate::Settings::default(),
+            &keep,
+        )
+        .expect("the subproblem solves");
+        assert!(!broken_rows(&model, &keep, &empty, &[1.0, 1.0]).is_empty());
+    }
 }

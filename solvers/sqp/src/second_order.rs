@@ -5,7 +5,8 @@
 //! and is judged by value. At the iterate the problem gives its sparse
 //! model and the block Hessian of the Lagrangian at the multipliers of the
 //! last subproblem; each block is convexified and the subproblem of
-//! [`crate::lifted_qp`] is solved on all rows at once. Restricted to
+//! [`crate::lifted_qp`] is solved on every row near its bound (the others
+//! checked against the step). Restricted to
 //! `e = 0`, that subproblem is the exact-Hessian SQP step of the
 //! condensed problem, found without forming the condensed Hessian; the
 //! block structure is what keeps it cheap.
@@ -224,6 +225,8 @@ struct Run<'a, P: ?Sized> {
     timing: Timing,
     /// Iterations done (each reported to the observer).
     iterations: usize,
+    /// The last subproblem's lifted step: the row screen's hint.
+    last_step: Option<Vec<f64>>,
 }
 
 impl<'a, P: Lifted + ?Sized> Run<'a, P> {
@@ -263,6 +266,7 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             evaluations: 0,
             timing,
             iterations: 0,
+            last_step: None,
         })
     }
 
@@ -307,6 +311,14 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
         scale
     }
 
+    /// The row screen's hint before any step: the trust box's corner in the
+    /// decision variables, none in the auxiliary ones.
+    fn trust_box_step(&self) -> Vec<f64> {
+        let mut step: Vec<f64> = self.scale_x.iter().map(|s| s * self.radius).collect();
+        step.resize(self.current.model.columns(self.problem.dim()), 0.0);
+        step
+    }
+
     /// Step limits of the decision variables in scaled units.
     fn step_limits(&self) -> Limits {
         let n = self.problem.dim();
@@ -346,7 +358,11 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             penalty: self.penalty,
             term_dims: &self.dims,
         };
-        let qp = solve_qp(&self.current.model, &data, self.settings)?;
+        let hint = self
+            .last_step
+            .clone()
+            .unwrap_or_else(|| self.trust_box_step());
+        let qp = solve_qp(&self.current.model, &data, self.settings, Some(&hint))?;
         let data = data_owned(&data);
         self.timing.subproblem_setup_s += qp.setup_time_s;
         self.timing.subproblem_solve_s += qp.solve_time_s;
@@ -356,6 +372,7 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
         }
         self.failures = 0;
         let d: Vec<f64> = qp.z.iter().zip(&scale).map(|(z, s)| z * s).collect();
+        self.last_step = Some(d.clone());
         let predicted = self.predicted_reduction(&d);
         let n = self.problem.dim();
         let binding = (0..n).any(|j| {
@@ -554,6 +571,7 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             &shifted,
             &data.borrow(&self.current.hessian, &self.dims),
             self.settings,
+            Some(d),
         )?;
         self.timing.subproblem_setup_s += qp.setup_time_s;
         self.timing.subproblem_solve_s += qp.solve_time_s;

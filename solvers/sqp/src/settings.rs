@@ -99,6 +99,40 @@ pub struct Settings {
     pub stall_iterations: usize,
     /// Relative improvement of the stall test (dimensionless). Default `1e-4`.
     pub stall_tolerance: f64,
+    /// [`crate::solve_lifted`] gives Clarabel only the inequality rows near
+    /// their bound, checks the others against the step and solves again
+    /// with any it breaks: the same step from a smaller subproblem.
+    /// Default `true` (measured: phase 2 of the bundled scenarios 3× faster,
+    /// Clarabel's interior-point iterations 23 → 13 per subproblem).
+    pub screen_rows: bool,
+    /// Clarabel's iterative refinement of each linear solve. Default
+    /// `false` (measured: a quarter of a phase-2 refinement's time, every
+    /// seed still at the bound).
+    pub subproblem_iterative_refinement: bool,
+    /// Clarabel's sparse LDLᵀ factorisation. Default `faer`.
+    pub subproblem_linear_solver: LinearSolver,
+}
+
+/// Clarabel's direct linear solver (its `direct_solve_method`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Deserialize, serde::Serialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "kebab-case"))]
+pub enum LinearSolver {
+    /// faer's supernodal sparse LDLᵀ.
+    #[default]
+    Faer,
+    /// QDLDL, Clarabel's built-in simplicial LDLᵀ.
+    Qdldl,
+}
+
+impl LinearSolver {
+    /// Clarabel's name of the method.
+    pub(crate) fn clarabel_name(self) -> &'static str {
+        match self {
+            LinearSolver::Faer => "faer",
+            LinearSolver::Qdldl => "qdldl",
+        }
+    }
 }
 
 impl Default for Settings {
@@ -129,6 +163,9 @@ impl Default for Settings {
             subproblem_threads: 1,
             stall_iterations: 30,
             stall_tolerance: 1e-4,
+            screen_rows: true,
+            subproblem_iterative_refinement: false,
+            subproblem_linear_solver: LinearSolver::Faer,
         }
     }
 }

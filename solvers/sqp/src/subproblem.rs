@@ -167,8 +167,9 @@ pub(crate) struct Subproblem {
     solver: DefaultSolver<f64>,
 }
 
-/// Clarabel's settings from ours (faer, quiet, our tolerances, iteration
-/// limit and threads, explicit zeros kept); `in_place` turns off what
+/// Clarabel's settings from ours (quiet; our linear solver, iterative
+/// refinement, tolerances, iteration limit and threads; explicit zeros
+/// kept); `in_place` turns off what
 /// in-place updates forbid (presolve, and equilibration computed once).
 pub(crate) fn clarabel_settings(
     settings: &crate::Settings,
@@ -178,8 +179,14 @@ pub(crate) fn clarabel_settings(
         .verbose(false)
         .presolve_enable(!in_place)
         .equilibrate_enable(!in_place)
+        .direct_solve_method(
+            settings
+                .subproblem_linear_solver
+                .clarabel_name()
+                .to_string(),
+        )
+        .iterative_refinement_enable(settings.subproblem_iterative_refinement)
         .input_sparse_dropzeros(false)
-        .direct_solve_method("faer".to_string())
         .max_iter(settings.subproblem_max_iterations)
         .tol_gap_abs(settings.subproblem_tolerance)
         .tol_gap_rel(settings.subproblem_tolerance)
