@@ -95,9 +95,11 @@ pub struct Settings {
     /// iterate's exact-penalty merit improved by less than `stall_tolerance
     /// · (1 + |J|)` over this many iterations (a crawl along kinks or curved
     /// constraints that the trust region cannot speed up). `0` turns the
-    /// test off. Default `30`.
+    /// test off. Default `10` (measured over 30 seeds of static and
+    /// moving-known: phase 1 ends 2.5× sooner, its median tf1 within 1 ms
+    /// of the former 30 iterations and `1e-4`).
     pub stall_iterations: usize,
-    /// Relative improvement of the stall test (dimensionless). Default `1e-4`.
+    /// Relative improvement of the stall test (dimensionless). Default `1e-3`.
     pub stall_tolerance: f64,
     /// [`crate::solve_lifted`] gives Clarabel only the inequality rows near
     /// their bound, checks the others against the step and solves again
@@ -161,8 +163,8 @@ impl Default for Settings {
             subproblem_max_iterations: 200,
             subproblem_tolerance: 1e-9,
             subproblem_threads: 1,
-            stall_iterations: 30,
-            stall_tolerance: 1e-4,
+            stall_iterations: 10,
+            stall_tolerance: 1e-3,
             screen_rows: true,
             subproblem_iterative_refinement: false,
             subproblem_linear_solver: LinearSolver::Faer,

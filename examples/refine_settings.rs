@@ -1,0 +1,126 @@
+//! Measures the two-phase `pso+sqp` refinement over seeds under variants
+//! of the SQP's settings (README, "Settings of the refinement"): the PSO
+//! runs once per seed, then every variant refines the same PSO runs.
+//!
+//! ```text
+//! RAYON_NUM_THREADS=1 cargo run --release --example refine_settings -- \
+//!     scenarios/static.toml 30 default no-screen iterative-refinement qdldl tol-1e-7 stall-30+stall-tol-1e-4
+//! ```
+//!
+//! A variant is `default` or `+`-joined changes of the scenario's `[sqp]`
+//! settings (see [`apply`]).
+use uaav_auv_bench::harness::{refine_two_phase, run_two_phase, Overrides, RunSettings};
+use uaav_auv_bench::harness::{Refinement, RunRecord};
+use uaav_auv_bench::scenario::Scenario;
+
+/// Applies the `+`-joined changes of `variant` to `settings`.
+fn apply(variant: &str, settings: &mut sqp::Settings) {
+    for change in variant.split('+') {
+        match change {
+            "default" => {}
+            "no-screen" => settings.screen_rows = false,
+            "iterative-refinement" => settings.subproblem_iterative_refinement = true,
+            "qdldl" => settings.subproblem_linear_solver = sqp::LinearSolver::Qdldl,
+            "tol-1e-7" => settings.subproblem_tolerance = 1e-7,
+            "tol-1e-6" => settings.subproblem_tolerance = 1e-6,
+            "stall-30" => settings.stall_iterations = 30,
+            "stall-tol-1e-4" => settings.stall_tolerance = 1e-4,
+            other => panic!("unknown change {other:?}"),
+        }
+    }
+}
+
+/// Median and 95th percentile (nearest rank).
+fn quantiles(mut v: Vec<f64>) -> (f64, f64) {
+    v.sort_by(f64::total_cmp);
+    let at = |q: f64| v[((q * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1];
+    (at(0.5), at(0.95))
+}
+
+/// One phase's refinements of a variant.
+#[derive(Default)]
+struct Phase {
+    wall: Vec<f64>,
+    iterations: Vec<f64>,
+    objective: Vec<f64>,
+    interior_point: Vec<f64>,
+    model_share: Vec<f64>,
+    setup_share: Vec<f64>,
+    solve_share: Vec<f64>,
+}
+
+impl Phase {
+    fn add(&mut self, r: &Refinement) {
+        let t = &r.timing;
+        self.wall.push(r.wall_time_s);
+        self.iterations.push(r.iterations as f64);
+        self.objective.push(r.objective);
+        let qps: u32 = r.log.iter().map(|l| l.subproblem_iterations).sum();
+        self.interior_point
+            .push(qps as f64 / r.log.len().max(1) as f64);
+        self.model_share.push(t.model_s / r.wall_time_s);
+        self.setup_share.push(t.subproblem_setup_s / r.wall_time_s);
+        self.solve_share.push(t.subproblem_solve_s / r.wall_time_s);
+    }
+
+    fn describe(&self) -> String {
+        let (median, p95) = quantiles(self.wall.clone());
+        format!(
+            "median {:.0} ms, p95 {:.0} ms, {:.0} iterations, {:.1} Clarabel iterations per \
+             subproblem; time: model {:.0}%, Clarabel set-up {:.0}%, solve {:.0}%; median J {:.4}",
+            1e3 * median,
+            1e3 * p95,
+            quantiles(self.iterations.clone()).0,
+            quantiles(self.interior_point.clone()).0,
+            100.0 * quantiles(self.model_share.clone()).0,
+            100.0 * quantiles(self.setup_share.clone()).0,
+            100.0 * quantiles(self.solve_share.clone()).0,
+            quantiles(self.objective.clone()).0,
+        )
+    }
+}
+
+fn pso_runs(scenario: &Scenario, seeds: u64) -> Vec<(RunSettings, RunRecord)> {
+    (0..seeds)
+        .map(|seed| {
+            let overrides = Overrides {
+                seed: Some(seed),
+                ..Overrides::default()
+            };
+            let run = RunSettings::new(scenario, &overrides);
+            let record = run_two_phase(scenario, &run).expect("the PSO runs");
+            (run, record)
+        })
+        .collect()
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let [path, seeds, variants @ ..] = &args[..] else {
+        panic!("usage: refine_settings SCENARIO SEEDS VARIANT...");
+    };
+    let scenario = Scenario::load(path.as_ref()).expect("a valid scenario");
+    let seeds: u64 = seeds.parse().expect("a seed count");
+    let runs = pso_runs(&scenario, seeds);
+    for variant in variants {
+        let mut edited = scenario.clone();
+        apply(variant, &mut edited.sqp.solver);
+        let (mut phase1, mut phase2, mut at_bound) = (Phase::default(), Phase::default(), 0);
+        for (run, pso) in &runs {
+            let record = refine_two_phase(&edited, run, pso).expect("the refinement runs");
+            let o = &record.outcome;
+            let gap = o.j2_planned.or(o.j2).map(|j| j - scenario.lower_bound_m());
+            at_bound += usize::from(o.feasible && gap.is_some_and(|g| g <= 1e-3));
+            let refinements = record.phases.iter().map(|p| p.refinement.as_ref());
+            for (phase, r) in [&mut phase1, &mut phase2].into_iter().zip(refinements) {
+                r.into_iter().for_each(|r| phase.add(r));
+            }
+        }
+        println!(
+            "{} — {variant}: {at_bound}/{seeds} at the bound",
+            scenario.name
+        );
+        println!("  phase 2: {}", phase2.describe());
+        println!("  phase 1: {}", phase1.describe());
+    }
+}
