@@ -11,13 +11,16 @@
 //! settings (see [`apply`]).
 use uaav_auv_bench::harness::{refine_two_phase, run_two_phase, Overrides, RunSettings};
 use uaav_auv_bench::harness::{Refinement, RunRecord};
+use uaav_auv_bench::model::Family;
 use uaav_auv_bench::scenario::Scenario;
 
-/// Applies the `+`-joined changes of `variant` to `settings`.
-fn apply(variant: &str, settings: &mut sqp::Settings) {
+/// Applies the `+`-joined changes of `variant` to the scenario's `[sqp]`.
+fn apply(variant: &str, sqp: &mut uaav_auv_bench::scenario::SqpSettings) {
+    let settings = &mut sqp.solver;
     for change in variant.split('+') {
         match change {
             "default" => {}
+            "subgrid-safety" => sqp.refinement.subgrid_safety = true,
             "no-screen" => settings.screen_rows = false,
             "iterative-refinement" => settings.subproblem_iterative_refinement = true,
             "qdldl" => settings.subproblem_linear_solver = sqp::LinearSolver::Qdldl,
@@ -80,6 +83,14 @@ impl Phase {
     }
 }
 
+/// The families of the between-samples check (SPEC §3).
+const BETWEEN: [Family; 4] = [
+    Family::Submerged,
+    Family::Debris,
+    Family::Seabed,
+    Family::Separation,
+];
+
 fn pso_runs(scenario: &Scenario, seeds: u64) -> Vec<(RunSettings, RunRecord)> {
     (0..seeds)
         .map(|seed| {
@@ -104,21 +115,26 @@ fn main() {
     let runs = pso_runs(&scenario, seeds);
     for variant in variants {
         let mut edited = scenario.clone();
-        apply(variant, &mut edited.sqp.solver);
+        apply(variant, &mut edited.sqp);
         let (mut phase1, mut phase2, mut at_bound) = (Phase::default(), Phase::default(), 0);
+        let mut between = [0.0_f64; 4];
         for (run, pso) in &runs {
             let record = refine_two_phase(&edited, run, pso).expect("the refinement runs");
             let o = &record.outcome;
             let gap = o.j2_planned.or(o.j2).map(|j| j - scenario.lower_bound_m());
             at_bound += usize::from(o.feasible && gap.is_some_and(|g| g <= 1e-3));
+            for (w, f) in between.iter_mut().zip(BETWEEN) {
+                *w = w.max(o.between_samples.worst(f));
+            }
             let refinements = record.phases.iter().map(|p| p.refinement.as_ref());
             for (phase, r) in [&mut phase1, &mut phase2].into_iter().zip(refinements) {
                 r.into_iter().for_each(|r| phase.add(r));
             }
         }
         println!(
-            "{} — {variant}: {at_bound}/{seeds} at the bound",
-            scenario.name
+            "{} — {variant}: {at_bound}/{seeds} at the bound; worst between samples: \
+             Eq. 9 {:.3}, Eq. 11 {:.3}, Eq. 12 {:.3}, Eq. 13 {:.3} m",
+            scenario.name, between[0], between[1], between[2], between[3]
         );
         println!("  phase 2: {}", phase2.describe());
         println!("  phase 1: {}", phase1.describe());

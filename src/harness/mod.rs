@@ -148,12 +148,17 @@ impl RunSettings {
 }
 
 /// The refinement models' row budget from the scenario's `[sqp]`: its
-/// `constraint_rows`, and rows tightened by twice the SQP's feasibility
-/// tolerance.
+/// `constraint_rows`, rows tightened by twice the SQP's feasibility
+/// tolerance, and with `subgrid_safety` the sub-grid rows on
+/// `report.subgrid_steps` sub-steps (the between-samples check's).
 pub fn row_budget(scenario: &Scenario) -> crate::transcription::RowBudget {
+    let refinement = &scenario.sqp.refinement;
     crate::transcription::RowBudget {
-        max_rows: scenario.sqp.refinement.constraint_rows,
+        max_rows: refinement.constraint_rows,
         backoff: 2.0 * scenario.sqp.solver.feasibility_tolerance,
+        subgrid_steps: refinement
+            .subgrid_safety
+            .then_some(scenario.report.subgrid_steps),
     }
 }
 

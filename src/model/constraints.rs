@@ -234,7 +234,7 @@ impl ConstraintSet {
     }
 
     /// Eqs. 11 (one value per sphere, under water only) and 12.
-    fn environment<T: Real, S: Sink<T>>(&self, sink: &mut S, s: &State<T>) {
+    pub fn environment<T: Real, S: Sink<T>>(&self, sink: &mut S, s: &State<T>) {
         if s.in_water() {
             for sphere in &self.debris {
                 sink.constraint(Family::Debris, debris(s.position, sphere));

@@ -377,15 +377,24 @@ pub struct Refinement {
     /// first-order one, having no lifted form yet). Default `second-order`.
     #[serde(default)]
     pub method: RefinementMethod,
+    /// The second-order refinement also enforces Eqs. 9, 11, 12 and 13 at
+    /// the inner moments of the between-samples sub-grid
+    /// (`report.subgrid_steps` sub-steps of every interval), so that the
+    /// refined plan is safe between samples too. Default `false`: the
+    /// benchmark compares the PSO and the refinement on the same
+    /// transcription. The first-order solver (the whole method) ignores it.
+    #[serde(default)]
+    pub subgrid_safety: bool,
 }
 
 impl Refinement {
-    const KEYS: [&'static str; 5] = [
+    const KEYS: [&'static str; 6] = [
         "constraint_rows",
         "starts",
         "chain_phase1",
         "phase1_restarts",
         "method",
+        "subgrid_safety",
     ];
 }
 

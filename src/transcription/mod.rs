@@ -92,6 +92,19 @@ pub struct RowBudget {
     pub max_rows: usize,
     /// Tightening of every row that depends on `x` (constraint units).
     pub backoff: f64,
+    /// With `Some(n)`, the second-order model also holds Eqs. 9, 11, 12
+    /// and 13 at the `n − 1` inner moments of the sub-grid of every
+    /// sampling interval (SPEC §3: RK4 in `n` sub-steps with the interval's
+    /// held control, as the harness's between-samples check integrates).
+    pub subgrid_steps: Option<usize>,
+}
+
+impl RowBudget {
+    /// Sub-steps of the sub-grid rows, if any (fewer than 2 have no inner
+    /// moment).
+    pub fn subgrid(&self) -> Option<usize> {
+        self.subgrid_steps.filter(|&n| n >= 2)
+    }
 }
 
 impl Default for RowBudget {
@@ -101,6 +114,7 @@ impl Default for RowBudget {
         RowBudget {
             max_rows: usize::MAX,
             backoff: 2e-6,
+            subgrid_steps: None,
         }
     }
 }

@@ -172,6 +172,14 @@ impl super::lifted::Blocks for Phase1FreeTime {
                 let next = rk4_step(&s, &u, h);
                 c.surface_interval(out, &s, &next);
                 out.defect(0, k + 1, next);
+                if let Some(steps) = self.rows.subgrid() {
+                    let sub = h / T::cst(steps as f64);
+                    let mut inner = s;
+                    for _ in 1..steps {
+                        inner = rk4_step(&inner, &u, sub);
+                        c.environment(out, &inner);
+                    }
+                }
             }
             Phase1Block::Final => {
                 let s = local_state(&local[..6]);

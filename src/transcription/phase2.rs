@@ -10,7 +10,7 @@ use super::{
     box_implies, control_at, control_local, final_time_cell, row_slots, smooth_cell,
     split_final_time, DecisionBox,
 };
-use super::{Collocation, RowBudget, Transcription};
+use super::{Collocation, RowBudget, Sample, Transcription};
 use crate::model::real::{norm3, sub3};
 use crate::model::{rk4_step, ConstraintSet, Integrator, Real, Sink, State};
 use crate::scenario::Scenario;
@@ -287,7 +287,12 @@ impl super::lifted::Blocks for Phase2 {
         let (_, recorder) = self.record(x);
         let uaav = recorder.samples.iter().map(|s| s.uaav).collect();
         let auv = recorder.samples.iter().map(|s| s.auv).collect();
-        vec![uaav, auv]
+        let mut trajectories = vec![uaav, auv];
+        if let Some(steps) = self.rows.subgrid() {
+            let tf = x[x.len() - 1];
+            trajectories.extend(subgrid_trajectories(&recorder.samples, steps, tf, self.dt));
+        }
+        trajectories
     }
 
     fn blocks(&self, x: &[f64], trajectories: &[Vec<State<f64>>]) -> Vec<Block<Phase2Block>> {
@@ -317,6 +322,13 @@ impl super::lifted::Blocks for Phase2 {
                 kind: Phase2Block::Pair,
                 inputs: vec![state(0, k), state(1, k)],
             });
+            for j in 1..self.rows.subgrid().unwrap_or(0) {
+                let inner = |vehicle| state(subgrid_vehicle(j, vehicle), k + 1);
+                blocks.push(Block {
+                    kind: Phase2Block::Pair,
+                    inputs: vec![inner(0), inner(1)],
+                });
+            }
         }
         blocks.push(Block {
             kind: Phase2Block::Final,
@@ -345,6 +357,15 @@ impl super::lifted::Blocks for Phase2 {
                     T::cst(self.dt)
                 };
                 let next = rk4_step(&s, &u, h);
+                if let Some(steps) = self.rows.subgrid() {
+                    let sub = h / T::cst(steps as f64);
+                    let mut inner = s;
+                    for j in 1..steps {
+                        inner = rk4_step(&inner, &u, sub);
+                        c.environment(out, &inner);
+                        out.defect(subgrid_vehicle(j, vehicle), k + 1, inner);
+                    }
+                }
                 if vehicle == 0 {
                     let implied = box_implies(c.uaav_limits(&s.re()), &c.uaav_water);
                     c.uaav_sample(out, &s, (!implied).then_some(&u));
@@ -373,6 +394,37 @@ impl super::lifted::Blocks for Phase2 {
             }
         }
     }
+}
+
+/// The lifted trajectory of sub-grid moment `j` (1 ≤ j < n) of `vehicle`:
+/// its moment `k + 1` is the state `j` sub-steps into interval `k`.
+fn subgrid_vehicle(j: usize, vehicle: usize) -> usize {
+    2 * j + vehicle
+}
+
+/// The sub-grid states of both vehicles, in [`subgrid_vehicle`] order
+/// (moment 0 a placeholder, never lifted): RK4 in `steps` sub-steps of
+/// every sampling interval with its held controls, as the step blocks
+/// integrate them.
+fn subgrid_trajectories(
+    samples: &[Sample],
+    steps: usize,
+    tf: f64,
+    dt: f64,
+) -> Vec<Vec<State<f64>>> {
+    let (whole, remainder) = split_final_time(tf, dt);
+    let mut out = vec![vec![samples[0].uaav; samples.len()]; 2 * (steps - 1)];
+    for (k, a) in samples[..samples.len() - 1].iter().enumerate() {
+        let h = (if k == whole { remainder } else { dt }) / steps as f64;
+        let (mut u, mut v) = (a.uaav, a.auv);
+        for j in 1..steps {
+            u = rk4_step(&u, &a.uaav_control, h);
+            v = rk4_step(&v, &a.auv_control, h);
+            out[subgrid_vehicle(j, 0) - 2][k + 1] = u;
+            out[subgrid_vehicle(j, 1) - 2][k + 1] = v;
+        }
+    }
+    out
 }
 
 /// The second-order model of the refinement: the states lifted (SPEC §5),

@@ -15,6 +15,15 @@ fn scenario() -> Scenario {
     crate::support::bundled("static")
 }
 
+/// The static scenario with sub-grid rows on 3 sub-steps (few, to keep
+/// the lifted problem small).
+fn subgrid_scenario() -> Scenario {
+    let mut s = scenario();
+    s.sqp.refinement.subgrid_safety = true;
+    s.report.subgrid_steps = 3;
+    s
+}
+
 fn phase2(s: &Scenario) -> Phase2 {
     let mut uaav = s.uaav.start.state();
     uaav.position = [-1000.0, 120.0, 20.0];
@@ -166,5 +175,30 @@ fn the_lifting_has_zero_defects_and_the_rows_of_the_values_pass() {
         nlp::Lifted::values(&p, &x, &mut v);
         assert_eq!(v.inequalities, m.inequalities);
         assert_eq!(v.terms, m.terms);
+    }
+}
+
+#[test]
+fn subgrid_rows_have_exact_derivatives_and_the_lifting_zero_defects() {
+    let s = subgrid_scenario();
+    let (jac, hess) = check(&phase2(&s), 14, 4);
+    assert!(jac < 1e-6, "phase 2 Jacobian relative error {jac:e}");
+    assert!(hess < 1e-5, "phase 2 Hessian relative error {hess:e}");
+    let (jac, hess) = check(&Phase1FreeTime::new(&s, 8).with_rows(row_budget(&s)), 15, 4);
+    assert!(jac < 1e-6, "phase 1 Jacobian relative error {jac:e}");
+    assert!(hess < 1e-5, "phase 1 Hessian relative error {hess:e}");
+    let (plain, safe) = (phase2(&scenario()), phase2(&s));
+    let mut rng = ChaCha8Rng::seed_from_u64(16);
+    for _ in 0..5 {
+        let x = random_point(&plain, &mut rng);
+        let (mut a, mut b) = (SparseModel::default(), SparseModel::default());
+        nlp::Lifted::model(&plain, &x, None, &mut a);
+        nlp::Lifted::model(&safe, &x, None, &mut b);
+        // Two inner moments per interval: twice the lifted states, and
+        // more rows (the pair's at every inner moment).
+        assert_eq!(b.aux.len(), 3 * a.aux.len());
+        assert!(b.inequalities.len() > a.inequalities.len());
+        let worst = b.equalities.iter().fold(0.0_f64, |m, e| m.max(e.abs()));
+        assert!(worst < 1e-9, "defect {worst:e} at the lifting");
     }
 }

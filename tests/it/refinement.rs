@@ -200,3 +200,40 @@ fn refined_mission_is_identical_at_one_and_two_threads() {
     }
     assert_eq!(one.outcome.j2, two.outcome.j2);
 }
+
+/// Issue 11 part 5: with `sqp.subgrid_safety` the refined plan keeps
+/// Eqs. 9, 11, 12 and 13 between samples too (the harness's sub-grid
+/// check), still at the bound. Static seed 5 is a seed whose refined plan
+/// without it dips into a debris sphere and inside d_safe between samples.
+#[test]
+fn subgrid_safety_keeps_the_refined_plan_safe_between_samples() {
+    use uaav_auv_bench::model::Family;
+    let between = [
+        Family::Submerged,
+        Family::Debris,
+        Family::Seabed,
+        Family::Separation,
+    ];
+    let mut s = bundled("static");
+    let settings = RunSettings::new(
+        &s,
+        &Overrides {
+            seed: Some(5),
+            ..Overrides::default()
+        },
+    );
+    let pso = run_two_phase(&s, &settings).unwrap();
+    let worst = |r: &uaav_auv_bench::harness::RunRecord| {
+        between
+            .map(|f| r.outcome.between_samples.worst(f))
+            .into_iter()
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    let plain = refine_two_phase(&s, &settings, &pso).unwrap();
+    assert!(worst(&plain) > 0.05, "{}", worst(&plain));
+    s.sqp.refinement.subgrid_safety = true;
+    let safe = refine_two_phase(&s, &settings, &pso).unwrap();
+    assert!(worst(&safe) <= 0.0, "{}", worst(&safe));
+    let gap = safe.gap().expect("the safe strike is feasible");
+    assert!(gap <= 1e-3, "gap {gap} m");
+}
