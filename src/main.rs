@@ -56,8 +56,9 @@ struct RunArgs {
     #[arg(long)]
     seed: Option<u64>,
     /// Solver(s) to report: `pso`, `pso-paper` (the paper's swarm in every
-    /// stage), `pso+sqp` (the PSO result refined by SQP on Clarabel);
-    /// default `pso` and `pso+sqp`.
+    /// stage), `pso+sqp` (the PSO result refined by SQP on Clarabel),
+    /// `pso+sqp-subgrid` (the same, safe between samples too: two-phase,
+    /// `sqp.subgrid_safety`); default `pso` and `pso+sqp`.
     #[arg(long = "solver", value_name = "SOLVER")]
     solvers: Vec<Solver>,
     /// Also fly each two-phase run of the solvers above in the closed loop

@@ -210,6 +210,13 @@ pub fn solve_unit(
     if wants(Solver::PsoClosedLoop) {
         records.push(run_closed_loop(scenario, settings, &pso)?);
     }
+    if wants(Solver::PsoSqpSubgrid) {
+        let mut safe = scenario.clone();
+        safe.sqp.refinement.subgrid_safety = true;
+        let mut record = refine_two_phase(&safe, settings, &pso)?;
+        record.solver = Solver::PsoSqpSubgrid;
+        records.push(record);
+    }
     if let Some(refined) = refined {
         if wants(Solver::PsoSqpClosedLoop) {
             records.push(run_closed_loop(scenario, settings, &refined)?);

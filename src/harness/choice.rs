@@ -70,6 +70,11 @@ pub enum Solver {
     #[serde(rename = "pso+sqp-closed-loop")]
     #[value(name = "pso+sqp-closed-loop")]
     PsoSqpClosedLoop,
+    /// `pso+sqp` with `sqp.subgrid_safety` on (issue 11): the refined plan
+    /// also keeps Eqs. 9, 11–13 between samples. Two-phase only.
+    #[serde(rename = "pso+sqp-subgrid")]
+    #[value(name = "pso+sqp-subgrid")]
+    PsoSqpSubgrid,
     /// `pso`'s run flown in the closed loop, replanned by the PSO.
     #[serde(rename = "pso-closed-loop")]
     #[value(name = "pso-closed-loop")]
@@ -105,10 +110,11 @@ impl Solver {
         }
     }
 
-    /// Whether `self` makes rows for `method` (the closed loop has no
-    /// whole method).
+    /// Whether `self` makes rows for `method` (the closed loop and the
+    /// sub-grid refinement have no whole method).
     pub fn runs_for(self, method: Method) -> bool {
-        method == Method::TwoPhase || !Solver::CLOSED_LOOP.contains(&self)
+        method == Method::TwoPhase
+            || !(Solver::CLOSED_LOOP.contains(&self) || self == Solver::PsoSqpSubgrid)
     }
 
     /// Name used in files and tables.
@@ -118,6 +124,7 @@ impl Solver {
             Solver::PsoPaper => "pso-paper",
             Solver::PsoSqp => "pso+sqp",
             Solver::PsoSqpClosedLoop => "pso+sqp-closed-loop",
+            Solver::PsoSqpSubgrid => "pso+sqp-subgrid",
             Solver::PsoClosedLoop => "pso-closed-loop",
         }
     }
@@ -142,7 +149,12 @@ mod tests {
 
     #[test]
     fn one_spelling_for_the_command_line_the_csv_and_the_tables() {
-        for solver in Solver::ALL.into_iter().chain(Solver::CLOSED_LOOP) {
+        let more = [Solver::PsoSqpSubgrid];
+        for solver in Solver::ALL
+            .into_iter()
+            .chain(Solver::CLOSED_LOOP)
+            .chain(more)
+        {
             let value = solver.to_possible_value().expect("not skipped");
             assert_eq!(value.get_name(), solver.name());
             let json = serde_spelling(&solver);

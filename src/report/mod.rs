@@ -1,5 +1,6 @@
 //! Report writers: trajectory CSVs and Markdown summaries under `reports/`.
 
+mod between;
 pub mod closed_loop;
 pub mod files;
 pub mod journal;

@@ -40,6 +40,7 @@ pub fn readme_markdown(rows: &[RunRow], inputs: &ReadmeInputs) -> String {
     refinement_cost(&mut md, rows, inputs);
     planned_against_realised(&mut md, rows);
     super::closed_loop::readme_section(&mut md, rows, inputs.mask_timings);
+    super::between::readme_section(&mut md, rows, inputs);
     ecdf(&mut md, &stats);
     families(&mut md, rows);
     terminal_states(&mut md, rows);

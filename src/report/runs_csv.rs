@@ -85,6 +85,16 @@ pub struct RunRow {
     pub prediction_error_first_m: Option<f64>,
     #[serde(default)]
     pub prediction_error_last_m: Option<f64>,
+    /// Worst values of Eqs. 9, 11, 12, 13 on the between-samples sub-grid
+    /// (SPEC §3; information beside the verdict, positive = violated).
+    #[serde(default)]
+    pub between_submerged: Option<f64>,
+    #[serde(default)]
+    pub between_debris: Option<f64>,
+    #[serde(default)]
+    pub between_seabed: Option<f64>,
+    #[serde(default)]
+    pub between_separation: Option<f64>,
     pub commit: String,
     pub cpu: String,
     pub cores: usize,
@@ -200,7 +210,23 @@ fn terminal(s: &crate::model::State<f64>) -> String {
     )
 }
 
+/// The worst between-samples value of `family`, where it applied.
+fn between(r: &RunRecord, family: Family) -> Option<f64> {
+    let b = &r.outcome.between_samples;
+    b.applied(family).then(|| b.worst(family))
+}
+
 impl RunRow {
+    /// The between-samples worst values of Eqs. 9, 11, 12, 13, in order.
+    pub fn between_samples(&self) -> [Option<f64>; 4] {
+        [
+            self.between_submerged,
+            self.between_debris,
+            self.between_seabed,
+            self.between_separation,
+        ]
+    }
+
     /// The row of a finished run.
     pub fn from_record(r: &RunRecord, settings: &RowSettings, provenance: &Provenance) -> RunRow {
         let o = &r.outcome;
@@ -316,6 +342,10 @@ impl RunRow {
                 .as_ref()
                 .and_then(|l| l.replans.last())
                 .map(|p| p.prediction_error_m),
+            between_submerged: between(r, Family::Submerged),
+            between_debris: between(r, Family::Debris),
+            between_seabed: between(r, Family::Seabed),
+            between_separation: between(r, Family::Separation),
             commit: provenance.commit.clone(),
             cpu: provenance.cpu.clone(),
             cores: provenance.cores,
@@ -383,6 +413,10 @@ impl RunRow {
             replan_iterations: None,
             prediction_error_first_m: None,
             prediction_error_last_m: None,
+            between_submerged: None,
+            between_debris: None,
+            between_seabed: None,
+            between_separation: None,
             commit: provenance.commit.clone(),
             cpu: provenance.cpu.clone(),
             cores: provenance.cores,

@@ -191,3 +191,40 @@ fn a_bad_gate_file_names_the_field() {
         "{err}"
     );
 }
+
+/// Issue 11: `reports/README.md` compares the refined plans between
+/// samples without and with `sqp.subgrid_safety`, on the seeds both have.
+#[test]
+fn the_readme_compares_safety_between_samples_on_the_same_seeds() {
+    let inputs = ReadmeInputs {
+        crate_versions: vec![],
+        plots: vec![],
+        time_limit_s: 60.0,
+        mask_timings: true,
+    };
+    let mut plain: Vec<RunRow> = (0..3)
+        .map(|seed| row(Solver::PsoSqp, seed, true, true, 1e-6))
+        .collect();
+    plain[1].between_debris = Some(2.5);
+    plain[2].between_separation = Some(0.75);
+    let safe: Vec<RunRow> = (0..2)
+        .map(|seed| {
+            let mut r = row(Solver::PsoSqpSubgrid, seed, true, true, 1e-6);
+            r.between_debris = Some(-0.5);
+            r
+        })
+        .collect();
+    let without = readme_markdown(&plain, &inputs);
+    assert!(!without.contains("## Between sampling moments"));
+    let md = readme_markdown(&[plain, safe].concat(), &inputs);
+    assert!(md.contains("## Between sampling moments"), "{md}");
+    // Seed 2 has no sub-grid run: its 0.75 m dip is left out.
+    assert!(
+        md.contains("| static | pso+sqp | 2 | 2 | 1 | — | 2.500 | — | — | — |"),
+        "{md}"
+    );
+    assert!(
+        md.contains("| static | pso+sqp-subgrid | 2 | 2 | 0 | — | 0.000 | — | — | — |"),
+        "{md}"
+    );
+}
