@@ -83,13 +83,12 @@ impl Replanner for PsoReplanner {
             seed: derive_seed(self.run_seed, REPLAN_STAGE + index as u64),
             ..self.settings.clone()
         };
-        let counted = nlp::Counted::new(problem);
-        let out = pso::solve_from(&counted, &settings, Some(warm), &mut nlp::NoObserver)?;
+        let out = pso::solve_from(problem, &settings, Some(warm), &mut nlp::NoObserver)?;
         Ok(Solved {
             x: out.solution.x,
             status: out.solution.status,
             iterations: out.solution.iterations,
-            evaluations: counted.evaluations(),
+            evaluations: out.solution.evaluations,
         })
     }
 }
