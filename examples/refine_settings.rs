@@ -26,6 +26,7 @@ fn apply(variant: &str, sqp: &mut uaav_auv_bench::scenario::SqpSettings) {
             "qdldl" => settings.subproblem_linear_solver = sqp::LinearSolver::Qdldl,
             "tol-1e-7" => settings.subproblem_tolerance = 1e-7,
             "tol-1e-6" => settings.subproblem_tolerance = 1e-6,
+            "stall-5" => settings.stall_iterations = 5,
             "stall-30" => settings.stall_iterations = 30,
             "stall-tol-1e-4" => settings.stall_tolerance = 1e-4,
             other => panic!("unknown change {other:?}"),
