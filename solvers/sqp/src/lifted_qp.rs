@@ -412,8 +412,9 @@ mod tests {
         model
     }
 
-    fn solve(model: &SparseModel, screen: bool, hint: &[f64]) -> QpSolution {
-        let data = QpData {
+    /// The fan's two variables in a trust box of 4, unit scales.
+    fn data() -> QpData<'static> {
+        QpData {
             dim: 2,
             scale: &[1.0, 1.0],
             step_lower: &[-4.0, -4.0],
@@ -422,12 +423,15 @@ mod tests {
             proximal: 1e-6,
             penalty: 1e3,
             term_dims: &[2],
-        };
+        }
+    }
+
+    fn solve(model: &SparseModel, screen: bool, hint: &[f64]) -> QpSolution {
         let settings = crate::Settings {
             screen_rows: screen,
             ..crate::Settings::default()
         };
-        solve_qp(model, &data, &settings, Some(hint)).expect("the subproblem solves")
+        solve_qp(model, &data(), &settings, Some(hint)).expect("the subproblem solves")
     }
 
     #[test]
@@ -460,22 +464,8 @@ mod tests {
         let model = fan();
         let keep = screened(&model, &[1e-3, 1e-3]);
         assert!(keep.iter().all(|&k| !k), "every row is far from its bound");
-        let empty = solve_rows(
-            &model,
-            &QpData {
-                dim: 2,
-                scale: &[1.0, 1.0],
-                step_lower: &[-4.0, -4.0],
-                step_upper: &[4.0, 4.0],
-                hessian: &[],
-                proximal: 1e-6,
-                penalty: 1e3,
-                term_dims: &[2],
-            },
-            &crate::Settings::default(),
-            &keep,
-        )
-        .expect("the subproblem solves");
+        let empty = solve_rows(&model, &data(), &crate::Settings::default(), &keep)
+            .expect("the subproblem solves");
         assert!(!broken_rows(&model, &keep, &empty, &[1.0, 1.0]).is_empty());
     }
 }
