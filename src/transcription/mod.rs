@@ -318,6 +318,27 @@ pub fn lifted_cell(tf: f64, dt: f64, start: f64, nodes: &[f64]) -> (f64, f64) {
     (lo, hi)
 }
 
+/// The inner moments of one sampling interval's sub-grid (SPEC §3): RK4 in
+/// `steps` sub-steps of `h / steps` from `s` with the held control `u`, as
+/// the harness's between-samples check integrates them. Eqs. 11 and 12
+/// are emitted at each inner moment, which is then handed to `each` with
+/// its index `j` (1 ≤ j < steps).
+fn subgrid_inner<T: Real>(
+    c: &crate::model::ConstraintSet,
+    out: &mut lifted::BlockOut<T>,
+    (s, u, h): (&crate::model::State<T>, &Control<T>, T),
+    steps: usize,
+    mut each: impl FnMut(&mut lifted::BlockOut<T>, usize, crate::model::State<T>),
+) {
+    let sub = h / T::cst(steps as f64);
+    let mut inner = *s;
+    for j in 1..steps {
+        inner = crate::model::rk4_step(&inner, u, sub);
+        c.environment(out, &inner);
+        each(out, j, inner);
+    }
+}
+
 /// The box of a control channel triple already implies Eqs. 2–4 for
 /// `limits` (every interpolated value lies within the box): the lifted
 /// model then leaves those rows out, which changes no feasible point.

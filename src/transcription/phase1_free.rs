@@ -173,12 +173,7 @@ impl super::lifted::Blocks for Phase1FreeTime {
                 c.surface_interval(out, &s, &next);
                 out.defect(0, k + 1, next);
                 if let Some(steps) = self.rows.subgrid() {
-                    let sub = h / T::cst(steps as f64);
-                    let mut inner = s;
-                    for _ in 1..steps {
-                        inner = rk4_step(&inner, &u, sub);
-                        c.environment(out, &inner);
-                    }
+                    super::subgrid_inner(c, out, (&s, &u, h), steps, |_, _, _| {});
                 }
             }
             Phase1Block::Final => {

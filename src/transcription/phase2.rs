@@ -358,13 +358,9 @@ impl super::lifted::Blocks for Phase2 {
                 };
                 let next = rk4_step(&s, &u, h);
                 if let Some(steps) = self.rows.subgrid() {
-                    let sub = h / T::cst(steps as f64);
-                    let mut inner = s;
-                    for j in 1..steps {
-                        inner = rk4_step(&inner, &u, sub);
-                        c.environment(out, &inner);
-                        out.defect(subgrid_vehicle(j, vehicle), k + 1, inner);
-                    }
+                    super::subgrid_inner(c, out, (&s, &u, h), steps, |out, j, inner| {
+                        out.defect(subgrid_vehicle(j, vehicle), k + 1, inner)
+                    });
                 }
                 if vehicle == 0 {
                     let implied = box_implies(c.uaav_limits(&s.re()), &c.uaav_water);
