@@ -97,7 +97,9 @@ fn phase2_from_contact(scenario: &Scenario, phase1: &Phase1) -> Phase2 {
     panic!("no phase-1 contact in {CONTACT_TRIES} seeded draws");
 }
 
-fn bench_rk4(c: &mut Criterion) {
+/// A UAAV in the air at its start, turning and accelerating: the state
+/// and control of the single-step benches.
+fn sample_vehicle() -> (State<f64>, Control<f64>) {
     let s = State {
         position: [-2000.0, 500.0, -200.0],
         speed: 100.0,
@@ -109,6 +111,11 @@ fn bench_rk4(c: &mut Criterion) {
         r: -0.15,
         a: 4.0,
     };
+    (s, u)
+}
+
+fn bench_rk4(c: &mut Criterion) {
+    let (s, u) = sample_vehicle();
     let attitude = Attitude::of(&s);
     let mut group = c.benchmark_group("rk4_step");
     group.throughput(Throughput::Elements(1));
@@ -245,17 +252,7 @@ fn fastest(repetitions: usize, mut f: impl FnMut()) -> f64 {
 fn quiet_core(_c: &mut Criterion) {
     const REPETITIONS: usize = 2000;
     const STEPS: usize = 1000;
-    let s = State {
-        position: [-2000.0, 500.0, -200.0],
-        speed: 100.0,
-        theta: 0.3,
-        phi: -1.2,
-    };
-    let u = Control {
-        q: 0.07,
-        r: -0.15,
-        a: 4.0,
-    };
+    let (s, u) = sample_vehicle();
     let attitude = Attitude::of(&s);
     let per_step = |t: f64| 1e9 * t / STEPS as f64;
     let first = fastest(REPETITIONS, || {

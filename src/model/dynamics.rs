@@ -26,22 +26,22 @@ impl<T: Real> Attitude<T> {
     /// The attitude of `s`, from its angles.
     #[inline]
     pub fn of(s: &State<T>) -> Self {
-        let (sin_theta, cos_theta) = s.theta.sin_cos();
-        let (sin_phi, cos_phi) = s.phi.sin_cos();
-        Attitude {
-            sin_theta,
-            cos_theta,
-            sin_phi,
-            cos_phi,
-        }
+        Self::from_pairs(s.theta.sin_cos(), s.phi.sin_cos())
     }
 
     /// The attitude after turning by angles whose sines and cosines are
     /// `pitch` and `yaw` (angle addition).
     #[inline]
     fn turned(&self, (sdt, cdt): (T, T), (sdp, cdp): (T, T)) -> Self {
-        let (sin_theta, cos_theta) = rotate(self.sin_theta, self.cos_theta, sdt, cdt);
-        let (sin_phi, cos_phi) = rotate(self.sin_phi, self.cos_phi, sdp, cdp);
+        Self::from_pairs(
+            rotate(self.sin_theta, self.cos_theta, sdt, cdt),
+            rotate(self.sin_phi, self.cos_phi, sdp, cdp),
+        )
+    }
+
+    /// From the (sine, cosine) pairs of θ and φ.
+    #[inline]
+    fn from_pairs((sin_theta, cos_theta): (T, T), (sin_phi, cos_phi): (T, T)) -> Self {
         Attitude {
             sin_theta,
             cos_theta,

@@ -165,18 +165,19 @@ fn hessian_triplets(data: &QpData<'_>, columns: usize) -> Triplets {
 /// screened solves). A convex subproblem solved on fewer rows whose
 /// solution satisfies the others is solved on all of them, so the screen
 /// changes the cost, not the step (up to Clarabel's tolerance). Left-out
-/// rows get zero multipliers. Without a hint of the model's length every
-/// row is kept.
+/// rows get zero multipliers. A hint not of the model's length keeps
+/// every row.
 pub(crate) fn solve_qp(
     model: &SparseModel,
     data: &QpData<'_>,
     settings: &crate::Settings,
-    hint: Option<&[f64]>,
+    hint: &[f64],
 ) -> Result<QpSolution, Error> {
     let m = model.inequalities.len();
-    let mut keep = match hint {
-        Some(d) if settings.screen_rows && d.len() == model.columns(data.dim) => screened(model, d),
-        _ => vec![true; m],
+    let mut keep = if settings.screen_rows && hint.len() == model.columns(data.dim) {
+        screened(model, hint)
+    } else {
+        vec![true; m]
     };
     let (mut setup, mut solve, mut iterations) = (0.0, 0.0, 0);
     let mut round = 0;
@@ -186,7 +187,11 @@ pub(crate) fn solve_qp(
         solve += qp.solve_time_s;
         iterations += qp.iterations;
         let all = keep.iter().all(|&k| k);
-        let broken = broken_rows(model, &keep, &qp, data.scale);
+        let broken = if all || !qp.usable {
+            Vec::new()
+        } else {
+            broken_rows(model, &keep, &qp, data.scale)
+        };
         if all || (qp.usable && broken.is_empty()) {
             (qp.setup_time_s, qp.solve_time_s, qp.iterations) = (setup, solve, iterations);
             return Ok(qp);
@@ -431,7 +436,7 @@ mod tests {
             screen_rows: screen,
             ..crate::Settings::default()
         };
-        solve_qp(model, &data(), &settings, Some(hint)).expect("the subproblem solves")
+        solve_qp(model, &data(), &settings, hint).expect("the subproblem solves")
     }
 
     #[test]

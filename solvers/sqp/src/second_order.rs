@@ -358,11 +358,15 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             penalty: self.penalty,
             term_dims: &self.dims,
         };
-        let hint = self
-            .last_step
-            .clone()
-            .unwrap_or_else(|| self.trust_box_step());
-        let qp = solve_qp(&self.current.model, &data, self.settings, Some(&hint))?;
+        let first_hint;
+        let hint = match &self.last_step {
+            Some(step) => step.as_slice(),
+            None => {
+                first_hint = self.trust_box_step();
+                &first_hint
+            }
+        };
+        let qp = solve_qp(&self.current.model, &data, self.settings, hint)?;
         let data = data_owned(&data);
         self.timing.subproblem_setup_s += qp.setup_time_s;
         self.timing.subproblem_solve_s += qp.solve_time_s;
@@ -571,7 +575,7 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             &shifted,
             &data.borrow(&self.current.hessian, &self.dims),
             self.settings,
-            Some(d),
+            d,
         )?;
         self.timing.subproblem_setup_s += qp.setup_time_s;
         self.timing.subproblem_solve_s += qp.solve_time_s;

@@ -96,7 +96,7 @@ pub struct Settings {
     /// · (1 + |J|)` over this many iterations (a crawl along kinks or curved
     /// constraints that the trust region cannot speed up). `0` turns the
     /// test off. Default `10` (measured over 30 seeds of static and
-    /// moving-known: phase 1 ends 2.5× sooner, its median tf1 within 1 ms
+    /// moving-known: phase 1 ends 2.2× sooner, its median tf1 within 1 ms
     /// of the former 30 iterations and `1e-4`).
     pub stall_iterations: usize,
     /// Relative improvement of the stall test (dimensionless). Default `1e-3`.
@@ -104,12 +104,13 @@ pub struct Settings {
     /// [`crate::solve_lifted`] gives Clarabel only the inequality rows near
     /// their bound, checks the others against the step and solves again
     /// with any it breaks: the same step from a smaller subproblem.
-    /// Default `true` (measured: phase 2 of the bundled scenarios 3× faster,
-    /// Clarabel's interior-point iterations 23 → 13 per subproblem).
+    /// Default `true` (measured on static, 30 seeds: the phase-2
+    /// refinement 2.7× faster, Clarabel's interior-point iterations
+    /// 23 → 14 per subproblem).
     pub screen_rows: bool,
     /// Clarabel's iterative refinement of each linear solve. Default
-    /// `false` (measured: a quarter of a phase-2 refinement's time, every
-    /// seed still at the bound).
+    /// `false` (measured on static, 30 seeds: no difference beyond the
+    /// run-to-run noise in phase 2; phase 1 ~20% faster without it).
     pub subproblem_iterative_refinement: bool,
     /// Clarabel's sparse LDLᵀ factorisation. Default `faer`.
     pub subproblem_linear_solver: LinearSolver,
