@@ -19,7 +19,7 @@ use nalgebra::{Const, U1};
 use num_dual::{Dual2SVec64, DualSVec64};
 
 /// Most inputs a block may have.
-pub const LOCAL: usize = 13;
+pub const LOCAL: usize = 14;
 
 /// First-order scalar of a values pass (its gradient tells constant rows).
 type Dual1 = DualSVec64<LOCAL>;

@@ -17,6 +17,7 @@ pub mod phase1_free;
 pub mod phase2;
 pub mod violations;
 pub mod whole;
+pub mod whole_free;
 
 pub use collocation::Collocation;
 pub use phase1::Phase1;
@@ -24,6 +25,7 @@ pub use phase1_free::Phase1FreeTime;
 pub use phase2::Phase2;
 pub use violations::{Recorder, Sample, Violations};
 pub use whole::Whole;
+pub use whole_free::WholeFreeContact;
 
 use crate::model::{Control, Limits, Real, Sink};
 

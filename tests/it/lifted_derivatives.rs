@@ -9,7 +9,7 @@ use rand_chacha::ChaCha8Rng;
 use uaav_auv_bench::harness::row_budget;
 use uaav_auv_bench::scenario::Scenario;
 use uaav_auv_bench::transcription::lifted::{model_at, Blocks};
-use uaav_auv_bench::transcription::{Phase1FreeTime, Phase2};
+use uaav_auv_bench::transcription::{Phase1FreeTime, Phase2, WholeFreeContact};
 
 fn scenario() -> Scenario {
     crate::support::bundled("static")
@@ -200,5 +200,35 @@ fn subgrid_rows_have_exact_derivatives_and_the_lifting_zero_defects() {
         assert!(b.inequalities.len() > a.inequalities.len());
         let worst = b.equalities.iter().fold(0.0_f64, |m, e| m.max(e.abs()));
         assert!(worst < 1e-9, "defect {worst:e} at the lifting");
+    }
+}
+
+fn whole_free(s: &Scenario) -> WholeFreeContact {
+    WholeFreeContact::new(s, 6, s.true_track()).with_rows(row_budget(s))
+}
+
+#[test]
+fn whole_free_contact_jacobian_and_hessian_match_central_differences() {
+    let s = scenario();
+    let (jac, hess) = check(&whole_free(&s), 17, 6);
+    assert!(jac < 1e-6, "Jacobian relative error {jac:e}");
+    assert!(hess < 1e-5, "Hessian relative error {hess:e}");
+}
+
+#[test]
+fn whole_free_contact_lifting_has_zero_defects() {
+    let s = scenario();
+    let p = whole_free(&s);
+    let mut rng = ChaCha8Rng::seed_from_u64(18);
+    for _ in 0..10 {
+        let x = random_point(&p, &mut rng);
+        let mut m = SparseModel::default();
+        nlp::Lifted::model(&p, &x, None, &mut m);
+        let worst = m.equalities.iter().fold(0.0_f64, |a, e| a.max(e.abs()));
+        assert!(worst < 1e-9, "defect {worst:e} at the lifting");
+        let mut v = nlp::RowValues::default();
+        nlp::Lifted::values(&p, &x, &mut v);
+        assert_eq!(v.inequalities, m.inequalities);
+        assert_eq!(v.terms, m.terms);
     }
 }

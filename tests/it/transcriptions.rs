@@ -1,4 +1,4 @@
-//! The three transcriptions on hand-built decision vectors: sampling
+//! The transcriptions on hand-built decision vectors: sampling
 //! moments, the fractional final step, contact, the static AUV, J2.
 
 use crate::support::{bundled, edited};
@@ -6,7 +6,7 @@ use nlp::Problem;
 use uaav_auv_bench::harness::row_budget;
 use uaav_auv_bench::model::Family;
 use uaav_auv_bench::transcription::Transcription;
-use uaav_auv_bench::transcription::{Phase1, Phase2, Whole};
+use uaav_auv_bench::transcription::{Collocation, Phase1, Phase2, Whole, WholeFreeContact};
 
 const D: usize = 20;
 
@@ -150,4 +150,91 @@ fn whole_with_contact_releases_the_auv_at_contact() {
     assert!((last.auv.speed - 28.0).abs() < 1e-9);
     assert!((last.auv.position[0] - (start.position[0] + 0.5 * 28.0 * 28.0)).abs() < 1e-6);
     assert!(rec.violations.applied(Family::Separation));
+}
+
+/// The whole mission with a free contact time (issue 8): with t_c on the
+/// whole moment at which [`Whole`] makes contact, it is the same mission
+/// (the split step has length zero), sample for sample and row for row.
+#[test]
+fn whole_free_contact_on_the_contact_moment_is_the_whole_mission() {
+    let s = near_start();
+    let w = Whole::new(&s, D, s.true_track()).with_rows(row_budget(&s));
+    let free = WholeFreeContact::new(&s, D, s.true_track());
+    let mut x = vec![0.0; 6 * D + 1];
+    x[6 * D] = 30.0;
+    for v in &mut x[5 * D..6 * D] {
+        *v = 1.0;
+    }
+    let (end, rec) = w.record(&x);
+    let tc = end.contact_time.expect("contact");
+    let xf = WholeFreeContact::extend(&x, tc);
+    let (free_end, free_rec) = free.record_distinct(&xf);
+    assert_eq!(free_end.contact_time, Some(tc));
+    assert_eq!(free_rec.samples.len(), rec.samples.len());
+    for (a, b) in rec.samples.iter().zip(&free_rec.samples) {
+        assert_eq!(a.t, b.t);
+        for (p, q) in a.uaav.components().iter().zip(b.uaav.components()) {
+            assert!((p - q).abs() <= 1e-12 * (1.0 + p.abs()), "UAAV at {}", a.t);
+        }
+        for (p, q) in a.auv.components().iter().zip(b.auv.components()) {
+            assert!((p - q).abs() <= 1e-12 * (1.0 + p.abs()), "AUV at {}", a.t);
+        }
+    }
+    for f in Family::ALL {
+        let (a, b) = (rec.violations.worst(f), free_rec.violations.worst(f));
+        assert!(a == b || (a - b).abs() <= 1e-9, "{f:?}: {a} against {b}");
+    }
+    assert!((w.evaluate(&x).objective - free.evaluate(&xf).objective).abs() < 1e-9);
+}
+
+/// Between two whole moments, t_c is a sampling moment of both vehicles:
+/// the AUV waits there until t_c, then accelerates for tf − t_c.
+#[test]
+fn whole_free_contact_releases_the_auv_at_its_contact_time() {
+    let s = near_start();
+    let free = WholeFreeContact::new(&s, D, s.true_track());
+    let mut x = vec![0.0; 6 * D + 2];
+    x[6 * D] = 30.0;
+    x[6 * D + 1] = 2.5;
+    for v in &mut x[5 * D..6 * D] {
+        *v = 1.0;
+    }
+    let (end, rec) = free.record(&x);
+    assert_eq!(end.contact_time, Some(2.5));
+    let times: Vec<f64> = rec.samples.iter().map(|s| s.t).collect();
+    assert_eq!(&times[..5], &[0.0, 1.0, 2.0, 2.5, 3.0]);
+    assert_eq!(times.len(), 32);
+    let start = rec.samples[0].auv;
+    assert!(rec.samples[..4].iter().all(|s| s.auv == start));
+    let last = rec.samples.last().unwrap();
+    assert!((last.auv.speed - 27.5).abs() < 1e-9);
+    assert!((last.auv.position[0] - (start.position[0] + 0.5 * 27.5 * 27.5)).abs() < 1e-6);
+    // t_c after tf breaks the ordering row.
+    x[6 * D + 1] = 31.0;
+    assert!(free.violations(&x).worst(Family::Contact) >= 1.0 - 1e-12);
+}
+
+/// The re-timed start keeps the UAAV's controls of mission time at the new
+/// collocation times (held past the old tf) and moves only tf.
+#[test]
+fn retimed_whole_start_keeps_the_uaav_controls_of_mission_time() {
+    let s = bundled("static");
+    let free = WholeFreeContact::new(&s, D, s.true_track());
+    let mut x: Vec<f64> = (0..6 * D).map(|j| ((j * 7) % 11) as f64 / 110.0).collect();
+    x.extend([40.0, 20.0]);
+    let y = free.retimed(&x, 60.0);
+    assert_eq!((y[6 * D], y[6 * D + 1]), (60.0, 20.0));
+    assert_eq!(
+        &y[3 * D..6 * D],
+        &x[3 * D..6 * D],
+        "the AUV's nodes are stretched"
+    );
+    let c = Collocation::new(D);
+    for (m, &node) in c.nodes().iter().enumerate() {
+        let at = c.locate((node * 60.0 / 40.0).min(1.0));
+        for channel in 0..3 {
+            let old = at.interpolate(&x[channel * D..(channel + 1) * D]);
+            assert!((y[channel * D + m] - old).abs() < 1e-15);
+        }
+    }
 }
