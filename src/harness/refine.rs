@@ -4,8 +4,8 @@
 use super::two_phase::{phase1_failure, phase2_problem, solve_phase2, two_phase_outcome};
 use super::{phase_run, phase_run_refined, solve_with_pso};
 use super::{PhaseRun, RunRecord, RunSettings, Solver};
-use crate::scenario::{RefinementMethod, Scenario};
-use crate::transcription::{Phase1, Phase1FreeTime, Transcription, Whole};
+use crate::scenario::{RefinementMethod, Scenario, WholeContact};
+use crate::transcription::{Phase1, Phase1FreeTime, Transcription, Whole, WholeFreeContact};
 use std::time::Instant;
 
 /// What the refinement of one phase did.
@@ -278,9 +278,12 @@ fn refine_phase1(
     ))
 }
 
-/// The whole-method `pso+sqp` run: the PSO run's best particle refined
-/// (one start: measured, no start of the whole method comes near the
-/// bound, so further starts would only multiply its cost).
+/// The whole-method `pso+sqp` run. With `sqp.whole_contact = "free"` (the
+/// default) the contact time becomes a continuous variable and the PSO's
+/// best is refined from its re-timed copies, then as it is, until one
+/// reaches the bound ([`whole_starts`]). With `"first-sample"` the PSO's
+/// best is refined once by the first-order SQP on the PSO's own
+/// transcription, its contact held on a sampling moment.
 pub fn refine_whole(
     scenario: &Scenario,
     settings: &RunSettings,
@@ -292,9 +295,24 @@ pub fn refine_whole(
     let problem =
         Whole::new(scenario, settings.points, planned.track).with_rows(super::row_budget(scenario));
     let run = &pso.phases[0];
-    let (x, refinement) = refine_first_order(&problem, &run.x, scenario)?;
-    let (end, recorder) = problem.record(&x);
-    let refined = phase_run_refined(run, x, end.strike.j2(), recorder, refinement);
+    let (end, refined) = match scenario.sqp.refinement.whole_contact {
+        WholeContact::FirstSample => {
+            let (x, refinement) = refine_first_order(&problem, &run.x, scenario)?;
+            let (end, recorder) = problem.record(&x);
+            let j2 = end.strike.j2();
+            (end, phase_run_refined(run, x, j2, recorder, refinement))
+        }
+        WholeContact::Free => {
+            let free = WholeFreeContact::new(scenario, settings.points, planned.track)
+                .with_rows(super::row_budget(scenario));
+            let starts = whole_starts(&free, &problem, &run.x, scenario);
+            let (x, refinement) =
+                refine_starts(&free, &starts, scenario, scenario.lower_bound_m())?;
+            let (end, recorder) = free.record_distinct(&x);
+            let j2 = end.strike.j2();
+            (end, phase_run_refined(run, x, j2, recorder, refinement))
+        }
+    };
     record.outcome = super::whole::whole_outcome(
         scenario,
         &end,
@@ -304,4 +322,48 @@ pub fn refine_whole(
     );
     record.phases = vec![refined];
     Ok(record)
+}
+
+/// The starts of the free-contact refinement from the PSO's best `x`,
+/// extended by the PSO's contact moment: re-timed by each of
+/// `sqp.whole_retime_factors` that lengthens the mission, then as it is.
+fn whole_starts(
+    free: &WholeFreeContact,
+    problem: &Whole,
+    x: &[f64],
+    scenario: &Scenario,
+) -> Vec<Vec<f64>> {
+    let tc = start_contact_time(problem, x);
+    let x0 = WholeFreeContact::extend(x, tc);
+    let tf = x[x.len() - 1];
+    let arrival = free.auv_arrival(scenario, tc);
+    let retimed = scenario
+        .sqp
+        .refinement
+        .whole_retime_factors
+        .iter()
+        .filter_map(|factor| arrival.map(|a| tc + factor * (a - tc)))
+        .filter(|&t| t > tf)
+        .map(|t| free.retimed(&x0, t));
+    let mut starts: Vec<Vec<f64>> = retimed.collect();
+    starts.push(x0);
+    starts
+}
+
+/// The contact time the free-contact refinement starts from: the PSO's
+/// contact moment, or without one the sampling moment at which the UAAV
+/// came closest to the AUV (Eq. 7 is then the violation it works on).
+fn start_contact_time(problem: &Whole, x: &[f64]) -> f64 {
+    let (end, recorder) = problem.record(x);
+    end.contact_time.unwrap_or_else(|| {
+        let distance = |s: &crate::transcription::Sample| {
+            let d: [f64; 3] = std::array::from_fn(|i| s.uaav.position[i] - s.auv.position[i]);
+            d.iter().map(|v| v * v).sum::<f64>()
+        };
+        recorder
+            .samples
+            .iter()
+            .min_by(|a, b| distance(a).total_cmp(&distance(b)))
+            .map_or(0.0, |s| s.t)
+    })
 }

@@ -373,27 +373,44 @@ pub struct Refinement {
     /// fresh swarm is feasible nine times in ten.
     #[serde(default = "three")]
     pub phase1_restarts: usize,
-    /// Which SQP refines phases 1 and 2 (the whole method always uses the
-    /// first-order one, having no lifted form yet). Default `second-order`.
+    /// Which SQP refines phases 1 and 2, and the whole method with a free
+    /// contact time. Default `second-order`.
     #[serde(default)]
     pub method: RefinementMethod,
+    /// How the whole method's refinement treats the contact time t_c:
+    /// `free` (default), a continuous decision variable
+    /// ([`crate::transcription::WholeFreeContact`]), refined by `method`;
+    /// or `first-sample`, the PSO's rule (the first sampling moment at
+    /// which Eq. 7 holds), refined by the first-order SQP.
+    #[serde(default)]
+    pub whole_contact: WholeContact,
+    /// With a free contact time, the whole method's refinement starts from
+    /// the PSO's best re-timed so that the AUV has each of these factors
+    /// times its shortest travel time to the target after the PSO's contact
+    /// ([`crate::transcription::WholeFreeContact::retimed`]), in turn until
+    /// one reaches the bound, then from the PSO's best as it is. Empty: no
+    /// re-timed start. Default `[1.0, 1.3, 1.6, 2.0]` (measured, README).
+    #[serde(default = "retime_factors")]
+    pub whole_retime_factors: Vec<f64>,
     /// The second-order refinement also enforces Eqs. 9, 11, 12 and 13 at
     /// the inner moments of the between-samples sub-grid
     /// (`report.subgrid_steps` sub-steps of every interval), so that the
     /// refined plan is safe between samples too. Default `false`: the
     /// benchmark compares the PSO and the refinement on the same
-    /// transcription. The first-order solver (the whole method) ignores it.
+    /// transcription. The first-order solver and the whole method ignore it.
     #[serde(default)]
     pub subgrid_safety: bool,
 }
 
 impl Refinement {
-    const KEYS: [&'static str; 6] = [
+    const KEYS: [&'static str; 8] = [
         "constraint_rows",
         "starts",
         "chain_phase1",
         "phase1_restarts",
         "method",
+        "whole_contact",
+        "whole_retime_factors",
         "subgrid_safety",
     ];
 }
@@ -425,8 +442,24 @@ pub enum RefinementMethod {
     FirstOrder,
 }
 
+/// The contact time of the whole method's refinement (issue 8).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum WholeContact {
+    /// t_c a continuous decision variable, Eq. 7 required at it.
+    #[default]
+    Free,
+    /// t_c the first sampling moment at which Eq. 7 holds (the PSO's
+    /// transcription; a step function of the decision vector).
+    FirstSample,
+}
+
 fn three() -> usize {
     3
+}
+
+fn retime_factors() -> Vec<f64> {
+    vec![1.0, 1.3, 1.6, 2.0]
 }
 
 /// Report settings.

@@ -279,6 +279,14 @@ fn transcription(s: &Scenario) -> Check {
     if s.sqp.refinement.constraint_rows < 1 {
         return fail("sqp.constraint_rows", "must be at least 1");
     }
+    for &factor in &s.sqp.refinement.whole_retime_factors {
+        if !(factor.is_finite() && factor >= 1.0) {
+            return fail(
+                "sqp.whole_retime_factors",
+                format!("every factor must be finite and at least 1, got {factor}"),
+            );
+        }
+    }
     if s.report.subgrid_steps < 1 {
         return fail("report.subgrid_steps", "must be at least 1");
     }

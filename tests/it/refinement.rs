@@ -237,3 +237,31 @@ fn subgrid_safety_keeps_the_refined_plan_safe_between_samples() {
     let gap = safe.gap().expect("the safe strike is feasible");
     assert!(gap <= 1e-3, "gap {gap} m");
 }
+
+/// Issue 8, the whole method: with a free contact time and re-timed
+/// starts, the refined whole mission of the default seed reaches the
+/// bound, verified by re-simulation, where its PSO stops hundreds of
+/// metres away; the contact moment moved off the sampling grid. With the
+/// PSO's contact rule (`first-sample`) the refinement stays far from it.
+#[test]
+fn refined_whole_mission_reaches_the_bound_with_a_free_contact_time() {
+    use uaav_auv_bench::harness::{refine_whole, run_whole};
+    use uaav_auv_bench::scenario::WholeContact;
+    let mut s = bundled("static");
+    let settings = RunSettings::new(&s, &Overrides::default());
+    let pso = run_whole(&s, &settings).unwrap();
+    let refined = refine_whole(&s, &settings, &pso).unwrap();
+    let gap = refined
+        .gap()
+        .expect("the refined whole mission is feasible");
+    assert!((-1e-9..=1e-3).contains(&gap), "gap {gap} m");
+    assert!(
+        pso.gap().unwrap() > 100.0,
+        "the PSO alone is far from the bound"
+    );
+    let tc = refined.outcome.tf1.expect("a contact time");
+    assert!(tc.fract() != 0.0, "t_c = {tc} stayed on a sampling moment");
+    s.sqp.refinement.whole_contact = WholeContact::FirstSample;
+    let held = refine_whole(&s, &settings, &pso).unwrap();
+    assert!(held.gap().unwrap() > 100.0);
+}

@@ -954,3 +954,32 @@ fn kalman_sigmas_the_filter_cannot_square() {
         expect(&text, field, &["finite"]);
     }
 }
+
+/// The whole method's refinement keys (issue 8): an unknown contact rule
+/// and a re-timing factor below 1 are refused by name.
+#[test]
+fn whole_refinement_keys_are_validated() {
+    let text = edit(
+        &static_text(),
+        "[sqp]\n",
+        "[sqp]\nwhole_contact = \"sometimes\"\n",
+    );
+    expect(
+        &text,
+        "sqp.whole_contact",
+        &["unknown variant", "free", "first-sample"],
+    );
+    let text = edit(
+        &static_text(),
+        "[sqp]\n",
+        "[sqp]\nwhole_retime_factors = [1.3, 0.5]\n",
+    );
+    expect(&text, "sqp.whole_retime_factors", &["at least 1", "0.5"]);
+    let text = edit(
+        &static_text(),
+        "[sqp]\n",
+        "[sqp]\nwhole_contact = \"first-sample\"\nwhole_retime_factors = []\n",
+    );
+    let s = Scenario::parse(&text, Path::new(FILE)).unwrap_or_else(|e| panic!("{e}"));
+    assert!(s.sqp.refinement.whole_retime_factors.is_empty());
+}
