@@ -146,6 +146,12 @@ pub trait Sink<T: Real> {
     fn smooth_rows(&self) -> bool {
         false
     }
+    /// The sink has seen enough (its violation is past a caller's budget):
+    /// a simulation may stop at its next sampling moment, its end value
+    /// then partial. Default `false`.
+    fn exhausted(&self) -> bool {
+        false
+    }
 }
 
 impl ConstraintSet {

@@ -23,7 +23,7 @@ pub use collocation::Collocation;
 pub use phase1::Phase1;
 pub use phase1_free::Phase1FreeTime;
 pub use phase2::Phase2;
-pub use violations::{Recorder, Sample, Violations};
+pub use violations::{Budgeted, Recorder, Sample, Violations};
 pub use whole::Whole;
 pub use whole_free::WholeFreeContact;
 
@@ -65,6 +65,17 @@ pub trait Transcription: nlp::Problem {
         nlp::Evaluation {
             objective: self.objective(x, &end),
             violation: violations.graded_measure(),
+        }
+    }
+
+    /// [`Transcription::evaluation`] that may stop once the graded measure
+    /// exceeds `budget` ([`nlp::Problem::evaluate_within`]).
+    fn evaluation_within(&self, x: &[f64], budget: f64) -> nlp::Evaluation {
+        let mut sink = Budgeted::new(budget);
+        let end = self.simulate(x, &mut sink);
+        nlp::Evaluation {
+            objective: self.objective(x, &end),
+            violation: sink.violations.graded_measure(),
         }
     }
 }

@@ -117,6 +117,12 @@ impl Transcription for Phase1 {
         let mut miss = f64::INFINITY;
         let mut k = 0usize;
         loop {
+            if sink.exhausted() {
+                return Phase1End {
+                    contact_time: None,
+                    uaav: s,
+                };
+            }
             let t = k as f64 * self.dt;
             let u = self.control(x, s.z());
             let contact = self.constraints.contact(&s, &auv);
@@ -159,5 +165,8 @@ impl nlp::Problem for Phase1 {
     }
     fn evaluate(&self, x: &[f64]) -> nlp::Evaluation {
         self.evaluation(x)
+    }
+    fn evaluate_within(&self, x: &[f64], budget: f64) -> nlp::Evaluation {
+        self.evaluation_within(x, budget)
     }
 }

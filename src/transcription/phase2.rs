@@ -178,6 +178,9 @@ impl Transcription for Phase2 {
         let (mut uaav_rk4, mut auv_rk4) = (Integrator::new(&uaav), Integrator::new(&auv));
         let c = &self.constraints;
         for k in 0..=whole {
+            if sink.exhausted() {
+                break;
+            }
             let t = k as f64 * self.dt;
             let segment = self.collocation.locate(T::cst(t) / tf);
             let (uu, ua) = (control_at(&segment, x, d, 0), control_at(&segment, x, d, 3));
@@ -222,6 +225,9 @@ impl nlp::Problem for Phase2 {
     }
     fn evaluate(&self, x: &[f64]) -> nlp::Evaluation {
         self.evaluation(x)
+    }
+    fn evaluate_within(&self, x: &[f64], budget: f64) -> nlp::Evaluation {
+        self.evaluation_within(x, budget)
     }
 }
 

@@ -107,6 +107,41 @@ impl<T: Real> Sink<T> for Violations {
     }
 }
 
+/// [`Violations`] that says it is [`Sink::exhausted`] once the graded
+/// measure exceeds a budget: the swarm's early exit
+/// ([`nlp::Problem::evaluate_within`]). The measure is recomputed only
+/// when a family's worst value rises above zero.
+#[derive(Clone, Copy, Debug)]
+pub struct Budgeted {
+    pub violations: Violations,
+    budget: f64,
+    exhausted: bool,
+}
+
+impl Budgeted {
+    pub fn new(budget: f64) -> Self {
+        Budgeted {
+            violations: Violations::default(),
+            budget,
+            exhausted: false,
+        }
+    }
+}
+
+impl<T: Real> Sink<T> for Budgeted {
+    #[inline]
+    fn constraint(&mut self, family: Family, value: T) {
+        let (v, old) = (value.re(), self.violations.worst(family));
+        self.violations.record(family, v);
+        if !self.exhausted && ((v > 0.0 && v > old) || v.is_nan()) {
+            self.exhausted = self.violations.graded_measure() > self.budget;
+        }
+    }
+    fn exhausted(&self) -> bool {
+        self.exhausted
+    }
+}
+
 /// One sampling moment of a recorded trajectory, plain values.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sample {

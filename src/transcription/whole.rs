@@ -111,6 +111,9 @@ impl Transcription for Whole {
         let mut contact: Option<f64> = None;
         let mut miss: Option<T> = None;
         for k in 0..=steps {
+            if sink.exhausted() {
+                break;
+            }
             let last = k == steps;
             let t = if last { tf } else { T::cst(k as f64 * self.dt) };
             if contact.is_none() {
@@ -175,6 +178,9 @@ impl nlp::Problem for Whole {
     }
     fn evaluate(&self, x: &[f64]) -> nlp::Evaluation {
         self.evaluation(x)
+    }
+    fn evaluate_within(&self, x: &[f64], budget: f64) -> nlp::Evaluation {
+        self.evaluation_within(x, budget)
     }
 }
 

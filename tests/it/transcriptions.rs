@@ -238,3 +238,52 @@ fn retimed_whole_start_keeps_the_uaav_controls_of_mission_time() {
         }
     }
 }
+
+/// A transcription seen through `evaluate` only: the swarm cannot cut its
+/// simulations short.
+struct FullOnly<'a, P: ?Sized>(&'a P);
+
+impl<P: Problem + ?Sized> Problem for FullOnly<'_, P> {
+    fn bounds(&self) -> nlp::Bounds<'_> {
+        self.0.bounds()
+    }
+    fn evaluate(&self, x: &[f64]) -> nlp::Evaluation {
+        self.0.evaluate(x)
+    }
+}
+
+/// Issue 12's early exit: a simulation stopped once its violation is past
+/// the budget returns a violation above it and no larger than the full
+/// one; a point within the budget is evaluated in full; and the PSO of
+/// phase 1 and of the whole method chooses exactly as with full
+/// evaluations.
+#[test]
+fn early_exit_changes_no_choice_of_the_swarm() {
+    let s = bundled("static");
+    let p1 = Phase1::new(&s, D);
+    let mut x = vec![0.0; p1.dim()];
+    for (j, v) in x.iter_mut().enumerate() {
+        *v = p1.upper()[j] * if j % 3 == 0 { 0.9 } else { -0.4 };
+    }
+    let full = p1.evaluate(&x);
+    assert!(full.violation > 1.0, "the test point is infeasible");
+    let cut = p1.evaluate_within(&x, 0.0);
+    assert!(
+        cut.violation > 0.0 && cut.violation < full.violation,
+        "{cut:?} {full:?}"
+    );
+    assert_eq!(p1.evaluate_within(&x, f64::INFINITY), full);
+    assert_eq!(p1.evaluate_within(&x, full.violation), full);
+    let settings = pso::Settings {
+        iterations: 30,
+        ..s.pso.solver.clone()
+    };
+    let w = Whole::new(&s, D, s.true_track()).with_rows(row_budget(&s));
+    for problem in [&p1 as &dyn Problem, &w] {
+        let a = pso::solve(problem, &settings, &mut nlp::NoObserver).unwrap();
+        let b = pso::solve(&FullOnly(problem), &settings, &mut nlp::NoObserver).unwrap();
+        assert_eq!(a.solution.x, b.solution.x);
+        assert_eq!(a.solution.evaluation, b.solution.evaluation);
+        assert_eq!(a.final_evaluations, b.final_evaluations);
+    }
+}

@@ -42,6 +42,10 @@ impl<P: Problem + ?Sized> Problem for Counted<'_, P> {
         self.evaluations.fetch_add(1, Ordering::Relaxed);
         self.inner.evaluate(x)
     }
+    fn evaluate_within(&self, x: &[f64], budget: f64) -> Evaluation {
+        self.evaluations.fetch_add(1, Ordering::Relaxed);
+        self.inner.evaluate_within(x, budget)
+    }
 }
 
 impl<P: Smooth + ?Sized> Smooth for Counted<'_, P> {

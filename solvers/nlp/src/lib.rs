@@ -68,6 +68,15 @@ pub trait Problem: Sync {
     }
     /// Objective and violation of `x` (`x.len() == dim()`, inside the box).
     fn evaluate(&self, x: &[f64]) -> Evaluation;
+    /// [`Problem::evaluate`] for a caller that only needs to know whether
+    /// the violation stays within `budget` (≥ 0): once it is sure to exceed
+    /// it, an implementation may stop early and return a violation above
+    /// `budget` that is a lower bound of the true one, with a meaningless
+    /// objective. Within the budget, and by default, it is `evaluate`.
+    fn evaluate_within(&self, x: &[f64], budget: f64) -> Evaluation {
+        let _ = budget;
+        self.evaluate(x)
+    }
 }
 
 /// First-order model of a problem whose objective is a maximum of

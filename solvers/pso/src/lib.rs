@@ -34,7 +34,7 @@
 mod settings;
 mod swarm;
 
-pub use settings::{fitness, BoundHandling, ConstraintHandling, Settings};
+pub use settings::{fitness, violation_budget, BoundHandling, ConstraintHandling, Settings};
 
 use nlp::{Error, Evaluation, Observer, Problem, Solution, Status};
 use rand::SeedableRng;
@@ -166,7 +166,7 @@ where
     report(&swarm, 0, settings, observer);
     for t in 1..settings.iterations {
         swarm.step(settings.inertia(t), settings.c1, settings.c2, &mut rng);
-        swarm.evaluate(problem);
+        swarm.evaluate_within(problem, settings, t + 1 == settings.iterations);
         swarm.update_bests(settings);
         report(&swarm, t, settings, observer);
     }

@@ -266,6 +266,25 @@ pub fn fitness(e: &Evaluation, settings: &Settings) -> f64 {
     }
 }
 
+/// The violation beyond which an infeasible point cannot improve on a
+/// personal best of fitness `best` ([`fitness`] strictly lower), padded
+/// by a margin that covers the rounding of `infeasible_score + violation`;
+/// infinite when any violation might (a first evaluation, or a best above
+/// every infeasible score under `flat`).
+pub fn violation_budget(best: f64, settings: &Settings) -> f64 {
+    if !best.is_finite() {
+        return f64::INFINITY;
+    }
+    let score = settings.infeasible_score;
+    match settings.constraint_handling {
+        ConstraintHandling::Flat if best <= score => 0.0,
+        ConstraintHandling::Flat => f64::INFINITY,
+        ConstraintHandling::Graded => {
+            (best - score).max(0.0) + 1e-9 * best.abs().max(score.abs()).max(1.0)
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -86,6 +86,30 @@ impl<'a> Swarm<'a> {
             .for_each(|(e, x)| *e = problem.evaluate(x));
     }
 
+    /// [`Swarm::evaluate`], each particle within the violation beyond
+    /// which it cannot improve on its personal best
+    /// ([`crate::violation_budget`]), so that a problem may cut short a
+    /// simulation that has already lost; the swarm's choices are those of
+    /// full evaluations. `full` evaluates every particle completely (the
+    /// last iteration, whose evaluations the outcome exports).
+    pub(crate) fn evaluate_within<P: Problem + ?Sized>(
+        &mut self,
+        problem: &P,
+        settings: &Settings,
+        full: bool,
+    ) {
+        if full {
+            return self.evaluate(problem);
+        }
+        self.evaluations
+            .par_iter_mut()
+            .zip(self.positions.par_chunks_exact(self.dim))
+            .zip(self.best_fitness.par_iter())
+            .for_each(|((e, x), &best)| {
+                *e = problem.evaluate_within(x, crate::violation_budget(best, settings))
+            });
+    }
+
     /// Takes the evaluated initial swarm as the personal bests and elects
     /// the leader (the lowest index among the fittest).
     pub(crate) fn adopt_initial_bests(&mut self, settings: &Settings) {

@@ -125,3 +125,95 @@ fn graded_drives_an_infeasible_swarm_towards_least_violation() {
     assert_eq!(out.best_fitness, 1000.0 + e.violation);
     assert_eq!(out.best_fitness, fitness(&e, &s));
 }
+
+/// `x ∈ [-2, 2]^4`, minimise Σx subject to x_i² ≤ 1 − i/8; the violation
+/// is the sum of the rows' excesses, and `evaluate_within` stops adding
+/// rows once it exceeds the budget (a lower bound of the true violation,
+/// with an objective of NaN), as a simulation that stops early does.
+struct Rows {
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+    early: bool,
+    cut: std::sync::atomic::AtomicUsize,
+}
+
+impl nlp::Problem for Rows {
+    fn bounds(&self) -> nlp::Bounds<'_> {
+        nlp::Bounds {
+            lower: &self.lower,
+            upper: &self.upper,
+        }
+    }
+    fn evaluate(&self, x: &[f64]) -> Evaluation {
+        self.evaluate_within(x, f64::INFINITY)
+    }
+    fn evaluate_within(&self, x: &[f64], budget: f64) -> Evaluation {
+        let budget = if self.early { budget } else { f64::INFINITY };
+        let mut violation = 0.0;
+        for (i, v) in x.iter().enumerate() {
+            violation += (v * v - (1.0 - i as f64 / 8.0)).max(0.0);
+            if violation > budget && i + 1 < x.len() {
+                self.cut.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                return Evaluation {
+                    objective: f64::NAN,
+                    violation,
+                };
+            }
+        }
+        Evaluation {
+            objective: x.iter().sum(),
+            violation,
+        }
+    }
+}
+
+/// Early exit changes nothing the swarm decides: the same solution, final
+/// swarm and history under both handlings as with full evaluations, while
+/// the problem did cut evaluations short.
+#[test]
+fn evaluations_cut_short_past_the_budget_leave_the_swarm_unchanged() {
+    let rows = |early| Rows {
+        lower: vec![-2.0; 4],
+        upper: vec![2.0; 4],
+        early,
+        cut: Default::default(),
+    };
+    for handling in [ConstraintHandling::Flat, ConstraintHandling::Graded] {
+        let s = handled(handling, 3);
+        let (full, early) = (rows(false), rows(true));
+        let (mut a, mut b) = (History::default(), History::default());
+        let x = solve(&full, &s, &mut a).unwrap();
+        let y = solve(&early, &s, &mut b).unwrap();
+        assert_eq!(x.solution.x, y.solution.x, "{handling:?}");
+        assert_eq!(x.solution.evaluation, y.solution.evaluation);
+        assert_eq!(x.final_positions, y.final_positions);
+        assert_eq!(x.final_evaluations, y.final_evaluations);
+        let h = |r: &IterationRecord| (r.best_fitness, r.feasible_particles);
+        assert!(a.0.iter().map(h).eq(b.0.iter().map(h)));
+        assert_eq!(full.cut.into_inner(), 0);
+        assert!(
+            early.cut.into_inner() > 100,
+            "{handling:?}: nothing was cut"
+        );
+    }
+}
+
+#[test]
+fn the_violation_budget_is_what_an_infeasible_point_may_not_exceed() {
+    let graded = handled(ConstraintHandling::Graded, 0);
+    let flat = handled(ConstraintHandling::Flat, 0);
+    assert_eq!(pso::violation_budget(f64::NAN, &graded), f64::INFINITY);
+    // A feasible best of 3 beats every infeasible point (score 1000).
+    let b = pso::violation_budget(3.0, &graded);
+    assert!(b > 0.0 && b < 1e-5);
+    // An infeasible best of 1000 + 2: only violations below 2 may improve.
+    let b = pso::violation_budget(1002.0, &graded);
+    assert!(b > 2.0 && b < 2.0 + 1e-5);
+    let past = Evaluation {
+        objective: 0.0,
+        violation: b * (1.0 + f64::EPSILON),
+    };
+    assert!(fitness(&past, &graded) >= 1002.0);
+    assert_eq!(pso::violation_budget(3.0, &flat), 0.0);
+    assert_eq!(pso::violation_budget(1500.0, &flat), f64::INFINITY);
+}
