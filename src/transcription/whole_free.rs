@@ -128,6 +128,8 @@ impl WholeFreeContact {
     /// the old tf), so its flight to the contact stays nearly the same,
     /// and the AUV's collocation over [t_c, tf] is stretched. A start for
     /// the refinement that gives the AUV more time than the swarm left it.
+    /// Interpolation may round a value on the box's edge past it by an
+    /// ulp: the result is clamped into the box.
     pub fn retimed(&self, x: &[f64], tf: f64) -> Vec<f64> {
         let d = self.points();
         let old_tf = x[6 * d];
@@ -136,7 +138,8 @@ impl WholeFreeContact {
             let at = self.collocation.locate((node * tf / old_tf).min(1.0));
             let u = control_at(&at, x, d, 0);
             for (channel, value) in [u.q, u.r, u.a].into_iter().enumerate() {
-                out[channel * d + m] = value;
+                let j = channel * d + m;
+                out[j] = value.clamp(self.lower[j], self.upper[j]);
             }
         }
         out[6 * d] = tf.clamp(self.lower[6 * d], self.upper[6 * d]);

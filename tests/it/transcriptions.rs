@@ -3,7 +3,9 @@
 
 use crate::support::{bundled, edited};
 use nlp::Problem;
-use uaav_auv_bench::harness::row_budget;
+use uaav_auv_bench::harness::{
+    planner_track_for_seed, row_budget, run_whole, Overrides, RunSettings,
+};
 use uaav_auv_bench::model::Family;
 use uaav_auv_bench::transcription::Transcription;
 use uaav_auv_bench::transcription::{Collocation, Phase1, Phase2, Whole, WholeFreeContact};
@@ -229,6 +231,32 @@ fn retimed_whole_start_keeps_the_uaav_controls_of_mission_time() {
         &x[3 * D..6 * D],
         "the AUV's nodes are stretched"
     );
+    // Static seed 15's whole PSO result ends on the acceleration's lower
+    // edge: its interpolation rounds past the box by an ulp unless clamped.
+    let settings = RunSettings::new(
+        &s,
+        &Overrides {
+            seed: Some(15),
+            ..Overrides::default()
+        },
+    );
+    let pso = run_whole(&s, &settings).unwrap();
+    let planned = planner_track_for_seed(&s, 15, 0.0).track;
+    let (w, free) = (
+        Whole::new(&s, D, planned),
+        WholeFreeContact::new(&s, D, planned),
+    );
+    let tc = w
+        .record(&pso.phases[0].x)
+        .0
+        .contact_time
+        .expect("a contact");
+    let x0 = WholeFreeContact::extend(&pso.phases[0].x, tc);
+    let arrival = free.auv_arrival(&s, tc).expect("an arrival");
+    for factor in [1.0, 1.3, 1.6, 2.0] {
+        let z = free.retimed(&x0, tc + factor * (arrival - tc));
+        assert!((0..z.len()).all(|j| free.lower()[j] <= z[j] && z[j] <= free.upper()[j]));
+    }
     let c = Collocation::new(D);
     for (m, &node) in c.nodes().iter().enumerate() {
         let at = c.locate((node * 60.0 / 40.0).min(1.0));
