@@ -4,7 +4,8 @@
 //!
 //! ```text
 //! RAYON_NUM_THREADS=1 cargo run --release --example refine_settings -- \
-//!     scenarios/static.toml 30 default no-screen iterative-refinement qdldl tol-1e-7 stall-30+stall-tol-1e-4
+//!     scenarios/static.toml 30 default no-screen iterative-refinement qdldl tol-1e-7 \
+//!     stall-30+stall-tol-1e-4 no-equilibration no-presolve
 //! ```
 //!
 //! A variant is `default` or `+`-joined changes of the scenario's `[sqp]`
@@ -24,6 +25,8 @@ fn apply(variant: &str, sqp: &mut uaav_auv_bench::scenario::SqpSettings) {
             "no-screen" => settings.screen_rows = false,
             "iterative-refinement" => settings.subproblem_iterative_refinement = true,
             "qdldl" => settings.subproblem_linear_solver = sqp::LinearSolver::Qdldl,
+            "no-equilibration" => settings.subproblem_equilibration = false,
+            "no-presolve" => settings.subproblem_presolve = false,
             "tol-1e-7" => settings.subproblem_tolerance = 1e-7,
             "tol-1e-6" => settings.subproblem_tolerance = 1e-6,
             "stall-5" => settings.stall_iterations = 5,

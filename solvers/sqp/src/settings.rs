@@ -114,6 +114,13 @@ pub struct Settings {
     pub subproblem_iterative_refinement: bool,
     /// Clarabel's sparse LDLᵀ factorisation. Default `faer`.
     pub subproblem_linear_solver: LinearSolver,
+    /// Clarabel's Ruiz equilibration of each subproblem [`crate::solve_lifted`]
+    /// builds. Default `true` (measured on static, 30 seeds: off, the
+    /// phase-2 refinement 1.6× slower with one seed off the bound).
+    pub subproblem_equilibration: bool,
+    /// Clarabel's presolve (dropping rows with infinite bounds) of the
+    /// same. Default `true` (measured: off, the same iterates).
+    pub subproblem_presolve: bool,
 }
 
 /// Clarabel's direct linear solver (its `direct_solve_method`).
@@ -168,6 +175,8 @@ impl Default for Settings {
             stall_tolerance: 1e-3,
             screen_rows: true,
             subproblem_iterative_refinement: false,
+            subproblem_equilibration: true,
+            subproblem_presolve: true,
             subproblem_linear_solver: LinearSolver::Faer,
         }
     }

@@ -177,8 +177,8 @@ pub(crate) fn clarabel_settings(
 ) -> Result<DefaultSettings<f64>, Error> {
     DefaultSettingsBuilder::default()
         .verbose(false)
-        .presolve_enable(!in_place)
-        .equilibrate_enable(!in_place)
+        .presolve_enable(!in_place && settings.subproblem_presolve)
+        .equilibrate_enable(!in_place && settings.subproblem_equilibration)
         .direct_solve_method(
             settings
                 .subproblem_linear_solver
