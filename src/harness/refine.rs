@@ -40,13 +40,18 @@ fn solver_settings(scenario: &Scenario) -> sqp::Settings {
     scenario.sqp.solver.clone()
 }
 
-/// Refines `x0` on `problem` with the scenario's SQP (`sqp.method`).
+/// Refines `x0` on `problem` with the scenario's SQP (`sqp.method`). The
+/// second-order SQP stops once it is feasible within `sqp.stop_at_bound_m`
+/// of `bound`, a lower bound of the objective (`∞`: none known).
 pub(crate) fn refine<P: nlp::Smooth + nlp::Lifted + Transcription>(
     problem: &P,
     x0: &[f64],
     scenario: &Scenario,
+    bound: f64,
 ) -> Result<(Vec<f64>, Refinement), nlp::Error> {
-    let settings = solver_settings(scenario);
+    let mut settings = solver_settings(scenario);
+    let stop = scenario.sqp.refinement.stop_at_bound_m;
+    settings.objective_target = (bound.is_finite() && stop > 0.0).then_some(bound + stop);
     let mut log = nlp::History::default();
     let start = Instant::now();
     let out = match scenario.sqp.refinement.method {
@@ -105,7 +110,7 @@ pub(crate) fn refine_starts<P: nlp::Smooth + nlp::Lifted + Transcription>(
     let (mut wall, mut setup, mut evaluations, mut iterations, mut count) = (0.0, 0.0, 0, 0, 0);
     let mut timing = sqp::Timing::default();
     for x0 in starts {
-        let (x, r) = refine(problem, x0, scenario)?;
+        let (x, r) = refine(problem, x0, scenario, bound)?;
         timing = add_timing(timing, r.timing);
         (wall, setup, evaluations, iterations, count) = (
             wall + r.wall_time_s,

@@ -392,6 +392,14 @@ pub struct Refinement {
     /// re-timed start. Default `[1.0, 1.3, 1.6, 2.0]` (measured, README).
     #[serde(default = "retime_factors")]
     pub whole_retime_factors: Vec<f64>,
+    /// The second-order refinement of a phase whose objective has a known
+    /// lower bound (phase 2 and the whole method: the triangle bound
+    /// d_safe / 2) ends as soon as it is feasible within this distance of
+    /// it (m; `sqp::Settings::objective_target`). 0: no such stop.
+    /// Default 1e-4 (measured on 30 seeds: phase 2's refinement 122 ->
+    /// 88 ms median on static, 116 -> 88 ms on moving-known; README).
+    #[serde(default = "stop_at_bound")]
+    pub stop_at_bound_m: f64,
     /// The second-order refinement also enforces Eqs. 9, 11, 12 and 13 at
     /// the inner moments of the between-samples sub-grid
     /// (`report.subgrid_steps` sub-steps of every interval), so that the
@@ -403,7 +411,7 @@ pub struct Refinement {
 }
 
 impl Refinement {
-    const KEYS: [&'static str; 8] = [
+    const KEYS: [&'static str; 9] = [
         "constraint_rows",
         "starts",
         "chain_phase1",
@@ -411,6 +419,7 @@ impl Refinement {
         "method",
         "whole_contact",
         "whole_retime_factors",
+        "stop_at_bound_m",
         "subgrid_safety",
     ];
 }
@@ -456,6 +465,10 @@ pub enum WholeContact {
 
 fn three() -> usize {
     3
+}
+
+fn stop_at_bound() -> f64 {
+    1e-4
 }
 
 fn retime_factors() -> Vec<f64> {

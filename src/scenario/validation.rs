@@ -279,6 +279,13 @@ fn transcription(s: &Scenario) -> Check {
     if s.sqp.refinement.constraint_rows < 1 {
         return fail("sqp.constraint_rows", "must be at least 1");
     }
+    let stop = s.sqp.refinement.stop_at_bound_m;
+    if !(stop.is_finite() && stop >= 0.0) {
+        return fail(
+            "sqp.stop_at_bound_m",
+            format!("must be finite and >= 0, got {stop}"),
+        );
+    }
     for &factor in &s.sqp.refinement.whole_retime_factors {
         if !(factor.is_finite() && factor >= 1.0) {
             return fail(

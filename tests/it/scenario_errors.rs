@@ -955,8 +955,8 @@ fn kalman_sigmas_the_filter_cannot_square() {
     }
 }
 
-/// The whole method's refinement keys (issue 8): an unknown contact rule
-/// and a re-timing factor below 1 are refused by name.
+/// The refinement keys of issue 8: an unknown contact rule, a re-timing
+/// factor below 1 and a negative stop distance are refused by name.
 #[test]
 fn whole_refinement_keys_are_validated() {
     let text = edit(
@@ -975,6 +975,8 @@ fn whole_refinement_keys_are_validated() {
         "[sqp]\nwhole_retime_factors = [1.3, 0.5]\n",
     );
     expect(&text, "sqp.whole_retime_factors", &["at least 1", "0.5"]);
+    let text = edit(&static_text(), "[sqp]\n", "[sqp]\nstop_at_bound_m = -1.0\n");
+    expect(&text, "sqp.stop_at_bound_m", &[">= 0", "-1"]);
     let text = edit(
         &static_text(),
         "[sqp]\n",

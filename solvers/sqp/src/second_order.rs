@@ -273,6 +273,9 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
     fn iterate<O: Observer<IterationRecord>>(&mut self, observer: &mut O) -> Result<Status, Error> {
         let mut progress = Vec::with_capacity(self.settings.max_iterations);
         for k in 0..self.settings.max_iterations {
+            if self.on_target() {
+                return Ok(Status::Converged);
+            }
             let (record, status) = self.iteration(k)?;
             observer.observe(k, &record);
             self.iterations += 1;
@@ -285,6 +288,14 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             }
         }
         Ok(Status::MaxIterations)
+    }
+
+    /// The best point is feasible and at or below `objective_target`.
+    fn on_target(&self) -> bool {
+        let (_, best) = &self.best;
+        self.settings.objective_target.is_some_and(|target| {
+            best.max_violation <= self.settings.feasibility_tolerance && best.objective <= target
+        })
     }
 
     /// The iterate's merit (at today's penalty) has not improved by the

@@ -121,6 +121,12 @@ pub struct Settings {
     /// Clarabel's presolve (dropping rows with infinite bounds) of the
     /// same. Default `true` (measured: off, the same iterates).
     pub subproblem_presolve: bool,
+    /// [`crate::solve_lifted`] ends, [`nlp::Status::Converged`], as soon
+    /// as its best point is feasible (within `feasibility_tolerance`) with
+    /// an objective at or below this: for a caller that knows a lower
+    /// bound of the objective, plus the distance from it that it accepts.
+    /// Default `None`.
+    pub objective_target: Option<f64>,
 }
 
 /// Clarabel's direct linear solver (its `direct_solve_method`).
@@ -177,6 +183,7 @@ impl Default for Settings {
             subproblem_iterative_refinement: false,
             subproblem_equilibration: true,
             subproblem_presolve: true,
+            objective_target: None,
             subproblem_linear_solver: LinearSolver::Faer,
         }
     }
@@ -256,6 +263,9 @@ impl Settings {
             return Err(invalid("proximal_weight", "must be finite and >= 0"));
         }
         self.validate_ratios()?;
+        if self.objective_target.is_some_and(f64::is_nan) {
+            return Err(invalid("objective_target", "must not be NaN"));
+        }
         self.validate_subproblem()
     }
 

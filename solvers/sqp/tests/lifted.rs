@@ -613,3 +613,32 @@ fn zero_iterations_return_the_start() {
     assert_eq!(outcome.solution.x, Hs71::START.to_vec());
     assert!(log.0.is_empty());
 }
+
+/// `objective_target`: with a target above HS71's optimum the solve ends,
+/// converged, at its first feasible point at or below it, in fewer
+/// iterations; with a target below the optimum it is the plain solve.
+#[test]
+fn an_objective_target_ends_the_solve_once_reached() {
+    let p = Hs71::problem();
+    let plain = solve_lifted(&p, &Hs71::START, &accurate(), &mut nlp::NoObserver).unwrap();
+    let target = Hs71::OPTIMUM + 0.05;
+    let early = Settings {
+        objective_target: Some(target),
+        ..accurate()
+    };
+    let stopped = solve_lifted(&p, &Hs71::START, &early, &mut nlp::NoObserver).unwrap();
+    assert_eq!(stopped.solution.status, nlp::Status::Converged);
+    assert!(stopped.objective <= target && stopped.max_violation <= 1e-10);
+    assert!(stopped.solution.iterations < plain.solution.iterations);
+    let below = Settings {
+        objective_target: Some(Hs71::OPTIMUM - 1.0),
+        ..accurate()
+    };
+    let unreached = solve_lifted(&p, &Hs71::START, &below, &mut nlp::NoObserver).unwrap();
+    assert_eq!(unreached.solution.x, plain.solution.x);
+    let nan = Settings {
+        objective_target: Some(f64::NAN),
+        ..accurate()
+    };
+    assert!(solve_lifted(&p, &Hs71::START, &nan, &mut nlp::NoObserver).is_err());
+}
