@@ -8,7 +8,8 @@
 //!   as `harness::run_two_phase` solves it (same seed stream, stage 1).
 //! - `sqp_refine`: one refinement from the PSO's best point (solved once in
 //!   set-up), with the scenario's SQP settings built as the `pso+sqp`
-//!   harness builds them: `phase2` and `phase1` (free tf1) by the default
+//!   harness builds them: `phase2`, `phase1` (free tf1) and `whole` (free
+//!   contact time, from the first re-timed start) by the default
 //!   second-order `sqp::solve_lifted`, `phase2_first_order` by `sqp::solve`.
 //! - `pso_solve_one_core`: the same three solves on a one-thread pool.
 //! - Scaling groups, each printing the exponent `p` of `time ∝ x^p` fitted
@@ -44,7 +45,7 @@ use uaav_auv_bench::harness::{planner_track, Overrides, RunSettings};
 use uaav_auv_bench::model::State;
 use uaav_auv_bench::scenario::Scenario;
 use uaav_auv_bench::transcription::Transcription;
-use uaav_auv_bench::transcription::{Phase1, Phase1FreeTime, Phase2, Whole};
+use uaav_auv_bench::transcription::{Phase1, Phase1FreeTime, Phase2, Whole, WholeFreeContact};
 
 /// Seed stages of `RunSettings::pso_for_stage`, as the harness numbers
 /// them: phase 1, phase 2, whole.
@@ -227,11 +228,18 @@ fn bench_sqp(c: &mut Criterion) {
     .expect("phase 2 solves")
     .solution
     .x;
-    // As `harness::refine` builds them.
+    // As `harness::refine` builds them: phase 2 and the whole method stop
+    // at the bound (`sqp.stop_at_bound_m`), phase 1 has none.
     let sqp_settings = scenario.sqp.solver.clone();
-    let out =
-        sqp::solve_lifted(&phase2, &x0, &sqp_settings, &mut nlp::NoObserver).expect("sqp solves");
+    let at_bound = sqp::Settings {
+        objective_target: Some(scenario.lower_bound_m() + scenario.sqp.refinement.stop_at_bound_m),
+        ..sqp_settings.clone()
+    };
+    let out = sqp::solve_lifted(&phase2, &x0, &at_bound, &mut nlp::NoObserver).expect("sqp solves");
     describe_refinement("phase2", &out);
+    let (whole, xw) = whole_start(&scenario, &run);
+    let out = sqp::solve_lifted(&whole, &xw, &at_bound, &mut nlp::NoObserver).expect("sqp solves");
+    describe_refinement("whole", &out);
     let free = Phase1FreeTime::new(&scenario, run.points).with_rows(row_budget(&scenario));
     let x1 = Phase1FreeTime::extend(&contact.x, contact.tf1);
     let out =
@@ -250,7 +258,18 @@ fn bench_sqp(c: &mut Criterion) {
             sqp::solve_lifted(
                 black_box(&phase2),
                 black_box(&x0),
-                &sqp_settings,
+                &at_bound,
+                &mut nlp::NoObserver,
+            )
+            .unwrap()
+        })
+    });
+    group.bench_function("whole", |b| {
+        b.iter(|| {
+            sqp::solve_lifted(
+                black_box(&whole),
+                black_box(&xw),
+                &at_bound,
                 &mut nlp::NoObserver,
             )
             .unwrap()
@@ -279,6 +298,35 @@ fn bench_sqp(c: &mut Criterion) {
         })
     });
     group.finish();
+}
+
+/// The whole method's first refinement start as `harness::refine_whole`
+/// builds it: the PSO's best (stage 3) with its contact time, re-timed by
+/// the first of `sqp.whole_retime_factors`.
+fn whole_start(scenario: &Scenario, run: &RunSettings) -> (WholeFreeContact, Vec<f64>) {
+    let track = planner_track(scenario, 0.0).track;
+    let pso_whole = Whole::new(scenario, run.points, track).with_rows(row_budget(scenario));
+    let x = pso::solve(
+        &pso_whole,
+        &run.pso_for_stage(STAGE_WHOLE),
+        &mut nlp::NoObserver,
+    )
+    .expect("the whole method solves")
+    .solution
+    .x;
+    let tc = pso_whole
+        .record(&x)
+        .0
+        .contact_time
+        .expect("the PSO's best makes contact");
+    let free = WholeFreeContact::new(scenario, run.points, track).with_rows(row_budget(scenario));
+    let arrival = free.auv_arrival(scenario, tc).expect("the AUV can arrive");
+    let factor = scenario.sqp.refinement.whole_retime_factors[0];
+    let start = free.retimed(
+        &WholeFreeContact::extend(&x, tc),
+        tc + factor * (arrival - tc),
+    );
+    (free, start)
 }
 
 /// Prints what one refinement of the `sqp_refine` group does, with the
@@ -394,7 +442,10 @@ fn bench_iterations(c: &mut Criterion) {
 fn sqp_scaling(c: &mut Criterion, group_name: &str, budgets: &[(usize, RunSettings)]) {
     let scenario = static_scenario();
     let contact = phase1_contact(&scenario);
-    let sqp_settings = scenario.sqp.solver.clone();
+    let sqp_settings = sqp::Settings {
+        objective_target: Some(scenario.lower_bound_m() + scenario.sqp.refinement.stop_at_bound_m),
+        ..scenario.sqp.solver.clone()
+    };
     let mut group = c.benchmark_group(group_name);
     group.sampling_mode(SamplingMode::Flat);
     group.sample_size(10);
