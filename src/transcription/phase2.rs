@@ -380,22 +380,32 @@ impl super::lifted::Blocks for Phase2 {
             Phase2Block::Pair => {
                 c.pair_sample(out, &local_state(&local[..6]), &local_state(&local[6..12]));
             }
-            Phase2Block::Final => {
-                let (uaav, auv) = (local_state(&local[..6]), local_state(&local[6..12]));
-                c.uaav_sample(out, &uaav, None);
-                c.auv_sample(out, &auv, None);
-                c.pair_sample(out, &uaav, &auv);
-                c.strike(out, &uaav, &auv);
-                let strike = Strike {
-                    duration: local[12],
-                    uaav,
-                    auv,
-                    target: self.target_at(local[12]),
-                };
-                out.terms(strike.terms());
-            }
+            Phase2Block::Final => strike_block(c, local, self.target_at(local[12]), out),
         }
     }
+}
+
+/// The strike block of a lifted mission: both vehicles' rows at the
+/// final time, Eqs. 9, 13 and 14, and the objective terms (Eq. 16)
+/// against `target`. Inputs: both states, the final time.
+pub(super) fn strike_block<T: Real>(
+    c: &ConstraintSet,
+    local: &[T],
+    target: [T; 3],
+    out: &mut BlockOut<T>,
+) {
+    let (uaav, auv) = (local_state(&local[..6]), local_state(&local[6..12]));
+    c.uaav_sample(out, &uaav, None);
+    c.auv_sample(out, &auv, None);
+    c.pair_sample(out, &uaav, &auv);
+    c.strike(out, &uaav, &auv);
+    let strike = Strike {
+        duration: local[12],
+        uaav,
+        auv,
+        target,
+    };
+    out.terms(strike.terms());
 }
 
 /// The lifted trajectory of sub-grid moment `j` (1 ≤ j < n) of `vehicle`:

@@ -495,18 +495,7 @@ impl super::lifted::Blocks for WholeFreeContact {
                 c.pair_sample(out, &local_state(&local[..6]), &local_state(&local[6..12]));
             }
             WholeBlock::Final => {
-                let (uaav, auv) = (local_state(&local[..6]), local_state(&local[6..12]));
-                c.uaav_sample(out, &uaav, None);
-                c.auv_sample(out, &auv, None);
-                c.pair_sample(out, &uaav, &auv);
-                c.strike(out, &uaav, &auv);
-                let strike = Strike {
-                    duration: local[12],
-                    uaav,
-                    auv,
-                    target: self.target.position_at(local[12]),
-                };
-                out.terms(strike.terms());
+                super::phase2::strike_block(c, local, self.target.position_at(local[12]), out)
             }
         }
     }

@@ -160,22 +160,26 @@ fn phase1_jacobian_and_hessian_match_central_differences() {
     assert!(hess < 1e-5, "Hessian relative error {hess:e}");
 }
 
-#[test]
-fn the_lifting_has_zero_defects_and_the_rows_of_the_values_pass() {
-    let s = scenario();
-    let p = phase2(&s);
-    let mut rng = ChaCha8Rng::seed_from_u64(13);
+/// At the lifting of random points the defects vanish and the values
+/// pass gives the model's rows.
+fn assert_zero_defects<P: Blocks + nlp::Lifted>(p: &P, seed: u64) {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
     for _ in 0..10 {
-        let x = random_point(&p, &mut rng);
+        let x = random_point(p, &mut rng);
         let mut m = SparseModel::default();
-        nlp::Lifted::model(&p, &x, None, &mut m);
+        nlp::Lifted::model(p, &x, None, &mut m);
         let worst = m.equalities.iter().fold(0.0_f64, |a, e| a.max(e.abs()));
         assert!(worst < 1e-9, "defect {worst:e} at the lifting");
         let mut v = nlp::RowValues::default();
-        nlp::Lifted::values(&p, &x, &mut v);
+        nlp::Lifted::values(p, &x, &mut v);
         assert_eq!(v.inequalities, m.inequalities);
         assert_eq!(v.terms, m.terms);
     }
+}
+
+#[test]
+fn the_lifting_has_zero_defects_and_the_rows_of_the_values_pass() {
+    assert_zero_defects(&phase2(&scenario()), 13);
 }
 
 #[test]
@@ -217,18 +221,5 @@ fn whole_free_contact_jacobian_and_hessian_match_central_differences() {
 
 #[test]
 fn whole_free_contact_lifting_has_zero_defects() {
-    let s = scenario();
-    let p = whole_free(&s);
-    let mut rng = ChaCha8Rng::seed_from_u64(18);
-    for _ in 0..10 {
-        let x = random_point(&p, &mut rng);
-        let mut m = SparseModel::default();
-        nlp::Lifted::model(&p, &x, None, &mut m);
-        let worst = m.equalities.iter().fold(0.0_f64, |a, e| a.max(e.abs()));
-        assert!(worst < 1e-9, "defect {worst:e} at the lifting");
-        let mut v = nlp::RowValues::default();
-        nlp::Lifted::values(&p, &x, &mut v);
-        assert_eq!(v.inequalities, m.inequalities);
-        assert_eq!(v.terms, m.terms);
-    }
+    assert_zero_defects(&whole_free(&scenario()), 18);
 }
