@@ -33,6 +33,8 @@ fn apply(variant: &str, sqp: &mut uaav_auv_bench::scenario::SqpSettings) {
             "tol-1e-7" => settings.subproblem_tolerance = 1e-7,
             "tol-1e-6" => settings.subproblem_tolerance = 1e-6,
             "stall-5" => settings.stall_iterations = 5,
+            "stall-7" => settings.stall_iterations = 7,
+            "stall-tol-3e-3" => settings.stall_tolerance = 3e-3,
             "stall-30" => settings.stall_iterations = 30,
             "stall-tol-1e-4" => settings.stall_tolerance = 1e-4,
             other => panic!("unknown change {other:?}"),
