@@ -34,6 +34,8 @@ fn apply(variant: &str, sqp: &mut uaav_auv_bench::scenario::SqpSettings) {
             "tol-1e-6" => settings.subproblem_tolerance = 1e-6,
             "stall-5" => settings.stall_iterations = 5,
             "stall-7" => settings.stall_iterations = 7,
+            "radius-0.03" => settings.trust_radius_initial = 0.03,
+            "radius-0.3" => settings.trust_radius_initial = 0.3,
             "stall-tol-3e-3" => settings.stall_tolerance = 3e-3,
             "stall-30" => settings.stall_iterations = 30,
             "stall-tol-1e-4" => settings.stall_tolerance = 1e-4,
