@@ -41,7 +41,7 @@ use criterion::{
 };
 use nlp::Problem;
 use uaav_auv_bench::harness::row_budget;
-use uaav_auv_bench::harness::{planner_track, Overrides, RunSettings};
+use uaav_auv_bench::harness::{planner_track, whole_starts, Overrides, RunSettings};
 use uaav_auv_bench::model::State;
 use uaav_auv_bench::scenario::Scenario;
 use uaav_auv_bench::transcription::Transcription;
@@ -300,9 +300,8 @@ fn bench_sqp(c: &mut Criterion) {
     group.finish();
 }
 
-/// The whole method's first refinement start as `harness::refine_whole`
-/// builds it: the PSO's best (stage 3) with its contact time, re-timed by
-/// the first of `sqp.whole_retime_factors`.
+/// The whole method's first refinement start, as `harness::refine_whole`
+/// builds it from the PSO's best (stage 3): `harness::whole_starts`.
 fn whole_start(scenario: &Scenario, run: &RunSettings) -> (WholeFreeContact, Vec<f64>) {
     let track = planner_track(scenario, 0.0).track;
     let pso_whole = Whole::new(scenario, run.points, track).with_rows(row_budget(scenario));
@@ -314,18 +313,8 @@ fn whole_start(scenario: &Scenario, run: &RunSettings) -> (WholeFreeContact, Vec
     .expect("the whole method solves")
     .solution
     .x;
-    let tc = pso_whole
-        .record(&x)
-        .0
-        .contact_time
-        .expect("the PSO's best makes contact");
     let free = WholeFreeContact::new(scenario, run.points, track).with_rows(row_budget(scenario));
-    let arrival = free.auv_arrival(scenario, tc).expect("the AUV can arrive");
-    let factor = scenario.sqp.refinement.whole_retime_factors[0];
-    let start = free.retimed(
-        &WholeFreeContact::extend(&x, tc),
-        tc + factor * (arrival - tc),
-    );
+    let start = whole_starts(&free, &pso_whole, &x, scenario).swap_remove(0);
     (free, start)
 }
 

@@ -4,6 +4,7 @@
 use super::two_phase::{phase1_failure, phase2_problem, solve_phase2, two_phase_outcome};
 use super::{phase_run, phase_run_refined, solve_with_pso};
 use super::{PhaseRun, RunRecord, RunSettings, Solver};
+use crate::model::real::{norm3, sub3};
 use crate::scenario::{RefinementMethod, Scenario, WholeContact};
 use crate::transcription::{Phase1, Phase1FreeTime, Transcription, Whole, WholeFreeContact};
 use std::time::Instant;
@@ -332,7 +333,7 @@ pub fn refine_whole(
 /// The starts of the free-contact refinement from the PSO's best `x`,
 /// extended by the PSO's contact moment: re-timed by each of
 /// `sqp.whole_retime_factors` that lengthens the mission, then as it is.
-fn whole_starts(
+pub fn whole_starts(
     free: &WholeFreeContact,
     problem: &Whole,
     x: &[f64],
@@ -361,10 +362,8 @@ fn whole_starts(
 fn start_contact_time(problem: &Whole, x: &[f64]) -> f64 {
     let (end, recorder) = problem.record(x);
     end.contact_time.unwrap_or_else(|| {
-        let distance = |s: &crate::transcription::Sample| {
-            let d: [f64; 3] = std::array::from_fn(|i| s.uaav.position[i] - s.auv.position[i]);
-            d.iter().map(|v| v * v).sum::<f64>()
-        };
+        let distance =
+            |s: &crate::transcription::Sample| norm3(sub3(s.uaav.position, s.auv.position));
         recorder
             .samples
             .iter()

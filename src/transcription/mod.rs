@@ -60,12 +60,7 @@ pub trait Transcription: nlp::Problem {
     /// The objective and the graded violation of `x`: what
     /// `nlp::Problem::evaluate` returns.
     fn evaluation(&self, x: &[f64]) -> nlp::Evaluation {
-        let mut violations = Violations::default();
-        let end = self.simulate(x, &mut violations);
-        nlp::Evaluation {
-            objective: self.objective(x, &end),
-            violation: violations.graded_measure(),
-        }
+        self.evaluation_within(x, f64::INFINITY)
     }
 
     /// [`Transcription::evaluation`] that may stop once the graded measure

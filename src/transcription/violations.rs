@@ -110,15 +110,18 @@ impl<T: Real> Sink<T> for Violations {
 /// [`Violations`] that says it is [`Sink::exhausted`] once the graded
 /// measure exceeds a budget: the swarm's early exit
 /// ([`nlp::Problem::evaluate_within`]). The measure is recomputed only
-/// when a family's worst value rises above zero.
+/// when a family's worst value rises above zero, and never under an
+/// infinite budget.
 #[derive(Clone, Copy, Debug)]
 pub struct Budgeted {
+    /// Worst value per family of the rows seen so far.
     pub violations: Violations,
     budget: f64,
     exhausted: bool,
 }
 
 impl Budgeted {
+    /// Nothing seen yet; exhausted once the graded measure exceeds `budget`.
     pub fn new(budget: f64) -> Self {
         Budgeted {
             violations: Violations::default(),
@@ -133,7 +136,7 @@ impl<T: Real> Sink<T> for Budgeted {
     fn constraint(&mut self, family: Family, value: T) {
         let (v, old) = (value.re(), self.violations.worst(family));
         self.violations.record(family, v);
-        if !self.exhausted && ((v > 0.0 && v > old) || v.is_nan()) {
+        if self.budget < f64::INFINITY && !self.exhausted && ((v > 0.0 && v > old) || v.is_nan()) {
             self.exhausted = self.violations.graded_measure() > self.budget;
         }
     }

@@ -39,6 +39,26 @@ pub struct WholeEnd<T> {
     pub strike: Strike<T>,
 }
 
+impl<T: Real> WholeEnd<T> {
+    /// The end at `tf` with both vehicles' states, against `target`.
+    pub(super) fn new(
+        contact_time: Option<f64>,
+        tf: T,
+        (uaav, auv): (State<T>, State<T>),
+        target: &Track,
+    ) -> Self {
+        WholeEnd {
+            contact_time,
+            strike: Strike {
+                duration: tf,
+                uaav,
+                auv,
+                target: target.position_at(tf),
+            },
+        }
+    }
+}
+
 impl Whole {
     /// The same transcription with the refinement's row budget.
     pub fn with_rows(self, rows: RowBudget) -> Self {
@@ -155,15 +175,7 @@ impl Transcription for Whole {
             sink.constraint(Family::Contact, miss.unwrap_or(T::cst(f64::INFINITY)));
         }
         c.strike(sink, &uaav, &auv);
-        WholeEnd {
-            contact_time: contact,
-            strike: Strike {
-                duration: tf,
-                uaav,
-                auv,
-                target: self.target.position_at(tf),
-            },
-        }
+        WholeEnd::new(contact, tf, (uaav, auv), &self.target)
     }
 
     /// J2 against the planned target (Eq. 16).

@@ -17,7 +17,6 @@
 
 use super::derivatives::linearize_with;
 use super::lifted::{local_state, Block, BlockOut, Input};
-use super::phase2::Strike;
 use super::whole::WholeEnd;
 use super::{box_implies, control_at, control_local, envelope, split_final_time};
 use super::{segment_inputs, Collocation, RowBudget, Transcription, Whole};
@@ -245,15 +244,7 @@ impl Transcription for WholeFreeContact {
             }
         }
         c.strike(sink, &uaav, &auv);
-        WholeEnd {
-            contact_time: Some(tc.re()),
-            strike: Strike {
-                duration: tf,
-                uaav,
-                auv,
-                target: self.target.position_at(tf),
-            },
-        }
+        WholeEnd::new(Some(tc.re()), tf, (uaav, auv), &self.target)
     }
 
     /// J2 against the planned target (Eq. 16).
