@@ -36,6 +36,8 @@ fn apply(variant: &str, sqp: &mut uaav_auv_bench::scenario::SqpSettings) {
             "stall-7" => settings.stall_iterations = 7,
             "radius-0.03" => settings.trust_radius_initial = 0.03,
             "radius-0.3" => settings.trust_radius_initial = 0.3,
+            "phase2-radius-0.1" => sqp.refinement.phase2_trust_radius_initial = 0.1,
+            "phase2-radius-0.01" => sqp.refinement.phase2_trust_radius_initial = 0.01,
             "stall-tol-3e-3" => settings.stall_tolerance = 3e-3,
             "stall-30" => settings.stall_iterations = 30,
             "stall-tol-1e-4" => settings.stall_tolerance = 1e-4,

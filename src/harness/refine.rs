@@ -41,18 +41,54 @@ fn solver_settings(scenario: &Scenario) -> sqp::Settings {
     scenario.sqp.solver.clone()
 }
 
-/// Refines `x0` on `problem` with the scenario's SQP (`sqp.method`). The
-/// second-order SQP stops once it is feasible within `sqp.stop_at_bound_m`
-/// of `bound`, a lower bound of the objective (`∞`: none known).
+/// Which refinement a start belongs to: it sets the objective's known
+/// lower bound and the first trust radius.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Stage {
+    /// Phase 1 with a continuous tf1: no known bound.
+    Phase1,
+    /// Phase 2: the triangle bound, and `sqp.phase2_trust_radius_initial`.
+    Phase2,
+    /// The whole method with a free contact time: the triangle bound.
+    Whole,
+}
+
+impl Stage {
+    /// The lower bound of the stage's objective (`∞`: none known).
+    fn bound(self, scenario: &Scenario) -> f64 {
+        match self {
+            Stage::Phase1 => f64::INFINITY,
+            Stage::Phase2 | Stage::Whole => scenario.lower_bound_m(),
+        }
+    }
+
+    /// The scenario's `[sqp]` solver settings for this stage: the stop at
+    /// the bound (`sqp.stop_at_bound_m`) where a bound is known, and phase
+    /// 2's own first trust radius.
+    fn settings(self, scenario: &Scenario) -> sqp::Settings {
+        let mut settings = solver_settings(scenario);
+        let (bound, stop) = (
+            self.bound(scenario),
+            scenario.sqp.refinement.stop_at_bound_m,
+        );
+        settings.objective_target = (bound.is_finite() && stop > 0.0).then_some(bound + stop);
+        if self == Stage::Phase2 {
+            settings.trust_radius_initial = scenario.sqp.refinement.phase2_trust_radius_initial;
+        }
+        settings
+    }
+}
+
+/// Refines `x0` on `problem` with the scenario's SQP (`sqp.method`) and the
+/// settings of `stage`. The second-order SQP stops once it is feasible
+/// within `sqp.stop_at_bound_m` of the stage's bound.
 pub(crate) fn refine<P: nlp::Smooth + nlp::Lifted + Transcription>(
     problem: &P,
     x0: &[f64],
     scenario: &Scenario,
-    bound: f64,
+    stage: Stage,
 ) -> Result<(Vec<f64>, Refinement), nlp::Error> {
-    let mut settings = solver_settings(scenario);
-    let stop = scenario.sqp.refinement.stop_at_bound_m;
-    settings.objective_target = (bound.is_finite() && stop > 0.0).then_some(bound + stop);
+    let settings = stage.settings(scenario);
     let mut log = nlp::History::default();
     let start = Instant::now();
     let out = match scenario.sqp.refinement.method {
@@ -98,20 +134,22 @@ fn refinement_of(
 
 /// Refines each of `starts` in turn (the PSO's best, then runners-up of
 /// its final swarm) until one ends feasible and within `tolerance` of
-/// `bound`: a local method stalls in the local minima of a nonconvex
-/// problem, and a few starts get past most of them. Keeps the best result
-/// by feasibility on the re-simulated transcription, then objective.
+/// the bound of `stage`: a local method stalls in the local minima of a
+/// nonconvex problem, and a few starts get past most of them. Keeps the
+/// best result by feasibility on the re-simulated transcription, then
+/// objective.
 pub(crate) fn refine_starts<P: nlp::Smooth + nlp::Lifted + Transcription>(
     problem: &P,
     starts: &[Vec<f64>],
     scenario: &Scenario,
-    bound: f64,
+    stage: Stage,
 ) -> Result<(Vec<f64>, Refinement), nlp::Error> {
+    let bound = stage.bound(scenario);
     let mut best: Option<(bool, Vec<f64>, Refinement)> = None;
     let (mut wall, mut setup, mut evaluations, mut iterations, mut count) = (0.0, 0.0, 0, 0, 0);
     let mut timing = sqp::Timing::default();
     for x0 in starts {
-        let (x, r) = refine(problem, x0, scenario, bound)?;
+        let (x, r) = refine(problem, x0, scenario, stage)?;
         timing = add_timing(timing, r.timing);
         (wall, setup, evaluations, iterations, count) = (
             wall + r.wall_time_s,
@@ -206,7 +244,7 @@ pub fn refine_two_phase(
     };
     let (phase2, planned) = phase2_problem(scenario, settings, &run1, tf1);
     let starts = swarm_starts(&run2, scenario);
-    let (x, refinement) = refine_starts(&phase2, &starts, scenario, scenario.lower_bound_m())?;
+    let (x, refinement) = refine_starts(&phase2, &starts, scenario, Stage::Phase2)?;
     let (strike, recorder) = phase2.record(&x);
     let refined = phase_run_refined(&run2, x, strike.j2(), recorder, refinement);
     let note = (!refined.violations.feasible()).then_some("the refined phase 2 is infeasible");
@@ -275,7 +313,7 @@ fn refine_phase1(
         .iter()
         .map(with_tf1)
         .collect();
-    let (x, refinement) = refine_starts(&free, &starts, scenario, f64::INFINITY)?;
+    let (x, refinement) = refine_starts(&free, &starts, scenario, Stage::Phase1)?;
     let tf1 = x[x.len() - 1];
     let (_, recorder) = free.record(&x);
     Ok((
@@ -312,8 +350,7 @@ pub fn refine_whole(
             let free = WholeFreeContact::new(scenario, settings.points, planned.track)
                 .with_rows(super::row_budget(scenario));
             let starts = whole_starts(&free, &problem, &run.x, scenario);
-            let (x, refinement) =
-                refine_starts(&free, &starts, scenario, scenario.lower_bound_m())?;
+            let (x, refinement) = refine_starts(&free, &starts, scenario, Stage::Whole)?;
             let (end, recorder) = free.record_distinct(&x);
             let j2 = end.strike.j2();
             (end, phase_run_refined(run, x, j2, recorder, refinement))
@@ -370,4 +407,36 @@ fn start_contact_time(problem: &Whole, x: &[f64]) -> f64 {
             .min_by(|a, b| distance(a).total_cmp(&distance(b)))
             .map_or(0.0, |s| s.t)
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Stage;
+    use crate::scenario::Scenario;
+    use std::path::Path;
+
+    fn static_scenario() -> Scenario {
+        let file = format!("{}/scenarios/static.toml", env!("CARGO_MANIFEST_DIR"));
+        Scenario::load(Path::new(&file)).expect("the bundled scenario loads")
+    }
+
+    #[test]
+    fn only_phase_2_takes_its_own_first_trust_radius() {
+        let mut scenario = static_scenario();
+        scenario.sqp.solver.trust_radius_initial = 0.2;
+        scenario.sqp.refinement.phase2_trust_radius_initial = 0.05;
+        scenario.sqp.refinement.stop_at_bound_m = 1e-3;
+        let bound = scenario.lower_bound_m();
+        let phase1 = Stage::Phase1.settings(&scenario);
+        let phase2 = Stage::Phase2.settings(&scenario);
+        let whole = Stage::Whole.settings(&scenario);
+        assert_eq!(phase1.trust_radius_initial, 0.2);
+        assert_eq!(whole.trust_radius_initial, 0.2);
+        assert_eq!(phase2.trust_radius_initial, 0.05);
+        assert_eq!(phase1.objective_target, None);
+        assert_eq!(phase2.objective_target, Some(bound + 1e-3));
+        assert_eq!(whole.objective_target, Some(bound + 1e-3));
+        scenario.sqp.refinement.stop_at_bound_m = 0.0;
+        assert_eq!(Stage::Phase2.settings(&scenario).objective_target, None);
+    }
 }

@@ -400,6 +400,14 @@ pub struct Refinement {
     /// 88 ms median on static, 116 -> 88 ms on moving-known; README).
     #[serde(default = "stop_at_bound")]
     pub stop_at_bound_m: f64,
+    /// The first trust radius of phase 2's refinement (scaled units, as
+    /// `sqp.trust_radius_initial`, which phase 1 and the whole method
+    /// keep). Default 0.03 (measured on 30 seeds of five scenarios against
+    /// 0.1: phase 2's median 4–19 % faster, every seed still at the bound;
+    /// the whole method lost 7 of 40 successes at 0.03, hence its own key;
+    /// README).
+    #[serde(default = "phase2_radius")]
+    pub phase2_trust_radius_initial: f64,
     /// The second-order refinement also enforces Eqs. 9, 11, 12 and 13 at
     /// the inner moments of the between-samples sub-grid
     /// (`report.subgrid_steps` sub-steps of every interval), so that the
@@ -411,7 +419,7 @@ pub struct Refinement {
 }
 
 impl Refinement {
-    const KEYS: [&'static str; 9] = [
+    const KEYS: [&'static str; 10] = [
         "constraint_rows",
         "starts",
         "chain_phase1",
@@ -420,6 +428,7 @@ impl Refinement {
         "whole_contact",
         "whole_retime_factors",
         "stop_at_bound_m",
+        "phase2_trust_radius_initial",
         "subgrid_safety",
     ];
 }
@@ -469,6 +478,10 @@ fn three() -> usize {
 
 fn stop_at_bound() -> f64 {
     1e-4
+}
+
+fn phase2_radius() -> f64 {
+    0.03
 }
 
 fn retime_factors() -> Vec<f64> {

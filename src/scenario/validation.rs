@@ -286,6 +286,16 @@ fn transcription(s: &Scenario) -> Check {
             format!("must be finite and >= 0, got {stop}"),
         );
     }
+    let radius = s.sqp.refinement.phase2_trust_radius_initial;
+    let (min, max) = (s.sqp.solver.trust_radius_min, s.sqp.solver.trust_radius_max);
+    if !(radius.is_finite() && radius >= min && radius <= max) {
+        return fail(
+            "sqp.phase2_trust_radius_initial",
+            format!(
+                "must lie in [trust_radius_min, trust_radius_max] = [{min}, {max}], got {radius}"
+            ),
+        );
+    }
     for &factor in &s.sqp.refinement.whole_retime_factors {
         if !(factor.is_finite() && factor >= 1.0) {
             return fail(

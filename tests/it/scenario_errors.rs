@@ -977,6 +977,20 @@ fn whole_refinement_keys_are_validated() {
     expect(&text, "sqp.whole_retime_factors", &["at least 1", "0.5"]);
     let text = edit(&static_text(), "[sqp]\n", "[sqp]\nstop_at_bound_m = -1.0\n");
     expect(&text, "sqp.stop_at_bound_m", &[">= 0", "-1"]);
+    for (bad, shown) in [
+        ("0.0", "got 0"),
+        ("-0.1", "-0.1"),
+        ("nan", "NaN"),
+        ("2.0", "got 2"),
+    ] {
+        let line = format!("[sqp]\nphase2_trust_radius_initial = {bad}\n");
+        let text = edit(&static_text(), "[sqp]\n", &line);
+        expect(
+            &text,
+            "sqp.phase2_trust_radius_initial",
+            &["trust_radius_min", shown],
+        );
+    }
     let text = edit(
         &static_text(),
         "[sqp]\n",
