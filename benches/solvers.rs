@@ -41,7 +41,9 @@ use criterion::{
 };
 use nlp::Problem;
 use uaav_auv_bench::harness::row_budget;
-use uaav_auv_bench::harness::{planner_track, whole_starts, Overrides, RunSettings};
+use uaav_auv_bench::harness::{
+    planner_track, whole_starts, Overrides, RefinementStage, RunSettings,
+};
 use uaav_auv_bench::model::State;
 use uaav_auv_bench::scenario::Scenario;
 use uaav_auv_bench::transcription::Transcription;
@@ -228,17 +230,18 @@ fn bench_sqp(c: &mut Criterion) {
     .expect("phase 2 solves")
     .solution
     .x;
-    // As `harness::refine` builds them: phase 2 and the whole method stop
-    // at the bound (`sqp.stop_at_bound_m`), phase 1 has none.
-    let sqp_settings = scenario.sqp.solver.clone();
-    let at_bound = sqp::Settings {
-        objective_target: Some(scenario.lower_bound_m() + scenario.sqp.refinement.stop_at_bound_m),
-        ..sqp_settings.clone()
-    };
-    let out = sqp::solve_lifted(&phase2, &x0, &at_bound, &mut nlp::NoObserver).expect("sqp solves");
+    // The harness's settings of each stage: phase 2 and the whole method
+    // stop at the bound (`sqp.stop_at_bound_m`), phase 1 has none; phase 2
+    // starts from `sqp.phase2_trust_radius_initial`.
+    let phase2_settings = RefinementStage::Phase2.settings(&scenario);
+    let whole_settings = RefinementStage::Whole.settings(&scenario);
+    let sqp_settings = RefinementStage::Phase1.settings(&scenario);
+    let out = sqp::solve_lifted(&phase2, &x0, &phase2_settings, &mut nlp::NoObserver)
+        .expect("sqp solves");
     describe_refinement("phase2", &out);
     let (whole, xw) = whole_start(&scenario, &run);
-    let out = sqp::solve_lifted(&whole, &xw, &at_bound, &mut nlp::NoObserver).expect("sqp solves");
+    let out =
+        sqp::solve_lifted(&whole, &xw, &whole_settings, &mut nlp::NoObserver).expect("sqp solves");
     describe_refinement("whole", &out);
     let free = Phase1FreeTime::new(&scenario, run.points).with_rows(row_budget(&scenario));
     let x1 = Phase1FreeTime::extend(&contact.x, contact.tf1);
@@ -258,7 +261,7 @@ fn bench_sqp(c: &mut Criterion) {
             sqp::solve_lifted(
                 black_box(&phase2),
                 black_box(&x0),
-                &at_bound,
+                &phase2_settings,
                 &mut nlp::NoObserver,
             )
             .unwrap()
@@ -269,7 +272,7 @@ fn bench_sqp(c: &mut Criterion) {
             sqp::solve_lifted(
                 black_box(&whole),
                 black_box(&xw),
-                &at_bound,
+                &whole_settings,
                 &mut nlp::NoObserver,
             )
             .unwrap()
@@ -431,10 +434,7 @@ fn bench_iterations(c: &mut Criterion) {
 fn sqp_scaling(c: &mut Criterion, group_name: &str, budgets: &[(usize, RunSettings)]) {
     let scenario = static_scenario();
     let contact = phase1_contact(&scenario);
-    let sqp_settings = sqp::Settings {
-        objective_target: Some(scenario.lower_bound_m() + scenario.sqp.refinement.stop_at_bound_m),
-        ..scenario.sqp.solver.clone()
-    };
+    let sqp_settings = RefinementStage::Phase2.settings(&scenario);
     let mut group = c.benchmark_group(group_name);
     group.sampling_mode(SamplingMode::Flat);
     group.sample_size(10);

@@ -34,6 +34,8 @@ fn apply(variant: &str, sqp: &mut uaav_auv_bench::scenario::SqpSettings) {
             "tol-1e-6" => settings.subproblem_tolerance = 1e-6,
             "stall-5" => settings.stall_iterations = 5,
             "stall-7" => settings.stall_iterations = 7,
+            "regrow-1" => settings.regrow_delay = 1,
+            "regrow-2" => settings.regrow_delay = 2,
             "radius-0.03" => settings.trust_radius_initial = 0.03,
             "radius-0.3" => settings.trust_radius_initial = 0.3,
             "phase2-radius-0.1" => sqp.refinement.phase2_trust_radius_initial = 0.1,

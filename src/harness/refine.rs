@@ -44,7 +44,7 @@ fn solver_settings(scenario: &Scenario) -> sqp::Settings {
 /// Which refinement a start belongs to: it sets the objective's known
 /// lower bound and the first trust radius.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum Stage {
+pub enum RefinementStage {
     /// Phase 1 with a continuous tf1: no known bound.
     Phase1,
     /// Phase 2: the triangle bound, and `sqp.phase2_trust_radius_initial`.
@@ -53,26 +53,26 @@ pub(crate) enum Stage {
     Whole,
 }
 
-impl Stage {
+impl RefinementStage {
     /// The lower bound of the stage's objective (`∞`: none known).
-    fn bound(self, scenario: &Scenario) -> f64 {
+    pub fn bound(self, scenario: &Scenario) -> f64 {
         match self {
-            Stage::Phase1 => f64::INFINITY,
-            Stage::Phase2 | Stage::Whole => scenario.lower_bound_m(),
+            RefinementStage::Phase1 => f64::INFINITY,
+            RefinementStage::Phase2 | RefinementStage::Whole => scenario.lower_bound_m(),
         }
     }
 
     /// The scenario's `[sqp]` solver settings for this stage: the stop at
     /// the bound (`sqp.stop_at_bound_m`) where a bound is known, and phase
     /// 2's own first trust radius.
-    fn settings(self, scenario: &Scenario) -> sqp::Settings {
+    pub fn settings(self, scenario: &Scenario) -> sqp::Settings {
         let mut settings = solver_settings(scenario);
         let (bound, stop) = (
             self.bound(scenario),
             scenario.sqp.refinement.stop_at_bound_m,
         );
         settings.objective_target = (bound.is_finite() && stop > 0.0).then_some(bound + stop);
-        if self == Stage::Phase2 {
+        if self == RefinementStage::Phase2 {
             settings.trust_radius_initial = scenario.sqp.refinement.phase2_trust_radius_initial;
         }
         settings
@@ -86,7 +86,7 @@ pub(crate) fn refine<P: nlp::Smooth + nlp::Lifted + Transcription>(
     problem: &P,
     x0: &[f64],
     scenario: &Scenario,
-    stage: Stage,
+    stage: RefinementStage,
 ) -> Result<(Vec<f64>, Refinement), nlp::Error> {
     let settings = stage.settings(scenario);
     let mut log = nlp::History::default();
@@ -142,7 +142,7 @@ pub(crate) fn refine_starts<P: nlp::Smooth + nlp::Lifted + Transcription>(
     problem: &P,
     starts: &[Vec<f64>],
     scenario: &Scenario,
-    stage: Stage,
+    stage: RefinementStage,
 ) -> Result<(Vec<f64>, Refinement), nlp::Error> {
     let bound = stage.bound(scenario);
     let mut best: Option<(bool, Vec<f64>, Refinement)> = None;
@@ -244,7 +244,7 @@ pub fn refine_two_phase(
     };
     let (phase2, planned) = phase2_problem(scenario, settings, &run1, tf1);
     let starts = swarm_starts(&run2, scenario);
-    let (x, refinement) = refine_starts(&phase2, &starts, scenario, Stage::Phase2)?;
+    let (x, refinement) = refine_starts(&phase2, &starts, scenario, RefinementStage::Phase2)?;
     let (strike, recorder) = phase2.record(&x);
     let refined = phase_run_refined(&run2, x, strike.j2(), recorder, refinement);
     let note = (!refined.violations.feasible()).then_some("the refined phase 2 is infeasible");
@@ -313,7 +313,7 @@ fn refine_phase1(
         .iter()
         .map(with_tf1)
         .collect();
-    let (x, refinement) = refine_starts(&free, &starts, scenario, Stage::Phase1)?;
+    let (x, refinement) = refine_starts(&free, &starts, scenario, RefinementStage::Phase1)?;
     let tf1 = x[x.len() - 1];
     let (_, recorder) = free.record(&x);
     Ok((
@@ -350,7 +350,7 @@ pub fn refine_whole(
             let free = WholeFreeContact::new(scenario, settings.points, planned.track)
                 .with_rows(super::row_budget(scenario));
             let starts = whole_starts(&free, &problem, &run.x, scenario);
-            let (x, refinement) = refine_starts(&free, &starts, scenario, Stage::Whole)?;
+            let (x, refinement) = refine_starts(&free, &starts, scenario, RefinementStage::Whole)?;
             let (end, recorder) = free.record_distinct(&x);
             let j2 = end.strike.j2();
             (end, phase_run_refined(run, x, j2, recorder, refinement))
@@ -411,7 +411,7 @@ fn start_contact_time(problem: &Whole, x: &[f64]) -> f64 {
 
 #[cfg(test)]
 mod tests {
-    use super::Stage;
+    use super::RefinementStage;
     use crate::scenario::Scenario;
     use std::path::Path;
 
@@ -427,9 +427,9 @@ mod tests {
         scenario.sqp.refinement.phase2_trust_radius_initial = 0.05;
         scenario.sqp.refinement.stop_at_bound_m = 1e-3;
         let bound = scenario.lower_bound_m();
-        let phase1 = Stage::Phase1.settings(&scenario);
-        let phase2 = Stage::Phase2.settings(&scenario);
-        let whole = Stage::Whole.settings(&scenario);
+        let phase1 = RefinementStage::Phase1.settings(&scenario);
+        let phase2 = RefinementStage::Phase2.settings(&scenario);
+        let whole = RefinementStage::Whole.settings(&scenario);
         assert_eq!(phase1.trust_radius_initial, 0.2);
         assert_eq!(whole.trust_radius_initial, 0.2);
         assert_eq!(phase2.trust_radius_initial, 0.05);
@@ -437,6 +437,9 @@ mod tests {
         assert_eq!(phase2.objective_target, Some(bound + 1e-3));
         assert_eq!(whole.objective_target, Some(bound + 1e-3));
         scenario.sqp.refinement.stop_at_bound_m = 0.0;
-        assert_eq!(Stage::Phase2.settings(&scenario).objective_target, None);
+        assert_eq!(
+            RefinementStage::Phase2.settings(&scenario).objective_target,
+            None
+        );
     }
 }

@@ -227,6 +227,9 @@ struct Run<'a, P: ?Sized> {
     iterations: usize,
     /// The last subproblem's lifted step: the row screen's hint.
     last_step: Option<Vec<f64>>,
+    /// Steps accepted since the last rejection or failure
+    /// (`Settings::regrow_delay`).
+    accepted_since_rejection: usize,
 }
 
 impl<'a, P: Lifted + ?Sized> Run<'a, P> {
@@ -267,6 +270,7 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             timing,
             iterations: 0,
             last_step: None,
+            accepted_since_rejection: usize::MAX,
         })
     }
 
@@ -416,7 +420,13 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             }
         }
         let accepted = ratio >= self.settings.ratio_reject;
-        self.radius = self.next_radius(ratio, step_norm, binding);
+        self.accepted_since_rejection = if accepted {
+            self.accepted_since_rejection.saturating_add(1)
+        } else {
+            0
+        };
+        let may_grow = self.accepted_since_rejection > self.settings.regrow_delay;
+        self.radius = self.next_radius(ratio, step_norm, binding && may_grow);
         if qp.sigma > self.settings.feasibility_tolerance && !binding {
             self.penalty =
                 (self.penalty * self.settings.penalty_growth).min(self.settings.penalty_max);
@@ -602,6 +612,7 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
 
     fn on_failure(&mut self) -> Option<Status> {
         self.failures += 1;
+        self.accepted_since_rejection = 0;
         let (radius, end) = self.settings.after_failure(self.failures, self.radius);
         self.radius = radius;
         end

@@ -79,6 +79,12 @@ pub struct Settings {
     pub shrink_factor: f64,
     /// Factor `≥ 1` applied to the trust radius when it grows. Default `2`.
     pub grow_factor: f64,
+    /// Second-order solver: accepted steps needed after a rejected step (or
+    /// a failed subproblem) before the trust radius may grow again. At 0
+    /// the radius grows on the first success, and a problem whose model is
+    /// exact up to a kink just beyond the radius alternates: accepted at r,
+    /// grown to 2r, rejected, shrunk to r. Default `0`.
+    pub regrow_delay: usize,
     /// Consecutive failed Clarabel solves before the solve ends with
     /// [`nlp::Status::SubproblemFailed`]. Default `3`.
     pub max_subproblem_failures: usize,
@@ -173,6 +179,7 @@ impl Default for Settings {
             ratio_grow: 0.75,
             shrink_factor: 0.5,
             grow_factor: 2.0,
+            regrow_delay: 0,
             max_subproblem_failures: 3,
             subproblem_max_iterations: 200,
             subproblem_tolerance: 1e-9,

@@ -642,3 +642,46 @@ fn an_objective_target_ends_the_solve_once_reached() {
     };
     assert!(solve_lifted(&p, &Hs71::START, &nan, &mut nlp::NoObserver).is_err());
 }
+
+/// Solves `p` from `start` with `regrow_delay = delay`; returns the
+/// outcome and how often the trust radius grew right after iteration `k`
+/// although step `k − 1` was rejected (step `k` accepted): the regrowth
+/// that the delay holds back.
+fn with_regrow_delay<P: Lifted>(p: &P, start: &[f64], delay: usize) -> (Outcome, usize) {
+    let settings = Settings {
+        regrow_delay: delay,
+        ..accurate()
+    };
+    let mut log = History::default();
+    let outcome = solve_lifted(p, start, &settings, &mut log).unwrap();
+    let regrowths = log
+        .0
+        .windows(3)
+        .filter(|w| !w[0].accepted && w[1].accepted && w[2].trust_radius > w[1].trust_radius)
+        .count();
+    (outcome, regrowths)
+}
+
+/// At delay 0 the radius regrows right after a rejection on `p`; at delay
+/// 1 it never does, and the optimum is still reached.
+fn check_regrow_delay<P: Lifted>(name: &str, p: &P, start: &[f64], optimum: f64) {
+    let (_, immediate) = with_regrow_delay(p, start, 0);
+    assert!(
+        immediate > 0,
+        "{name}: the radius never regrew after a rejection"
+    );
+    let (outcome, delayed) = with_regrow_delay(p, start, 1);
+    assert_eq!(delayed, 0, "{name}");
+    assert!(
+        (outcome.objective - optimum).abs() < 1e-6 && outcome.max_violation <= 1e-10,
+        "{name}: J = {}, violation {}",
+        outcome.objective,
+        outcome.max_violation
+    );
+}
+
+#[test]
+fn a_regrow_delay_holds_the_radius_after_a_rejection() {
+    check_regrow_delay("hs71", &Hs71::problem(), &Hs71::START, Hs71::OPTIMUM);
+    check_regrow_delay("hs43", &Hs43::problem(), &Hs43::START, -44.0 + Hs43::SHIFT);
+}
