@@ -37,7 +37,8 @@ pub struct Overrides {
     pub paper_pso: bool,
     pub bound_handling: Option<pso::BoundHandling>,
     pub velocity_clamp: Option<f64>,
-    /// Phase 2's own bound handling and clamp (over `pso.phase2.*`).
+    /// Phase 2's own bound handling and clamp (over `pso.phase2.*`; its
+    /// coefficients stay the scenario's).
     pub phase2_bound_handling: Option<pso::BoundHandling>,
     pub phase2_velocity_clamp: Option<f64>,
 }
@@ -49,10 +50,40 @@ pub struct RunSettings {
     pub points: usize,
     /// The swarm of phase 1 and of the whole method.
     pub pso: pso::Settings,
-    /// Phase 2's bound handling and velocity clamp.
-    pub phase2: (pso::BoundHandling, f64),
-    /// The whole method's bound handling and velocity clamp.
-    pub whole: (pso::BoundHandling, f64),
+    /// Phase 2's own swarm dynamics.
+    pub phase2: StageSwarm,
+    /// The whole method's own swarm dynamics.
+    pub whole: StageSwarm,
+}
+
+/// The swarm dynamics a stage may set apart from phase 1's (`pso.phase2`,
+/// `pso.whole`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StageSwarm {
+    pub bound_handling: pso::BoundHandling,
+    pub velocity_clamp: f64,
+    pub c1: f64,
+    pub c2: f64,
+}
+
+impl StageSwarm {
+    /// Phase 1's dynamics in `pso`.
+    fn of(pso: &pso::Settings) -> Self {
+        StageSwarm {
+            bound_handling: pso.bound_handling,
+            velocity_clamp: pso.velocity_clamp,
+            c1: pso.c1,
+            c2: pso.c2,
+        }
+    }
+
+    /// `settings` with this stage's dynamics.
+    fn apply(self, settings: &mut pso::Settings) {
+        settings.bound_handling = self.bound_handling;
+        settings.velocity_clamp = self.velocity_clamp;
+        settings.c1 = self.c1;
+        settings.c2 = self.c2;
+    }
 }
 
 impl RunSettings {
@@ -80,23 +111,28 @@ impl RunSettings {
         pso.bound_handling = overrides.bound_handling.unwrap_or(pso.bound_handling);
         pso.velocity_clamp = overrides.velocity_clamp.unwrap_or(pso.velocity_clamp);
         let stage = |own: &crate::scenario::PsoStageSettings| {
-            let (bounds, clamp) = (pso.bound_handling, pso.velocity_clamp);
+            let base = StageSwarm::of(&pso);
             if paper {
-                return (bounds, clamp);
+                return base;
             }
-            (
-                own.bound_handling.unwrap_or(bounds),
-                own.velocity_clamp.unwrap_or(clamp),
-            )
+            StageSwarm {
+                bound_handling: own.bound_handling.unwrap_or(base.bound_handling),
+                velocity_clamp: own.velocity_clamp.unwrap_or(base.velocity_clamp),
+                c1: own.c1.unwrap_or(base.c1),
+                c2: own.c2.unwrap_or(base.c2),
+            }
         };
-        let (bounds2, clamp2) = stage(&stages.phase2);
+        let mut phase2 = stage(&stages.phase2);
+        phase2.bound_handling = overrides
+            .phase2_bound_handling
+            .unwrap_or(phase2.bound_handling);
+        phase2.velocity_clamp = overrides
+            .phase2_velocity_clamp
+            .unwrap_or(phase2.velocity_clamp);
         RunSettings {
             seed,
             points: overrides.points.unwrap_or(scenario.collocation.points),
-            phase2: (
-                overrides.phase2_bound_handling.unwrap_or(bounds2),
-                overrides.phase2_velocity_clamp.unwrap_or(clamp2),
-            ),
+            phase2,
             whole: stage(&stages.whole),
             pso,
         }
@@ -106,7 +142,7 @@ impl RunSettings {
     /// `pso-paper` solver of the benchmark, reported beside `pso`.
     pub fn paper(&self) -> RunSettings {
         let pso = self.pso.clone().paper();
-        let stage = (pso.bound_handling, pso.velocity_clamp);
+        let stage = StageSwarm::of(&pso);
         RunSettings {
             pso,
             phase2: stage,
@@ -132,15 +168,15 @@ impl RunSettings {
     /// PSO settings for one stage of a run (1: phase 1, 2: phase 2, 3: the
     /// whole method): stage `k` draws from its own random stream, derived
     /// from the run's seed; phase 2 and the whole method have their own
-    /// bound handling and clamp.
+    /// bound handling, clamp and coefficients ([`StageSwarm`]).
     pub fn pso_for_stage(&self, stage: u64) -> pso::Settings {
         let mut settings = pso::Settings {
             seed: derive_seed(self.seed, stage),
             ..self.pso.clone()
         };
         match stage {
-            2 => (settings.bound_handling, settings.velocity_clamp) = self.phase2,
-            3 => (settings.bound_handling, settings.velocity_clamp) = self.whole,
+            2 => self.phase2.apply(&mut settings),
+            3 => self.whole.apply(&mut settings),
             _ => {}
         }
         settings

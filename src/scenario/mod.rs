@@ -302,14 +302,15 @@ pub struct PsoStages {
     /// 0.9 → 0.4, c1 = c2 = 2, clamp 1, `absorb`); absent: the fields.
     #[serde(default)]
     pub preset: Option<PsoPreset>,
-    /// Phase 2's own clamp and bound handling, where they differ from the
-    /// solver fields (which then serve phase 1): measured, phase 1 finds
-    /// feasibility best with a wide clamp and phase 2 its strike best with
-    /// a narrow one (README). Ignored under the paper preset.
+    /// Phase 2's own clamp, bound handling and coefficients, where they
+    /// differ from the solver fields (which then serve phase 1): measured,
+    /// phase 1 finds feasibility best with a wide clamp and the paper's
+    /// coefficients, phase 2 its strike best with a narrow clamp and
+    /// smaller coefficients (README). Ignored under the paper preset.
     #[serde(default)]
     pub phase2: PsoStageSettings,
-    /// The whole method's own clamp and bound handling, likewise (the
-    /// solver fields where absent).
+    /// The whole method's own clamp, bound handling and coefficients,
+    /// likewise (the solver fields where absent).
     #[serde(default)]
     pub whole: PsoStageSettings,
 }
@@ -336,6 +337,13 @@ pub struct PsoStageSettings {
     /// `absorb`, `reflect` or `redraw`.
     #[serde(default)]
     pub bound_handling: Option<pso::BoundHandling>,
+    /// The cognitive and social coefficients (Eq. 20): measured, phase 2's
+    /// swarm settles within a metre of the bound at 1 where the paper's 2
+    /// leaves it 30–50 m off (README).
+    #[serde(default)]
+    pub c1: Option<f64>,
+    #[serde(default)]
+    pub c2: Option<f64>,
 }
 
 /// The refinement (SPEC §6): every field of the solver crate's own

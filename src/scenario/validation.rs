@@ -311,13 +311,19 @@ fn transcription(s: &Scenario) -> Check {
 }
 
 /// The swarm's own checks ([`pso::Settings::validate`]), then the
-/// harness's stage clamps.
+/// harness's stage clamps and coefficients.
 fn pso(s: &Scenario) -> Check {
     let p = &s.pso;
     p.solver.validate().map_err(|e| solver_error("pso", e))?;
     for (name, stage) in [("phase2", &p.stages.phase2), ("whole", &p.stages.whole)] {
-        if let Some(c) = stage.velocity_clamp {
-            positive(&format!("pso.{name}.velocity_clamp"), c)?;
+        for (field, value) in [
+            ("velocity_clamp", stage.velocity_clamp),
+            ("c1", stage.c1),
+            ("c2", stage.c2),
+        ] {
+            if let Some(v) = value {
+                positive(&format!("pso.{name}.{field}"), v)?;
+            }
         }
     }
     Ok(())

@@ -137,3 +137,47 @@ fn the_sub_grid_sees_a_crossing_between_samples() {
     between_samples(&s.constraints(), &samples, 10, None, &mut before_contact);
     assert!(!before_contact.applied(Family::Separation));
 }
+
+/// Each stage's swarm takes its own table (`pso.phase2`, `pso.whole`) over
+/// phase 1's `[pso]` fields, field by field; the paper's swarm ignores
+/// them, and the command line's phase-2 clamp and handling come on top.
+#[test]
+fn stage_swarms_take_their_own_dynamics() {
+    let mut s = bundled("static");
+    s.pso.solver.c1 = 2.0;
+    s.pso.solver.c2 = 1.8;
+    s.pso.stages.phase2.c1 = Some(1.0);
+    s.pso.stages.phase2.c2 = None;
+    s.pso.stages.whole.c1 = None;
+    s.pso.stages.whole.c2 = Some(0.5);
+    let settings = RunSettings::new(&s, &Overrides::default());
+    let coefficients = |stage| {
+        let p = settings.pso_for_stage(stage);
+        (p.c1, p.c2)
+    };
+    assert_eq!(coefficients(1), (2.0, 1.8));
+    assert_eq!(coefficients(2), (1.0, 1.8));
+    assert_eq!(coefficients(3), (2.0, 0.5));
+    let paper = RunSettings::new(
+        &s,
+        &Overrides {
+            paper_pso: true,
+            ..Default::default()
+        },
+    );
+    for stage in 1..=3 {
+        let p = paper.pso_for_stage(stage);
+        assert_eq!((p.c1, p.c2), (2.0, 2.0), "stage {stage}");
+    }
+    let pso_paper = settings.paper().pso_for_stage(2);
+    assert_eq!((pso_paper.c1, pso_paper.c2), (2.0, 2.0));
+    let overridden = RunSettings::new(
+        &s,
+        &Overrides {
+            phase2_velocity_clamp: Some(0.05),
+            ..Default::default()
+        },
+    )
+    .pso_for_stage(2);
+    assert_eq!((overridden.velocity_clamp, overridden.c1), (0.05, 1.0));
+}

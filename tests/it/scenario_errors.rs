@@ -975,6 +975,15 @@ fn whole_refinement_keys_are_validated() {
         "[sqp]\nwhole_retime_factors = [1.3, 0.5]\n",
     );
     expect(&text, "sqp.whole_retime_factors", &["at least 1", "0.5"]);
+    for field in ["c1", "c2"] {
+        let text = static_text().replacen(
+            "phase2 = { velocity_clamp = 0.2,",
+            &format!("phase2 = {{ {field} = -1.0, velocity_clamp = 0.2,"),
+            1,
+        );
+        let text = text.replacen(&format!(", {field} = 1.0"), "", 1);
+        expect(&text, &format!("pso.phase2.{field}"), &["-1"]);
+    }
     let text = edit(&static_text(), "[sqp]\n", "[sqp]\nstop_at_bound_m = -1.0\n");
     expect(&text, "sqp.stop_at_bound_m", &[">= 0", "-1"]);
     for (bad, shown) in [
