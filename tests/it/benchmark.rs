@@ -139,8 +139,8 @@ fn row(solver: Solver, seed: u64, feasible: bool, hit: bool, gap: f64) -> RunRow
 fn the_gate_judges_against_its_thresholds() {
     let cfg = GateConfig::load(Path::new("gate.toml")).expect("the committed gate file loads");
     let rows = vec![
-        row(Solver::Pso, 0, true, false, 300.0),
-        row(Solver::Pso, 1, true, false, 400.0),
+        row(Solver::Pso, 0, true, false, 0.3),
+        row(Solver::Pso, 1, true, false, 0.4),
         row(Solver::PsoSqp, 0, true, true, 1e-6),
         row(Solver::PsoSqp, 1, true, true, 2e-6),
     ];
@@ -160,7 +160,7 @@ fn the_gate_judges_against_its_thresholds() {
         verdict.lines
     );
     let tight_pso = GateConfig {
-        pso_median_gap_m: 100.0,
+        pso_median_gap_m: 0.1,
         ..cfg.clone()
     };
     assert!(!judge(&rows, &tight_pso).passed);

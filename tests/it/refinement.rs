@@ -9,8 +9,8 @@ use uaav_auv_bench::harness::{refine_two_phase, run_two_phase, Overrides, RunSet
 use uaav_auv_bench::transcription::{Phase2, Transcription};
 
 /// Issue target: the refined static two-phase strike, default seed, is
-/// feasible and within 1 mm of the 5 m bound (the PSO stops hundreds of
-/// metres away).
+/// feasible and within 1 mm of the 5 m bound (the PSO alone stops 0.87 m
+/// from it).
 #[test]
 fn refined_static_strike_reaches_the_bound() {
     let s = bundled("static");
@@ -24,9 +24,12 @@ fn refined_static_strike_reaches_the_bound() {
         "J2 below the bound: the verdict is wrong ({gap})"
     );
     assert!(refined.outcome.hit);
+    // Phase 2's swarm (c1 = c2 = 1) ends near the bound; the refinement
+    // closes what is left.
+    let pso_gap = pso.gap().unwrap();
     assert!(
-        pso.gap().unwrap() > 1.0,
-        "the PSO alone is far from the bound"
+        pso_gap > 0.1 && pso_gap > 100.0 * gap,
+        "PSO gap {pso_gap} m"
     );
     // Phase 1 was refined to an earlier, continuous contact time, and the
     // mission continues from it (sqp.chain_phase1, the default).
@@ -203,8 +206,9 @@ fn refined_mission_is_identical_at_one_and_two_threads() {
 
 /// Issue 11 part 5: with `sqp.subgrid_safety` the refined plan keeps
 /// Eqs. 9, 11, 12 and 13 between samples too (the harness's sub-grid
-/// check), still at the bound. Static seed 5 is a seed whose refined plan
-/// without it dips into a debris sphere and inside d_safe between samples.
+/// check), still at the bound. Static seed 0 is a seed whose refined plan
+/// without it breaks a between-samples row by more than half a metre
+/// (`reports/runs.csv`: 0.58 m; with it −0.56 m).
 #[test]
 fn subgrid_safety_keeps_the_refined_plan_safe_between_samples() {
     use uaav_auv_bench::model::Family;
@@ -218,7 +222,7 @@ fn subgrid_safety_keeps_the_refined_plan_safe_between_samples() {
     let settings = RunSettings::new(
         &s,
         &Overrides {
-            seed: Some(5),
+            seed: Some(0),
             ..Overrides::default()
         },
     );
