@@ -222,14 +222,7 @@ fn bench_sqp(c: &mut Criterion) {
     let run = settings(&scenario, Overrides::default());
     let contact = phase1_contact(&scenario);
     let phase2 = phase2(&scenario, &contact, run.points);
-    let x0 = pso::solve(
-        &phase2,
-        &run.pso_for_stage(STAGE_PHASE2),
-        &mut nlp::NoObserver,
-    )
-    .expect("phase 2 solves")
-    .solution
-    .x;
+    let x0 = pso_best(&phase2, &run.pso_for_stage(STAGE_PHASE2));
     // The harness's settings of each stage: phase 2 and the whole method
     // stop at the bound (`sqp.stop_at_bound_m`), phase 1 has none; phase 2
     // starts from `sqp.phase2_trust_radius_initial`.
@@ -303,19 +296,20 @@ fn bench_sqp(c: &mut Criterion) {
     group.finish();
 }
 
+/// The PSO's best point of `problem` (a set-up solve, outside the timing).
+fn pso_best<P: Problem + Sync>(problem: &P, settings: &pso::Settings) -> Vec<f64> {
+    pso::solve(problem, settings, &mut nlp::NoObserver)
+        .expect("the PSO solves")
+        .solution
+        .x
+}
+
 /// The whole method's first refinement start, as `harness::refine_whole`
 /// builds it from the PSO's best (stage 3): `harness::whole_starts`.
 fn whole_start(scenario: &Scenario, run: &RunSettings) -> (WholeFreeContact, Vec<f64>) {
     let track = planner_track(scenario, 0.0).track;
     let pso_whole = Whole::new(scenario, run.points, track).with_rows(row_budget(scenario));
-    let x = pso::solve(
-        &pso_whole,
-        &run.pso_for_stage(STAGE_WHOLE),
-        &mut nlp::NoObserver,
-    )
-    .expect("the whole method solves")
-    .solution
-    .x;
+    let x = pso_best(&pso_whole, &run.pso_for_stage(STAGE_WHOLE));
     let free = WholeFreeContact::new(scenario, run.points, track).with_rows(row_budget(scenario));
     let start = whole_starts(&free, &pso_whole, &x, scenario).swap_remove(0);
     (free, start)
@@ -442,14 +436,7 @@ fn sqp_scaling(c: &mut Criterion, group_name: &str, budgets: &[(usize, RunSettin
     group.measurement_time(Duration::from_secs(2));
     for (parameter, run) in budgets {
         let problem = phase2(&scenario, &contact, run.points);
-        let x0 = pso::solve(
-            &problem,
-            &run.pso_for_stage(STAGE_PHASE2),
-            &mut nlp::NoObserver,
-        )
-        .expect("phase 2 solves")
-        .solution
-        .x;
+        let x0 = pso_best(&problem, &run.pso_for_stage(STAGE_PHASE2));
         let out = sqp::solve_lifted(&problem, &x0, &sqp_settings, &mut nlp::NoObserver)
             .expect("sqp solves");
         describe_refinement(&format!("{group_name}/{parameter}"), &out);

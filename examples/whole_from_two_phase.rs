@@ -4,14 +4,15 @@
 //! at the whole collocation's times, phase 1's held sample controls before
 //! t_c, phase 2's collocation after; the AUV's nodes are phase 2's, as its
 //! collocation spans [t_c, tf] in both) and refined on
-//! `WholeFreeContact` by the scenario's SQP (README, "The whole method").
+//! `WholeFreeContact` with the harness's settings of the whole method's
+//! refinement (`RefinementStage::Whole`; README, "The whole method").
 //!
 //! ```text
 //! cargo run --release --example whole_from_two_phase -- scenarios/static.toml 10
 //! ```
 use nlp::Problem;
 use uaav_auv_bench::harness::{refine_two_phase, row_budget, run_two_phase, Overrides};
-use uaav_auv_bench::harness::{RunRecord, RunSettings};
+use uaav_auv_bench::harness::{RefinementStage, RunRecord, RunSettings};
 use uaav_auv_bench::scenario::Scenario;
 use uaav_auv_bench::transcription::{Collocation, Transcription, WholeFreeContact};
 
@@ -68,8 +69,8 @@ fn main() {
         let x0 = mapped(&two_phase, run.points);
         let start = free.evaluate(&x0);
         let mut log = nlp::History::default();
-        let out = sqp::solve_lifted(&free, &x0, &scenario.sqp.solver, &mut log)
-            .expect("the refinement runs");
+        let settings = RefinementStage::Whole.settings(&scenario);
+        let out = sqp::solve_lifted(&free, &x0, &settings, &mut log).expect("the refinement runs");
         let x = &out.solution.x;
         let (end, recorder) = free.record(x);
         let (j2, feasible) = (end.strike.j2(), recorder.violations.feasible());

@@ -338,8 +338,8 @@ pub struct PsoStageSettings {
     #[serde(default)]
     pub bound_handling: Option<pso::BoundHandling>,
     /// The cognitive and social coefficients (Eq. 20): measured, phase 2's
-    /// swarm settles within a metre of the bound at 1 where the paper's 2
-    /// leaves it 30–50 m off (README).
+    /// swarm ends at a J2 median of 5.0–8.0 m at 1 where the paper's 2
+    /// leaves 34–53 m (90 seeds, README).
     #[serde(default)]
     pub c1: Option<f64>,
     #[serde(default)]

@@ -425,8 +425,7 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
         } else {
             0
         };
-        let may_grow = self.accepted_since_rejection > self.settings.regrow_delay;
-        self.radius = self.next_radius(ratio, step_norm, binding && may_grow);
+        self.radius = self.next_radius(ratio, step_norm, binding);
         if qp.sigma > self.settings.feasibility_tolerance && !binding {
             self.penalty =
                 (self.penalty * self.settings.penalty_growth).min(self.settings.penalty_max);
@@ -625,9 +624,12 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
         self.settings.after_stationary(violation, &mut self.penalty)
     }
 
+    /// The settings' rule; the radius grows only once `regrow_delay`
+    /// steps have been accepted since the last rejection or failure.
     fn next_radius(&self, ratio: f64, taken: f64, binding: bool) -> f64 {
+        let may_grow = binding && self.accepted_since_rejection > self.settings.regrow_delay;
         self.settings
-            .next_radius(self.radius, ratio, taken, binding)
+            .next_radius(self.radius, ratio, taken, may_grow)
     }
 
     fn record(

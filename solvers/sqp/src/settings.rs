@@ -217,13 +217,15 @@ fn positive(name: &'static str, value: f64) -> Result<(), Error> {
 impl Settings {
     /// The SCvx trust-region rule of both solvers: reject and shrink below
     /// the step actually taken (so the next step differs), shrink, grow
-    /// when the step reached the boundary, capped at the maximum.
-    pub(crate) fn next_radius(&self, radius: f64, ratio: f64, taken: f64, binding: bool) -> f64 {
+    /// when `may_grow` (the step reached the boundary, and for the
+    /// second-order solver `regrow_delay` has passed), capped at the
+    /// maximum.
+    pub(crate) fn next_radius(&self, radius: f64, ratio: f64, taken: f64, may_grow: bool) -> f64 {
         let next = if ratio < self.ratio_reject {
             self.shrink_factor * radius.min(taken)
         } else if ratio < self.ratio_shrink {
             self.shrink_factor * radius
-        } else if ratio > self.ratio_grow && binding {
+        } else if ratio > self.ratio_grow && may_grow {
             self.grow_factor * radius
         } else {
             radius
