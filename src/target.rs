@@ -192,6 +192,23 @@ impl KalmanFilter {
         std::array::from_fn(|i| self.covariance[(i, i)].sqrt())
     }
 
+    /// Standard deviation of the predicted position at mission time `t`
+    /// (no later observation) along the unit vector `n`: `√(nᵀ P_pos(t) n)`,
+    /// `P_pos(t)` the position block of the covariance predicted from
+    /// [`time`](Self::time) to `t`. The covariance does not depend on the
+    /// measured values, only on their times, so this is the spread of
+    /// `(p̂(t) − p(t))·n` over noise realisations.
+    pub fn prediction_sigma_along(&self, t: f64, n: [f64; 3]) -> f64 {
+        let dt = t - self.time;
+        let f = transition(dt);
+        let p = f * self.covariance * f.transpose()
+            + process_noise(dt.max(0.0), self.settings.process_accel_sigma);
+        let n = Vector3::from(n);
+        (n.transpose() * p.fixed_view::<3, 3>(0, 0) * n)[(0, 0)]
+            .max(0.0)
+            .sqrt()
+    }
+
     fn predict(&mut self, dt: f64) {
         let f = transition(dt);
         self.state = f * self.state;
@@ -256,6 +273,15 @@ pub fn estimate_track(
     up_to: f64,
     settings: &KalmanSettings,
 ) -> Option<Track> {
+    filter_up_to(measurements, up_to, settings).map(|f| f.track())
+}
+
+/// The filter of [`estimate_track`] itself, for its covariance.
+pub fn filter_up_to(
+    measurements: &[Measurement],
+    up_to: f64,
+    settings: &KalmanSettings,
+) -> Option<KalmanFilter> {
     let mut used: Vec<&Measurement> = measurements
         .iter()
         .filter(|m| m.t <= up_to + TIME_EPS)
@@ -266,7 +292,7 @@ pub fn estimate_track(
     for m in rest {
         filter.update(m);
     }
-    Some(filter.track())
+    Some(filter)
 }
 
 #[cfg(test)]
@@ -423,6 +449,35 @@ mod tests {
                 sigma[i]
             );
         }
+    }
+
+    /// The predicted spread along a direction is the RMS of the prediction
+    /// error along it over noise realisations, and grows with the horizon
+    /// (a filter without process noise, like the constant-velocity truth).
+    #[test]
+    fn prediction_sigma_along_matches_actual_error() {
+        let truth = moving();
+        let settings = KalmanSettings {
+            process_accel_sigma: 0.0,
+            ..KalmanSettings::default()
+        };
+        let n = [0.6, 0.0, 0.8];
+        let (seeds, horizon) = (400, 20.0);
+        let mut sum_sq = 0.0;
+        let mut sigma = 0.0;
+        for seed in 0..seeds {
+            let ms = measure(&truth, -10.0, 0.0, 1.0, 1.0, seed);
+            let filter = filter_up_to(&ms, 0.0, &settings).unwrap();
+            let (est, exact) = (filter.track().position(horizon), truth.position(horizon));
+            sum_sq += (0..3)
+                .map(|i| (est[i] - exact[i]) * n[i])
+                .sum::<f64>()
+                .powi(2);
+            sigma = filter.prediction_sigma_along(horizon, n);
+            assert!(filter.prediction_sigma_along(0.0, n) < sigma);
+        }
+        let rms = (sum_sq / seeds as f64).sqrt();
+        assert!((rms / sigma - 1.0).abs() < 0.15, "rms {rms}, sigma {sigma}");
     }
 
     #[test]
