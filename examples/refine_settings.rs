@@ -22,6 +22,7 @@ fn apply(variant: &str, sqp: &mut uaav_auv_bench::scenario::SqpSettings) {
         match change {
             "default" => {}
             "subgrid-safety" => sqp.refinement.subgrid_safety = true,
+            "debris-in-water-only" => sqp.refinement.debris_rows_in_air = false,
             "no-screen" => settings.screen_rows = false,
             "iterative-refinement" => settings.subproblem_iterative_refinement = true,
             "qdldl" => settings.subproblem_linear_solver = sqp::LinearSolver::Qdldl,

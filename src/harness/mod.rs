@@ -195,6 +195,7 @@ pub fn row_budget(scenario: &Scenario) -> crate::transcription::RowBudget {
         subgrid_steps: refinement
             .subgrid_safety
             .then_some(scenario.report.subgrid_steps),
+        debris_rows_in_air: refinement.debris_rows_in_air,
     }
 }
 

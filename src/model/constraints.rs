@@ -146,6 +146,15 @@ pub trait Sink<T: Real> {
     fn smooth_rows(&self) -> bool {
         false
     }
+    /// Emit Eq. 11's rows of every sphere that lies wholly under water at
+    /// every sampling moment, in air too, where its row is satisfied by
+    /// geometry: the same verdict, and rows that do not come and go as a
+    /// sample crosses the surface (a gradient solver's second-order
+    /// correction needs the rows of a trial point to match its model's).
+    /// Default `false`: under water only, as SPEC §3 states Eq. 11.
+    fn debris_rows_in_air(&self) -> bool {
+        false
+    }
     /// The sink has seen enough (its violation is past a caller's budget):
     /// a simulation may stop at its next sampling moment, its end value
     /// then partial. Default `false`.
@@ -239,10 +248,13 @@ impl ConstraintSet {
         );
     }
 
-    /// Eqs. 11 (one value per sphere, under water only) and 12.
+    /// Eqs. 11 (one value per sphere, under water only unless the sink asks
+    /// for [`Sink::debris_rows_in_air`]) and 12.
     pub fn environment<T: Real, S: Sink<T>>(&self, sink: &mut S, s: &State<T>) {
-        if s.in_water() {
-            for sphere in &self.debris {
+        let water = s.in_water();
+        let in_air = sink.debris_rows_in_air();
+        for sphere in &self.debris {
+            if water || (in_air && sphere.center[2] >= sphere.radius_m) {
                 sink.constraint(Family::Debris, debris(s.position, sphere));
             }
         }

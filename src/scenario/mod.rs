@@ -424,10 +424,19 @@ pub struct Refinement {
     /// transcription. The first-order solver and the whole method ignore it.
     #[serde(default)]
     pub subgrid_safety: bool,
+    /// The second-order refinement's model holds Eq. 11 at samples in air
+    /// too, for every debris sphere wholly under water (satisfied there by
+    /// geometry, so the verdict is the same): the rows then stay the same
+    /// as a sample crosses the surface, and a rejected step's second-order
+    /// correction can be formed. Default `true` (measured on 20 seeds of
+    /// four scenarios: phase 1's median iterations 34–41 → 28–39, its 95th
+    /// percentile of time 10–50 % lower; README). `false`: under water only.
+    #[serde(default = "yes")]
+    pub debris_rows_in_air: bool,
 }
 
 impl Refinement {
-    const KEYS: [&'static str; 10] = [
+    const KEYS: [&'static str; 11] = [
         "constraint_rows",
         "starts",
         "chain_phase1",
@@ -438,6 +447,7 @@ impl Refinement {
         "stop_at_bound_m",
         "phase2_trust_radius_initial",
         "subgrid_safety",
+        "debris_rows_in_air",
     ];
 }
 
@@ -482,6 +492,10 @@ pub enum WholeContact {
 
 fn three() -> usize {
     3
+}
+
+fn yes() -> bool {
+    true
 }
 
 fn stop_at_bound() -> f64 {

@@ -53,14 +53,18 @@ pub struct BlockOut<T> {
     rows: Vec<T>,
     defects: Vec<(usize, usize, State<T>)>,
     terms: Vec<T>,
+    debris_rows_in_air: bool,
 }
 
-impl<T> Default for BlockOut<T> {
-    fn default() -> Self {
+impl<T> BlockOut<T> {
+    /// An empty block output; `debris_rows_in_air` as
+    /// [`super::RowBudget::debris_rows_in_air`].
+    pub fn new(debris_rows_in_air: bool) -> Self {
         BlockOut {
             rows: Vec::new(),
             defects: Vec::new(),
             terms: Vec::new(),
+            debris_rows_in_air,
         }
     }
 }
@@ -71,6 +75,9 @@ impl<T: Real> Sink<T> for BlockOut<T> {
     }
     fn smooth_rows(&self) -> bool {
         true
+    }
+    fn debris_rows_in_air(&self) -> bool {
+        self.debris_rows_in_air
     }
 }
 
@@ -95,6 +102,8 @@ pub trait Blocks: nlp::Problem {
     /// Rows that depend on `x` are tightened by this (see
     /// [`super::derivatives::linearize_with`]).
     fn backoff(&self) -> f64;
+    /// [`super::RowBudget::debris_rows_in_air`] of the transcription's rows.
+    fn debris_rows_in_air(&self) -> bool;
     /// The states of every lifted vehicle at every sampling moment of `x`
     /// (moment 0 first), from the transcription's own simulation.
     fn trajectories(&self, x: &[f64]) -> Vec<Vec<State<f64>>>;
@@ -285,7 +294,7 @@ pub fn model_at<P: Blocks>(
         .iter()
         .map(|block| {
             let local = seed_inputs::<Dual2>(&block.inputs, x, &trajectories, &layout);
-            let mut emitted = BlockOut::default();
+            let mut emitted = BlockOut::new(problem.debris_rows_in_air());
             problem.evaluate_block(&block.kind, &local.values, &mut emitted);
             (local, emitted)
         })
@@ -410,7 +419,7 @@ pub fn values<P: Blocks>(problem: &P, x: &[f64], out: &mut nlp::RowValues) {
     let mut scratch = nlp::Triplets::default();
     for block in &blocks {
         let local = seed_inputs::<Dual1>(&block.inputs, x, &trajectories, &layout);
-        let mut emitted = BlockOut::default();
+        let mut emitted = BlockOut::new(problem.debris_rows_in_air());
         problem.evaluate_block(&block.kind, &local.values, &mut emitted);
         for value in &emitted.rows {
             scratch.clear();

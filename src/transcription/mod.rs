@@ -105,6 +105,9 @@ pub struct RowBudget {
     /// sampling interval (SPEC §3: RK4 in `n` sub-steps with the interval's
     /// held control, as the harness's between-samples check integrates).
     pub subgrid_steps: Option<usize>,
+    /// The second-order model's Eq. 11 rows of wholly submerged spheres
+    /// at samples in air too ([`crate::model::Sink::debris_rows_in_air`]).
+    pub debris_rows_in_air: bool,
 }
 
 impl RowBudget {
@@ -123,6 +126,7 @@ impl Default for RowBudget {
             max_rows: usize::MAX,
             backoff: 2e-6,
             subgrid_steps: None,
+            debris_rows_in_air: true,
         }
     }
 }

@@ -288,6 +288,9 @@ impl super::lifted::Blocks for Phase2 {
     fn backoff(&self) -> f64 {
         self.rows.backoff
     }
+    fn debris_rows_in_air(&self) -> bool {
+        self.rows.debris_rows_in_air
+    }
 
     fn trajectories(&self, x: &[f64]) -> Vec<Vec<State<f64>>> {
         let (_, recorder) = self.record(x);

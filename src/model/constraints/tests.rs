@@ -640,6 +640,34 @@ mod debris_eq_11 {
         );
     }
 
+    /// A sink that asks for [`Sink::debris_rows_in_air`]: a sphere wholly
+    /// under water (centre z 30, ρ 20) gets its row in air too, satisfied
+    /// by geometry (at z = −6 the UAAV is 36 m from its centre: −16), while
+    /// the sphere that pokes out of the water (centre z 10) still gets none.
+    #[test]
+    fn debris_rows_in_air_hold_only_wholly_submerged_spheres() {
+        struct InAir(Rec);
+        impl Sink<f64> for InAir {
+            fn constraint(&mut self, family: Family, value: f64) {
+                self.0.constraint(family, value);
+            }
+            fn debris_rows_in_air(&self) -> bool {
+                true
+            }
+        }
+        let mut set = spec_set();
+        set.debris.push(Sphere {
+            center: [100.0, 200.0, 30.0],
+            radius_m: 20.0,
+        });
+        let mut rec = InAir(Rec::default());
+        set.environment(&mut rec, &at(100.0, 200.0, -6.0, 100.0));
+        assert_record(&rec.0, &[(Family::Debris, -16.0), (Family::Seabed, -201.0)]);
+        let mut plain = Rec::default();
+        set.environment(&mut plain, &at(100.0, 200.0, -6.0, 100.0));
+        assert_record(&plain, &[(Family::Seabed, -201.0)]);
+    }
+
     /// Under water Eq. 11 is applied, from z = 0 on: at (100, 200, 0) the
     /// UAAV is 10 m from the centre → violated by 10.
     #[test]
