@@ -20,7 +20,9 @@
 //! ```
 use rayon::prelude::*;
 use uaav_auv_bench::bench::matrix::solve_unit;
-use uaav_auv_bench::harness::{Method, Overrides, RunRecord, RunSettings, Solver};
+use uaav_auv_bench::harness::{planner_track_for_seed, Method, Overrides, RunRecord};
+use uaav_auv_bench::harness::{RunSettings, Solver};
+use uaav_auv_bench::model::real::{norm3, sub3};
 use uaav_auv_bench::scenario::Scenario;
 use uaav_auv_bench::target::filter_up_to;
 
@@ -35,18 +37,10 @@ struct Seed {
     hit: bool,
 }
 
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    std::array::from_fn(|i| a[i] - b[i])
-}
-
-fn norm(a: [f64; 3]) -> f64 {
-    a.iter().map(|v| v * v).sum::<f64>().sqrt()
-}
-
 /// J2 of a strike at the bound around a prediction off the truth by `e`,
 /// on the line `n` (unit).
 fn exact_strike_j2(half: f64, n: [f64; 3], e: [f64; 3]) -> f64 {
-    let side = |s: f64| norm(std::array::from_fn(|i| s * half * n[i] + e[i]));
+    let side = |s: f64| norm3(std::array::from_fn(|i| s * half * n[i] + e[i]));
     side(1.0).max(side(-1.0))
 }
 
@@ -82,29 +76,21 @@ fn measure(scenario: &Scenario, seed: u64) -> Option<Seed> {
     }
     let (uaav, auv) = o.terminal?;
     let (truth, planned, t) = (o.target_true?, o.target_planned?, o.strike_time?);
-    let line = sub(uaav.position, auv.position);
-    let n = line.map(|v| v / norm(line));
+    let line = sub3(uaav.position, auv.position);
+    let n = line.map(|v| v / norm3(line));
     let half = scenario.lower_bound_m();
     let last = record.closed_loop.as_ref()?.replans.last()?.time_s;
-    let k = scenario.target.kalman.as_ref()?;
     let kalman = scenario.kalman_settings()?;
-    let fixes = uaav_auv_bench::target::measure(
-        &scenario.true_track(),
-        -k.window_s,
-        t,
-        scenario.mission.dt_s,
-        k.measurement_sigma_m,
-        uaav_auv_bench::harness::noise_seed(k, seed),
-    );
-    let all = filter_up_to(&fixes, t, &kalman)?.track().position(t);
-    let at_last = filter_up_to(&fixes, last, &kalman)?;
+    let every_fix = planner_track_for_seed(scenario, seed, t);
+    let all = every_fix.track.position(t);
+    let at_last = filter_up_to(&every_fix.measurements, last, &kalman)?;
     let sigma_n = at_last.prediction_sigma_along(t, n);
     let tolerance = scenario.mission.hit_tolerance_m + scenario.target.radius_m - half;
     Some(Seed {
         seed,
         realised_j2: o.j2?,
-        last_replan_j2: exact_strike_j2(half, n, sub(planned, truth)),
-        all_fixes_j2: exact_strike_j2(half, n, sub(all, truth)),
+        last_replan_j2: exact_strike_j2(half, n, sub3(planned, truth)),
+        all_fixes_j2: exact_strike_j2(half, n, sub3(all, truth)),
         sigma_n,
         hit_probability: erf(tolerance / (sigma_n * std::f64::consts::SQRT_2)),
         hit: o.hit,

@@ -199,10 +199,7 @@ impl KalmanFilter {
     /// measured values, only on their times, so this is the spread of
     /// `(p̂(t) − p(t))·n` over noise realisations.
     pub fn prediction_sigma_along(&self, t: f64, n: [f64; 3]) -> f64 {
-        let dt = t - self.time;
-        let f = transition(dt);
-        let p = f * self.covariance * f.transpose()
-            + process_noise(dt.max(0.0), self.settings.process_accel_sigma);
+        let p = self.predicted_covariance(t - self.time);
         let n = Vector3::from(n);
         (n.transpose() * p.fixed_view::<3, 3>(0, 0) * n)[(0, 0)]
             .max(0.0)
@@ -210,10 +207,15 @@ impl KalmanFilter {
     }
 
     fn predict(&mut self, dt: f64) {
+        self.state = transition(dt) * self.state;
+        self.covariance = self.predicted_covariance(dt);
+    }
+
+    /// The covariance `dt` after [`time`](Self::time), no observation between.
+    fn predicted_covariance(&self, dt: f64) -> Matrix6<f64> {
         let f = transition(dt);
-        self.state = f * self.state;
-        self.covariance = f * self.covariance * f.transpose()
-            + process_noise(dt, self.settings.process_accel_sigma);
+        f * self.covariance * f.transpose()
+            + process_noise(dt.max(0.0), self.settings.process_accel_sigma)
     }
 
     /// Joseph-form correction, which keeps the covariance symmetric and

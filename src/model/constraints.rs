@@ -252,9 +252,8 @@ impl ConstraintSet {
     /// for [`Sink::debris_rows_in_air`]) and 12.
     pub fn environment<T: Real, S: Sink<T>>(&self, sink: &mut S, s: &State<T>) {
         let water = s.in_water();
-        let in_air = sink.debris_rows_in_air();
-        for sphere in &self.debris {
-            if water || (in_air && sphere.center[2] >= sphere.radius_m) {
+        if water || sink.debris_rows_in_air() {
+            for sphere in self.debris.iter().filter(|d| water || d.wholly_submerged()) {
                 sink.constraint(Family::Debris, debris(s.position, sphere));
             }
         }

@@ -28,6 +28,14 @@ pub struct Seabed {
     pub clearance_m: f64,
 }
 
+impl Sphere {
+    /// The sphere lies wholly in the water (z ≥ 0 everywhere on it), so no
+    /// point in air is inside it.
+    pub fn wholly_submerged(&self) -> bool {
+        self.center[2] >= self.radius_m
+    }
+}
+
 impl Seabed {
     /// Seabed depth below `(x, y)` (m).
     pub fn depth(&self, x: f64, y: f64) -> f64 {

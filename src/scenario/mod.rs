@@ -428,9 +428,10 @@ pub struct Refinement {
     /// too, for every debris sphere wholly under water (satisfied there by
     /// geometry, so the verdict is the same): the rows then stay the same
     /// as a sample crosses the surface, and a rejected step's second-order
-    /// correction can be formed. Default `true` (measured on 20 seeds of
-    /// four scenarios: phase 1's median iterations 34–41 → 28–39, its 95th
-    /// percentile of time 10–50 % lower; README). `false`: under water only.
+    /// correction can be formed. Default `true` (measured on 30 seeds of
+    /// four scenarios: phase 1's median iterations 35–41 → 28–32; the
+    /// whole method 18 of 20 at the bound against 15; README). `false`:
+    /// under water only.
     #[serde(default = "yes")]
     pub debris_rows_in_air: bool,
 }

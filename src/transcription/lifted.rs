@@ -99,11 +99,10 @@ pub trait Blocks: nlp::Problem {
     type Kind;
     /// Lengths of the objective terms.
     fn block_term_dims(&self) -> &[usize];
-    /// Rows that depend on `x` are tightened by this (see
-    /// [`super::derivatives::linearize_with`]).
-    fn backoff(&self) -> f64;
-    /// [`super::RowBudget::debris_rows_in_air`] of the transcription's rows.
-    fn debris_rows_in_air(&self) -> bool;
+    /// The transcription's rows: its `backoff` tightens every row that
+    /// depends on `x` (see [`super::derivatives::linearize_with`]), its
+    /// `debris_rows_in_air` goes to every block's sink.
+    fn row_budget(&self) -> &super::RowBudget;
     /// The states of every lifted vehicle at every sampling moment of `x`
     /// (moment 0 first), from the transcription's own simulation.
     fn trajectories(&self, x: &[f64]) -> Vec<Vec<State<f64>>>;
@@ -294,7 +293,7 @@ pub fn model_at<P: Blocks>(
         .iter()
         .map(|block| {
             let local = seed_inputs::<Dual2>(&block.inputs, x, &trajectories, &layout);
-            let mut emitted = BlockOut::new(problem.debris_rows_in_air());
+            let mut emitted = BlockOut::new(problem.row_budget().debris_rows_in_air);
             problem.evaluate_block(&block.kind, &local.values, &mut emitted);
             (local, emitted)
         })
@@ -349,7 +348,7 @@ fn scatter_block<P: Blocks, T: Seeded>(
     hessian: &mut [f64],
     out: &mut nlp::SparseModel,
 ) {
-    let backoff = problem.backoff();
+    let backoff = problem.row_budget().backoff;
     for value in &emitted.rows {
         let row = out.inequalities.len();
         value.add_hessian(weights.get(|m| &m.inequalities, row), hessian);
@@ -413,13 +412,13 @@ pub fn values<P: Blocks>(problem: &P, x: &[f64], out: &mut nlp::RowValues) {
     let trajectories = problem.trajectories(x);
     let blocks = problem.blocks(x, &trajectories);
     let (layout, _) = Layout::new(x.len(), &trajectories);
-    let backoff = problem.backoff();
+    let backoff = problem.row_budget().backoff;
     out.terms.clear();
     out.inequalities.clear();
     let mut scratch = nlp::Triplets::default();
     for block in &blocks {
         let local = seed_inputs::<Dual1>(&block.inputs, x, &trajectories, &layout);
-        let mut emitted = BlockOut::new(problem.debris_rows_in_air());
+        let mut emitted = BlockOut::new(problem.row_budget().debris_rows_in_air);
         problem.evaluate_block(&block.kind, &local.values, &mut emitted);
         for value in &emitted.rows {
             scratch.clear();

@@ -119,11 +119,8 @@ impl super::lifted::Blocks for Phase1FreeTime {
         &[1]
     }
 
-    fn backoff(&self) -> f64 {
-        self.rows.backoff
-    }
-    fn debris_rows_in_air(&self) -> bool {
-        self.rows.debris_rows_in_air
+    fn row_budget(&self) -> &super::RowBudget {
+        &self.rows
     }
 
     fn trajectories(&self, x: &[f64]) -> Vec<Vec<State<f64>>> {
