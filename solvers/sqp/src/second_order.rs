@@ -412,8 +412,10 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             return Ok((self.cross_kink(k, radius, x, &qp), None));
         }
         let (mut x, mut ratio, rows) = self.judge(x, predicted);
+        let mut correction = Correction::default();
         if ratio < self.settings.ratio_reject && self.settings.second_order_correction {
-            if let Some((corrected, corrected_ratio)) = self.correct(&rows, &d, &data, predicted)? {
+            correction = self.correct(&rows, &d, &data, predicted)?;
+            if let Some((corrected, corrected_ratio)) = correction.point.take() {
                 if corrected_ratio >= self.settings.ratio_reject {
                     (x, ratio) = (corrected, corrected_ratio);
                 }
@@ -434,7 +436,14 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             self.move_to(&x, &qp.multipliers);
         }
         let status = (self.radius < self.settings.trust_radius_min).then_some(Status::Stalled);
-        Ok((self.record(k, radius, accepted, ratio, &qp), status))
+        let first = self.record(k, radius, accepted, ratio, &qp);
+        let record = IterationRecord {
+            subproblem_iterations: first.subproblem_iterations + correction.iterations,
+            subproblem_time_s: first.subproblem_time_s + correction.time_s,
+            correction_status: correction.status,
+            ..first
+        };
+        Ok((record, status))
     }
 
     /// `x + d` clipped into the smooth region. A component held at an edge
@@ -563,15 +572,16 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
     /// shifted so that the model reproduces their true values at the
     /// rejected step `d` (`c(x + d) − C d`, likewise for the terms). The
     /// corrected point is judged against the first step's prediction.
-    /// `None` when the rows of the trial point do not match the model's, or
-    /// the correction's subproblem failed.
+    /// Not formed (no status) when the rows of the trial point do not
+    /// match the model's; no corrected point unless its subproblem was
+    /// solved.
     fn correct(
         &mut self,
         trial: &RowValues,
         d: &[f64],
         data: &OwnedQpData,
         predicted: f64,
-    ) -> Result<Option<(Vec<f64>, f64)>, Error> {
+    ) -> Result<Correction, Error> {
         let model = &self.current.model;
         let matches = trial.terms.len() == model.terms.len()
             && trial.inequalities.len() == model.inequalities.len()
@@ -581,7 +591,7 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
                 .chain(&trial.inequalities)
                 .all(|v| v.is_finite());
         if !matches || predicted <= 0.0 {
-            return Ok(None);
+            return Ok(Correction::default());
         }
         let mut shifted = model.clone();
         shift(&mut shifted.terms, &trial.terms, &model.terms_jacobian, d);
@@ -599,14 +609,22 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
         )?;
         self.timing.subproblem_setup_s += qp.setup_time_s;
         self.timing.subproblem_solve_s += qp.solve_time_s;
+        let mut correction = Correction {
+            iterations: qp.iterations,
+            time_s: qp.setup_time_s + qp.solve_time_s,
+            ..Correction::default()
+        };
         if !qp.usable {
-            return Ok(None);
+            correction.status = Some(qp.status);
+            return Ok(correction);
         }
         let d2: Vec<f64> = qp.z.iter().zip(&data.scale).map(|(z, s)| z * s).collect();
         let limits = self.step_limits();
         let (x, _) = self.trial_point(&d2, &limits, &qp);
         let (x, ratio, _) = self.judge(x, predicted);
-        Ok(Some((x, ratio)))
+        correction.status = Some(qp.status);
+        correction.point = Some((x, ratio));
+        Ok(correction)
     }
 
     fn on_failure(&mut self) -> Option<Status> {
@@ -676,6 +694,18 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             timing,
         }
     }
+}
+
+/// What a second-order correction gave.
+#[derive(Default)]
+struct Correction {
+    /// Its subproblem's status, `None` when it was not formed.
+    status: Option<String>,
+    /// Its subproblem's interior-point iterations and time (s).
+    iterations: u32,
+    time_s: f64,
+    /// The corrected point with its merit ratio, when the subproblem was solved.
+    point: Option<(Vec<f64>, f64)>,
 }
 
 /// The model at `x` with its convexified Hessian. Multipliers whose lengths

@@ -685,3 +685,31 @@ fn a_regrow_delay_holds_the_radius_after_a_rejection() {
     check_regrow_delay("hs71", &Hs71::problem(), &Hs71::START, Hs71::OPTIMUM);
     check_regrow_delay("hs43", &Hs43::problem(), &Hs43::START, -44.0 + Hs43::SHIFT);
 }
+
+/// The log says which iterations solved a second-order correction: on
+/// HS71, whose curved constraints need them, some do; with the
+/// correction off, none does.
+#[test]
+fn the_log_records_the_second_order_corrections() {
+    let p = Hs71::problem();
+    let corrections = |correction: bool| {
+        let settings = Settings {
+            second_order_correction: correction,
+            ..accurate()
+        };
+        let mut log = History::<IterationRecord>::default();
+        solve_lifted(&p, &Hs71::START, &settings, &mut log).unwrap();
+        log.0
+            .into_iter()
+            .filter(|r| r.correction_status.is_some())
+            .collect::<Vec<_>>()
+    };
+    let solved = corrections(true);
+    assert!(
+        solved
+            .iter()
+            .any(|r| r.correction_status.as_deref() == Some("Solved")),
+        "{solved:?}"
+    );
+    assert!(corrections(false).is_empty());
+}
