@@ -49,6 +49,13 @@ pub struct SolveArgs {
     /// Phase 2's velocity clamp (overrides pso.phase2.velocity_clamp).
     #[arg(long)]
     pub phase2_velocity_clamp: Option<f64>,
+    /// Ring radius of phase 1's social term, 0 for the whole swarm's best
+    /// (overrides pso.neighbourhood, after a preset).
+    #[arg(long)]
+    pub neighbourhood: Option<usize>,
+    /// Ring radius of phase 2's social term (overrides pso.phase2.neighbourhood).
+    #[arg(long)]
+    pub phase2_neighbourhood: Option<usize>,
     /// Worker threads (default: all cores); results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
@@ -72,6 +79,8 @@ impl SolveArgs {
             velocity_clamp: self.velocity_clamp,
             phase2_bound_handling: self.phase2_bound_handling,
             phase2_velocity_clamp: self.phase2_velocity_clamp,
+            neighbourhood: self.neighbourhood,
+            phase2_neighbourhood: self.phase2_neighbourhood,
         }
     }
 }

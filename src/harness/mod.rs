@@ -41,6 +41,9 @@ pub struct Overrides {
     /// coefficients stay the scenario's).
     pub phase2_bound_handling: Option<pso::BoundHandling>,
     pub phase2_velocity_clamp: Option<f64>,
+    /// Ring radius of phase 1's social term, and phase 2's own.
+    pub neighbourhood: Option<usize>,
+    pub phase2_neighbourhood: Option<usize>,
 }
 
 /// The settings a run actually used.
@@ -64,6 +67,7 @@ pub struct StageSwarm {
     pub velocity_clamp: f64,
     pub c1: f64,
     pub c2: f64,
+    pub neighbourhood: usize,
 }
 
 impl StageSwarm {
@@ -74,6 +78,7 @@ impl StageSwarm {
             velocity_clamp: pso.velocity_clamp,
             c1: pso.c1,
             c2: pso.c2,
+            neighbourhood: pso.neighbourhood,
         }
     }
 
@@ -83,6 +88,7 @@ impl StageSwarm {
         settings.velocity_clamp = self.velocity_clamp;
         settings.c1 = self.c1;
         settings.c2 = self.c2;
+        settings.neighbourhood = self.neighbourhood;
     }
 }
 
@@ -110,6 +116,7 @@ impl RunSettings {
         }
         pso.bound_handling = overrides.bound_handling.unwrap_or(pso.bound_handling);
         pso.velocity_clamp = overrides.velocity_clamp.unwrap_or(pso.velocity_clamp);
+        pso.neighbourhood = overrides.neighbourhood.unwrap_or(pso.neighbourhood);
         let stage = |own: &crate::scenario::PsoStageSettings| {
             let base = StageSwarm::of(&pso);
             if paper {
@@ -120,6 +127,7 @@ impl RunSettings {
                 velocity_clamp: own.velocity_clamp.unwrap_or(base.velocity_clamp),
                 c1: own.c1.unwrap_or(base.c1),
                 c2: own.c2.unwrap_or(base.c2),
+                neighbourhood: own.neighbourhood.unwrap_or(base.neighbourhood),
             }
         };
         let mut phase2 = stage(&stages.phase2);
@@ -129,6 +137,9 @@ impl RunSettings {
         phase2.velocity_clamp = overrides
             .phase2_velocity_clamp
             .unwrap_or(phase2.velocity_clamp);
+        phase2.neighbourhood = overrides
+            .phase2_neighbourhood
+            .unwrap_or(phase2.neighbourhood);
         RunSettings {
             seed,
             points: overrides.points.unwrap_or(scenario.collocation.points),

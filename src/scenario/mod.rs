@@ -344,6 +344,9 @@ pub struct PsoStageSettings {
     pub c1: Option<f64>,
     #[serde(default)]
     pub c2: Option<f64>,
+    /// Ring radius of the social term (`pso::Settings::neighbourhood`).
+    #[serde(default)]
+    pub neighbourhood: Option<usize>,
 }
 
 /// The refinement (SPEC §6): every field of the solver crate's own

@@ -9,7 +9,9 @@
 //! x_i ← x_i + v_i                                                  (21)
 //! ```
 //!
-//! with `r1, r2` uniform in `[0, 1)` per component, every velocity component
+//! with `r1, r2` uniform in `[0, 1)` per component (`gbest` is the whole
+//! swarm's best, or with [`Settings::neighbourhood`] `k ≥ 1` the best
+//! personal best of the particle's ring of `2k + 1`), every velocity component
 //! clamped to `±velocity_clamp · (upper − lower)`, and a component that
 //! leaves the box handled by [`BoundHandling`] (the paper's: put on the
 //! nearest bound with its velocity zeroed).
@@ -23,7 +25,8 @@
 //! particle and each variable, the position then the velocity; at each
 //! update, for each particle and each variable, `r1` then `r2`, then (with
 //! [`BoundHandling::Redraw`] only, when the component left its box) its
-//! new position. Only then is
+//! new position. The ring's bests are elected sequentially before each
+//! update. Only then is
 //! the swarm evaluated in parallel (rayon), and the bests are updated
 //! sequentially in index order with strict comparisons, ties keeping the
 //! lower index and the earlier iteration. The same seed therefore gives
@@ -161,6 +164,7 @@ where
         &mut rng,
     );
     swarm.bound_handling = settings.bound_handling;
+    swarm.neighbourhood = settings.neighbourhood;
     swarm.evaluate(problem);
     swarm.adopt_initial_bests(settings);
     report(&swarm, 0, settings, observer);

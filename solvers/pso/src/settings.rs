@@ -142,6 +142,12 @@ pub struct Settings {
     /// What a component leaving its box does. Default
     /// [`BoundHandling::Absorb`], the paper's.
     pub bound_handling: BoundHandling,
+    /// Whose best pulls a particle in Eq. 20's social term (count): `0`,
+    /// the whole swarm's (gbest, the paper's); `k ≥ 1`, the best personal
+    /// best among the particle and its `k` neighbours on each side of a
+    /// ring in index order (lbest, Kennedy & Mendes 2002), which spreads
+    /// the swarm's information more slowly. Default `0`.
+    pub neighbourhood: usize,
     /// Fitness of an infeasible point before any grading (objective units,
     /// finite). It must exceed every feasible objective for feasible points
     /// to rank first. Default `1000.0`.
@@ -162,6 +168,7 @@ impl Default for Settings {
             velocity_clamp: 1.0,
             constraint_handling: ConstraintHandling::Graded,
             bound_handling: BoundHandling::Absorb,
+            neighbourhood: 0,
             infeasible_score: 1000.0,
             seed: 0,
         }
@@ -172,7 +179,8 @@ impl Settings {
     /// The paper's swarm (Wu 2019 after Shi & Eberhart 1998, SPEC §6):
     /// inertia 0.9 → 0.4, c1 = c2 = 2, a velocity clamp of the full range,
     /// components leaving the box put on the bound
-    /// ([`BoundHandling::Absorb`]). Budget, constraint handling and seed are
+    /// ([`BoundHandling::Absorb`]), the whole swarm's best as the social
+    /// attractor. Budget, constraint handling and seed are
     /// left as they are.
     pub fn paper(self) -> Settings {
         Settings {
@@ -182,6 +190,7 @@ impl Settings {
             c2: 2.0,
             velocity_clamp: 1.0,
             bound_handling: BoundHandling::Absorb,
+            neighbourhood: 0,
             ..self
         }
     }

@@ -28,6 +28,10 @@ pub(crate) struct Swarm<'a> {
     leader: usize,
     /// What a component leaving the box does (the paper's by default).
     pub(crate) bound_handling: BoundHandling,
+    /// Radius of the ring neighbourhood; 0 for the whole swarm.
+    pub(crate) neighbourhood: usize,
+    /// Whose personal best pulls each particle (see `elect_social_attractors`).
+    attractors: Vec<usize>,
 }
 
 impl<'a> Swarm<'a> {
@@ -72,6 +76,8 @@ impl<'a> Swarm<'a> {
             evaluations: vec![unset; swarm_size],
             best_evaluations: vec![unset; swarm_size],
             bound_handling: BoundHandling::Absorb,
+            neighbourhood: 0,
+            attractors: vec![0; swarm_size],
             best_fitness: vec![f64::NAN; swarm_size],
             leader: 0,
         }
@@ -152,15 +158,15 @@ impl<'a> Swarm<'a> {
     /// new position.
     pub(crate) fn step<R: Rng>(&mut self, w: f64, c1: f64, c2: f64, rng: &mut R) {
         let d = self.dim;
-        let g = self.leader * d;
         let handling = self.bound_handling;
-        let gbest = &self.best_positions[g..g + d];
+        self.elect_social_attractors();
         let particles = self
             .positions
             .chunks_exact_mut(d)
             .zip(self.velocities.chunks_exact_mut(d))
             .zip(self.best_positions.chunks_exact(d));
-        for ((xs, vs), pbest) in particles {
+        for (((xs, vs), pbest), &a) in particles.zip(&self.attractors) {
+            let gbest = &self.best_positions[a * d..(a + 1) * d];
             for j in 0..d {
                 let (x, v) = (&mut xs[j], &mut vs[j]);
                 let r1: f64 = rng.random();
@@ -177,6 +183,29 @@ impl<'a> Swarm<'a> {
             }
         }
     }
+    /// Sets, for each particle, whose personal best pulls it in Eq. 20's
+    /// social term: the leader, or with a ring of radius `neighbourhood`
+    /// the fittest personal best among the particle and its neighbours
+    /// (ties keep the first of `i − k, …, i + k`).
+    fn elect_social_attractors(&mut self) {
+        let n = self.best_fitness.len();
+        let k = self.neighbourhood;
+        if k == 0 || 2 * k + 1 >= n {
+            self.attractors.fill(self.leader);
+            return;
+        }
+        for i in 0..n {
+            let mut best = (i + n - k) % n;
+            for offset in 1..=2 * k {
+                let j = (i + n - k + offset) % n;
+                if improves(self.best_fitness[j], self.best_fitness[best]) {
+                    best = j;
+                }
+            }
+            self.attractors[i] = best;
+        }
+    }
+
     /// Number of particles whose latest evaluation is feasible.
     pub(crate) fn feasible_particles(&self) -> usize {
         self.evaluations.iter().filter(|e| e.is_feasible()).count()
@@ -351,6 +380,31 @@ mod tests {
             assert_eq!(swarm.best_fitness(), min);
             let x = swarm.best_position();
             assert_eq!(x[0] + x[1], swarm.best_evaluation().objective);
+        }
+    }
+
+    #[test]
+    fn a_ring_pulls_each_particle_towards_its_neighbourhoods_best() {
+        let p = Sum {
+            lo: vec![0.0],
+            hi: vec![1.0],
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let mut swarm = Swarm::new(&p.lo, &p.hi, vec![1.0], 7, None, &mut rng);
+        swarm.best_fitness = vec![5.0, 3.0, 4.0, 3.0, 9.0, 1.0, f64::NAN];
+        swarm.leader = 5;
+        swarm.neighbourhood = 1;
+        swarm.elect_social_attractors();
+        // Particle 0 sees 6 (NaN), 0, 1; particle 2 sees the tie 1 = 3 and
+        // keeps the first of its ring, 1.
+        assert_eq!(swarm.attractors, vec![1, 1, 1, 3, 5, 5, 5]);
+        swarm.neighbourhood = 2;
+        swarm.elect_social_attractors();
+        assert_eq!(swarm.attractors, vec![5, 1, 1, 5, 5, 5, 5]);
+        for k in [0, 3, 10] {
+            swarm.neighbourhood = k;
+            swarm.elect_social_attractors();
+            assert_eq!(swarm.attractors, vec![5; 7], "radius {k}");
         }
     }
 }

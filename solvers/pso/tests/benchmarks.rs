@@ -34,6 +34,25 @@ fn shifted_sphere_8d_reaches_its_centre() {
     }
 }
 
+// A ring of radius 2 spreads the best more slowly: measured over seeds
+// 0..10, objective at most 0.030 (the whole swarm's: 1.1e-3), largest
+// component error 0.11.
+#[test]
+fn a_ring_swarm_reaches_the_centre_of_the_shifted_sphere() {
+    let centre: Vec<f64> = (0..8).map(|i| 0.5 * i as f64 - 1.7).collect();
+    let problem = shifted_sphere(centre.clone());
+    for seed in 0..10 {
+        let settings = Settings {
+            neighbourhood: 2,
+            ..seeded(seed)
+        };
+        let out = solve(&problem, &settings, &mut NoObserver).unwrap();
+        assert!(out.best_fitness < 0.05, "seed {seed}: {}", out.best_fitness);
+        let err = max_error(&out.solution.x, &centre);
+        assert!(err < 0.15, "seed {seed}: x = {:?}", out.solution.x);
+    }
+}
+
 // Measured over seeds 0..10: objective at most 7e-6, component error 5.3e-3.
 #[test]
 fn bounded_rosenbrock_reaches_one_one() {

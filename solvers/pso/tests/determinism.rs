@@ -92,6 +92,26 @@ fn every_bound_handling_is_independent_of_the_thread_count() {
 }
 
 #[test]
+fn a_ring_neighbourhood_is_independent_of_the_thread_count() {
+    let s = Settings {
+        neighbourhood: 2,
+        ..settings(5)
+    };
+    let (one, h1) = run_with(1, &s);
+    let (two, h2) = run_with(2, &s);
+    assert_identical(&one, &two);
+    assert_eq!(h1, h2);
+    let (whole, _) = run_with(1, &settings(5));
+    assert_ne!(bits(&one.solution.x), bits(&whole.solution.x));
+    // A ring spanning the swarm is the whole swarm's best.
+    let spanning = Settings {
+        neighbourhood: 32,
+        ..settings(5)
+    };
+    assert_identical(&run_with(1, &spanning).0, &whole);
+}
+
+#[test]
 fn different_seeds_give_different_swarms() {
     let a = solve(&rosenbrock(), &settings(1), &mut NoObserver).unwrap();
     let b = solve(&rosenbrock(), &settings(2), &mut NoObserver).unwrap();
