@@ -18,6 +18,10 @@ fn small_matrix(solvers: &[Solver], seeds: std::ops::Range<u64>) -> Matrix {
         overrides: Overrides {
             swarm_size: Some(12),
             iterations: Some(6),
+            // Small swarms follow the whole swarm's best (the bundled rings
+            // need about 70 iterations to spread theirs, README).
+            neighbourhood: Some(0),
+            phase2_neighbourhood: Some(0),
             ..Default::default()
         },
     }

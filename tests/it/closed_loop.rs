@@ -16,6 +16,10 @@ fn settings(s: &Scenario, seed: u64, swarm: Option<usize>) -> RunSettings {
             seed: Some(seed),
             swarm_size: swarm,
             iterations: swarm,
+            // A small swarm follows the whole swarm's best: the bundled
+            // rings need about 70 iterations to spread theirs (README).
+            neighbourhood: swarm.map(|_| 0),
+            phase2_neighbourhood: swarm.map(|_| 0),
             ..Default::default()
         },
     )

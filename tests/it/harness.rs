@@ -181,3 +181,35 @@ fn stage_swarms_take_their_own_dynamics() {
     .pso_for_stage(2);
     assert_eq!((overridden.velocity_clamp, overridden.c1), (0.05, 1.0));
 }
+
+/// The ring radii: the bundled scenarios' 4 (phase 1), 8 (phase 2) and 0
+/// (the whole method's paper swarm); the command line's radii override
+/// phase 1's and phase 2's; the paper's swarm uses the whole swarm's best
+/// in every stage.
+#[test]
+fn each_stage_takes_its_own_ring_radius() {
+    let s = bundled("static");
+    let radii = |settings: &RunSettings| {
+        let r: Vec<_> = (1..=3)
+            .map(|stage| settings.pso_for_stage(stage).neighbourhood)
+            .collect();
+        r
+    };
+    assert_eq!(
+        radii(&RunSettings::new(&s, &Overrides::default())),
+        [4, 8, 0]
+    );
+    let overridden = Overrides {
+        neighbourhood: Some(1),
+        phase2_neighbourhood: Some(0),
+        ..Default::default()
+    };
+    assert_eq!(radii(&RunSettings::new(&s, &overridden)), [1, 0, 0]);
+    let paper = Overrides {
+        paper_pso: true,
+        ..Default::default()
+    };
+    assert_eq!(radii(&RunSettings::new(&s, &paper)), [0, 0, 0]);
+    let default = RunSettings::new(&s, &Overrides::default());
+    assert_eq!(radii(&default.paper()), [0, 0, 0]);
+}

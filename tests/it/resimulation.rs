@@ -34,7 +34,8 @@ use uaav_auv_bench::model::Family;
 use uaav_auv_bench::report::trajectory_csv;
 use uaav_auv_bench::scenario::Scenario;
 
-/// Small but real solves.
+/// Small but real solves, following the whole swarm's best (the bundled
+/// rings need about 70 iterations to spread theirs, README).
 const SWARM: usize = 30;
 const ITERATIONS: usize = 30;
 const SEEDS: std::ops::Range<u64> = 0..10;
@@ -882,6 +883,8 @@ fn small_run(sc: &Scenario, seed: u64, whole: bool) -> RunRecord {
             swarm_size: Some(SWARM),
             iterations: Some(ITERATIONS),
             seed: Some(seed),
+            neighbourhood: Some(0),
+            phase2_neighbourhood: Some(0),
             ..Default::default()
         },
     );
@@ -1045,6 +1048,8 @@ fn closed_loop_trajectories_resimulate_and_verdicts_hold() {
                 swarm_size: Some(SWARM),
                 iterations: Some(ITERATIONS),
                 seed: Some(seed),
+                neighbourhood: Some(0),
+                phase2_neighbourhood: Some(0),
                 ..Default::default()
             },
         );

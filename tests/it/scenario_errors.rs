@@ -295,6 +295,23 @@ fn negative_integer_where_a_count_goes() {
 }
 
 #[test]
+fn negative_ring_radius() {
+    let text = edit(
+        &static_text(),
+        "neighbourhood = 4\n",
+        "neighbourhood = -4\n",
+    );
+    let (field, reason) = invalid(&text);
+    assert_eq!(field, "pso.neighbourhood", "reason: {reason}");
+    let text = edit(
+        &static_text(),
+        "phase2 = { neighbourhood = 8,",
+        "phase2 = { neighbourhood = 1.5,",
+    );
+    expect(&text, "pso.phase2.neighbourhood", &["float"]);
+}
+
+#[test]
 fn integer_where_a_float_goes_is_accepted() {
     // TOML integers are accepted for f64 fields: `dt_s = 1` is 1.0 s.
     let text = edit(&static_text(), "dt_s = 1.0", "dt_s = 1");
@@ -977,8 +994,8 @@ fn whole_refinement_keys_are_validated() {
     expect(&text, "sqp.whole_retime_factors", &["at least 1", "0.5"]);
     for field in ["c1", "c2"] {
         let text = static_text().replacen(
-            "phase2 = { velocity_clamp = 0.2,",
-            &format!("phase2 = {{ {field} = -1.0, velocity_clamp = 0.2,"),
+            "phase2 = { neighbourhood = 8, velocity_clamp = 0.2,",
+            &format!("phase2 = {{ {field} = -1.0, neighbourhood = 8, velocity_clamp = 0.2,"),
             1,
         );
         let text = text.replacen(&format!(", {field} = 1.0"), "", 1);

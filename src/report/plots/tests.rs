@@ -18,7 +18,9 @@ fn solve(name: &str, overrides: &Overrides) -> (Scenario, RunRecord, RunRecord) 
 
 /// A small run, shared by the tests. Seed 34 is one whose 20 × 10 swarm
 /// ends phase 1 feasible (phase 2 is solved only from a feasible phase
-/// 1), so that both phases and the refinement are drawn.
+/// 1), so that both phases and the refinement are drawn. The swarm follows
+/// the whole swarm's best: in 10 iterations the default rings spread it
+/// too slowly (no seed of 0–59 then reaches phase 2).
 fn runs() -> &'static (Scenario, RunRecord, RunRecord) {
     static RUNS: OnceLock<(Scenario, RunRecord, RunRecord)> = OnceLock::new();
     RUNS.get_or_init(|| {
@@ -28,6 +30,8 @@ fn runs() -> &'static (Scenario, RunRecord, RunRecord) {
                 seed: Some(34),
                 swarm_size: Some(20),
                 iterations: Some(10),
+                neighbourhood: Some(0),
+                phase2_neighbourhood: Some(0),
                 ..Overrides::default()
             },
         );
