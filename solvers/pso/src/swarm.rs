@@ -152,7 +152,8 @@ impl<'a> Swarm<'a> {
         }
     }
 
-    /// Moves every particle by Eqs. 20–21 with inertia `w`. Draws, in order,
+    /// Moves every particle by Eqs. 20–21 with inertia `w`, each pulled
+    /// towards its social attractor (the leader, or its ring's best). Draws, in order,
     /// for each particle and each variable: `r1`, then `r2`, then (only under
     /// [`BoundHandling::Redraw`] and only if the component left its box) its
     /// new position.
@@ -183,6 +184,7 @@ impl<'a> Swarm<'a> {
             }
         }
     }
+
     /// Sets, for each particle, whose personal best pulls it in Eq. 20's
     /// social term: the leader, or with a ring of radius `neighbourhood`
     /// the fittest personal best among the particle and its neighbours
