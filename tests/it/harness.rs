@@ -189,11 +189,10 @@ fn stage_swarms_take_their_own_dynamics() {
 #[test]
 fn each_stage_takes_its_own_ring_radius() {
     let s = bundled("static");
-    let radii = |settings: &RunSettings| {
-        let r: Vec<_> = (1..=3)
+    let radii = |settings: &RunSettings| -> Vec<usize> {
+        (1..=3)
             .map(|stage| settings.pso_for_stage(stage).neighbourhood)
-            .collect();
-        r
+            .collect()
     };
     assert_eq!(
         radii(&RunSettings::new(&s, &Overrides::default())),

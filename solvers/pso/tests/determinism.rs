@@ -75,6 +75,16 @@ fn thread_count_does_not_change_the_result() {
     }
 }
 
+/// Runs `settings` on one thread and on `threads`, asserts the outcomes
+/// and histories identical, and returns the one-thread outcome.
+fn same_on(threads: usize, settings: &Settings) -> Outcome {
+    let (one, h1) = run_with(1, settings);
+    let (many, hn) = run_with(threads, settings);
+    assert_identical(&one, &many);
+    assert_eq!(h1, hn);
+    one
+}
+
 #[test]
 fn every_bound_handling_is_independent_of_the_thread_count() {
     for handling in [BoundHandling::Reflect, BoundHandling::Redraw] {
@@ -82,10 +92,7 @@ fn every_bound_handling_is_independent_of_the_thread_count() {
             bound_handling: handling,
             ..settings(3)
         };
-        let (one, h1) = run_with(1, &s);
-        let (three, h3) = run_with(3, &s);
-        assert_identical(&one, &three);
-        assert_eq!(h1, h3);
+        let one = same_on(3, &s);
         let (paper, _) = run_with(1, &settings(3));
         assert_ne!(bits(&one.solution.x), bits(&paper.solution.x), "{handling}");
     }
@@ -97,10 +104,7 @@ fn a_ring_neighbourhood_is_independent_of_the_thread_count() {
         neighbourhood: 2,
         ..settings(5)
     };
-    let (one, h1) = run_with(1, &s);
-    let (two, h2) = run_with(2, &s);
-    assert_identical(&one, &two);
-    assert_eq!(h1, h2);
+    let one = same_on(2, &s);
     let (whole, _) = run_with(1, &settings(5));
     assert_ne!(bits(&one.solution.x), bits(&whole.solution.x));
     // A ring spanning the swarm is the whole swarm's best.
