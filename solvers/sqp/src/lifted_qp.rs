@@ -157,24 +157,35 @@ fn hessian_triplets(data: &QpData<'_>, columns: usize) -> Triplets {
     p
 }
 
+/// What the row screen of [`solve_qp`] goes by.
+pub(crate) struct Hint<'a> {
+    /// The last lifted step.
+    pub step: &'a [f64],
+    /// The inequality multipliers of the last subproblem solved (empty when
+    /// there is none).
+    pub multipliers: &'a [f64],
+}
+
 /// Solves the subproblem at `model`. With `settings.screen_rows`, Clarabel
 /// first sees only the inequality rows within twice the first-order change
-/// of `hint` (the last lifted step) of their bound; the rows it left out
-/// are then checked against the step, and any the step breaks are added
-/// and the subproblem solved again (on every row after [`SCREEN_ROUNDS`]
-/// screened solves). A convex subproblem solved on fewer rows whose
-/// solution satisfies the others is solved on all of them, so the screen
-/// changes the cost, not the step (up to Clarabel's tolerance). Left-out
-/// rows get zero multipliers. A hint not of the model's length keeps
-/// every row.
+/// of `hint.step` of their bound, and the rows that bound in the last
+/// subproblem (by their multipliers, when it had this model's rows: a row
+/// near its bound may lie beyond a tiny step's reach, and would otherwise
+/// cost a second solve); the rows it left out are then checked against the
+/// step, and any the step breaks are added and the subproblem solved again
+/// (on every row after [`SCREEN_ROUNDS`] screened solves). A convex
+/// subproblem solved on fewer rows whose solution satisfies the others is
+/// solved on all of them, so the screen changes the cost, not the step (up
+/// to Clarabel's tolerance). Left-out rows get zero multipliers. A step not
+/// of the model's length keeps every row.
 pub(crate) fn solve_qp(
     model: &SparseModel,
     data: &QpData<'_>,
     settings: &crate::Settings,
-    hint: &[f64],
+    hint: &Hint<'_>,
 ) -> Result<QpSolution, Error> {
     let m = model.inequalities.len();
-    let mut keep = if settings.screen_rows && hint.len() == model.columns(data.dim) {
+    let mut keep = if settings.screen_rows && hint.step.len() == model.columns(data.dim) {
         screened(model, hint)
     } else {
         vec![true; m]
@@ -208,20 +219,34 @@ pub(crate) fn solve_qp(
 /// Screened solves before the subproblem is solved on every row.
 const SCREEN_ROUNDS: usize = 3;
 
-/// Rows within twice the first-order change of `d` of their bound.
-fn screened(model: &SparseModel, d: &[f64]) -> Vec<bool> {
+/// Rows within twice the first-order change of `hint.step` of their bound,
+/// and the rows that bound by `hint.multipliers` when it has the model's
+/// length.
+fn screened(model: &SparseModel, hint: &Hint<'_>) -> Vec<bool> {
     let mut reach = vec![0.0; model.inequalities.len()];
     let c = &model.inequalities_jacobian;
     for ((&r, &col), &v) in c.rows.iter().zip(&c.cols).zip(&c.values) {
-        reach[r] += (v * d[col]).abs();
+        reach[r] += (v * hint.step[col]).abs();
     }
+    let largest = hint.multipliers.iter().fold(0.0_f64, |m, &l| m.max(l));
+    let recent = |i: usize| {
+        hint.multipliers.len() == reach.len()
+            && hint.multipliers[i] > BINDING_SHARE * largest
+            && largest > 0.0
+    };
     model
         .inequalities
         .iter()
-        .zip(reach)
-        .map(|(&ci, r)| ci + 2.0 * r + SCREEN_MARGIN * (1.0 + ci.abs()) >= 0.0)
+        .zip(&reach)
+        .enumerate()
+        .map(|(i, (&ci, r))| ci + 2.0 * r + SCREEN_MARGIN * (1.0 + ci.abs()) >= 0.0 || recent(i))
         .collect()
 }
+
+/// A multiplier above this share of the largest marks a row that bound
+/// (an interior-point solver leaves tiny positive multipliers on the
+/// others).
+const BINDING_SHARE: f64 = 1e-6;
 
 /// Relative margin of the screen: rows this near their bound are kept.
 const SCREEN_MARGIN: f64 = 1e-6;
@@ -436,7 +461,11 @@ mod tests {
             screen_rows: screen,
             ..crate::Settings::default()
         };
-        solve_qp(model, &data(), &settings, hint).expect("the subproblem solves")
+        let hint = Hint {
+            step: hint,
+            multipliers: &[],
+        };
+        solve_qp(model, &data(), &settings, &hint).expect("the subproblem solves")
     }
 
     #[test]
@@ -464,10 +493,38 @@ mod tests {
         assert!(full.z.iter().any(|z| z.abs() > 0.1));
     }
 
+    /// A step far too short to reach any of the fan's rows.
+    fn tiny_hint(multipliers: &[f64]) -> Hint<'_> {
+        Hint {
+            step: &[1e-3, 1e-3],
+            multipliers,
+        }
+    }
+
+    #[test]
+    fn the_rows_that_bound_last_time_are_screened_in() {
+        let model = fan();
+        let full = solve(&model, false, &[1e-3, 1e-3]);
+        let bound = &full.multipliers.inequalities;
+        let keep = screened(&model, &tiny_hint(bound));
+        let largest = bound.iter().fold(0.0_f64, |m, &l| m.max(l));
+        let binding: Vec<bool> = bound.iter().map(|&l| l > 1e-3 * largest).collect();
+        assert!(binding.iter().any(|&b| b) && !binding.iter().all(|&b| b));
+        assert_eq!(keep, binding);
+        // Their step breaks none of the rows left out: one solve suffices.
+        let screened_qp = solve_rows(&model, &data(), &crate::Settings::default(), &keep)
+            .expect("the subproblem solves");
+        assert!(broken_rows(&model, &keep, &screened_qp, &[1.0, 1.0]).is_empty());
+        // Multipliers of another model's rows are ignored.
+        assert!(screened(&model, &tiny_hint(&bound[1..]))
+            .iter()
+            .all(|&k| !k));
+    }
+
     #[test]
     fn a_tiny_hint_leaves_out_rows_and_they_are_added_back() {
         let model = fan();
-        let keep = screened(&model, &[1e-3, 1e-3]);
+        let keep = screened(&model, &tiny_hint(&[]));
         assert!(keep.iter().all(|&k| !k), "every row is far from its bound");
         let empty = solve_rows(&model, &data(), &crate::Settings::default(), &keep)
             .expect("the subproblem solves");

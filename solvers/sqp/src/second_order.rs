@@ -19,7 +19,7 @@
 //! started.
 
 use crate::frame::variable_scales;
-use crate::lifted_qp::{convexify, quadratic_form, solve_qp, QpData, QpSolution};
+use crate::lifted_qp::{convexify, quadratic_form, solve_qp, Hint, QpData, QpSolution};
 use crate::model::{norm, term_ranges, Values};
 use crate::{IterationRecord, Outcome, Settings, Timing};
 use nlp::Status;
@@ -225,8 +225,10 @@ struct Run<'a, P: ?Sized> {
     timing: Timing,
     /// Iterations done (each reported to the observer).
     iterations: usize,
-    /// The last subproblem's lifted step: the row screen's hint.
+    /// The last subproblem's lifted step and inequality multipliers: the
+    /// row screen's hint.
     last_step: Option<Vec<f64>>,
+    last_multipliers: Vec<f64>,
     /// Steps accepted since the last rejection or failure
     /// (`Settings::regrow_delay`).
     accepted_since_rejection: usize,
@@ -270,6 +272,7 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             timing,
             iterations: 0,
             last_step: None,
+            last_multipliers: Vec::new(),
             accepted_since_rejection: usize::MAX,
         })
     }
@@ -373,15 +376,19 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             penalty: self.penalty,
             term_dims: &self.dims,
         };
-        let first_hint;
-        let hint = match &self.last_step {
+        let first_step;
+        let step = match &self.last_step {
             Some(step) => step.as_slice(),
             None => {
-                first_hint = self.trust_box_step();
-                &first_hint
+                first_step = self.trust_box_step();
+                &first_step
             }
         };
-        let qp = solve_qp(&self.current.model, &data, self.settings, hint)?;
+        let hint = Hint {
+            step,
+            multipliers: &self.last_multipliers,
+        };
+        let qp = solve_qp(&self.current.model, &data, self.settings, &hint)?;
         let data = data_owned(&data);
         self.timing.subproblem_setup_s += qp.setup_time_s;
         self.timing.subproblem_solve_s += qp.solve_time_s;
@@ -392,6 +399,8 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
         self.failures = 0;
         let d: Vec<f64> = qp.z.iter().zip(&scale).map(|(z, s)| z * s).collect();
         self.last_step = Some(d.clone());
+        self.last_multipliers
+            .clone_from(&qp.multipliers.inequalities);
         let predicted = self.predicted_reduction(&d);
         let n = self.problem.dim();
         let binding = (0..n).any(|j| {
@@ -605,7 +614,10 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             &shifted,
             &data.borrow(&self.current.hessian, &self.dims),
             self.settings,
-            d,
+            &Hint {
+                step: d,
+                multipliers: &self.last_multipliers,
+            },
         )?;
         self.timing.subproblem_setup_s += qp.setup_time_s;
         self.timing.subproblem_solve_s += qp.solve_time_s;
