@@ -29,6 +29,9 @@ pub struct IterationRecord {
     /// Clarabel's status for the second-order correction subproblem, solved
     /// when the first trial point was rejected; `None` if none was solved.
     pub correction_status: Option<String>,
+    /// Shortened copies of a rejected step judged by value
+    /// (`Settings::backtracking_steps`); the step was accepted if one passed.
+    pub backtracks: usize,
 }
 
 /// Where a solve's time went, in seconds.

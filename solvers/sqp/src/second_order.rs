@@ -430,13 +430,24 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
                 }
             }
         }
+        let mut taken = step_norm;
+        let mut backtracks = 0;
+        if ratio < self.settings.ratio_reject {
+            let shorter;
+            (shorter, backtracks) = self.backtrack(&d, &limits);
+            if let Some((shorter, shorter_ratio, factor)) = shorter {
+                (x, ratio, taken) = (shorter, shorter_ratio, factor * step_norm);
+                self.radius *= factor;
+                self.accepted_since_rejection = 0;
+            }
+        }
         let accepted = ratio >= self.settings.ratio_reject;
         self.accepted_since_rejection = if accepted {
             self.accepted_since_rejection.saturating_add(1)
         } else {
             0
         };
-        self.radius = self.next_radius(ratio, step_norm, binding);
+        self.radius = self.next_radius(ratio, taken, binding);
         if qp.sigma > self.settings.feasibility_tolerance && !binding {
             self.penalty =
                 (self.penalty * self.settings.penalty_growth).min(self.settings.penalty_max);
@@ -450,6 +461,7 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             subproblem_iterations: first.subproblem_iterations + correction.iterations,
             subproblem_time_s: first.subproblem_time_s + correction.time_s,
             correction_status: correction.status,
+            backtracks,
             ..first
         };
         Ok((record, status))
@@ -489,6 +501,33 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             })
             .collect();
         (x, crossed)
+    }
+
+    /// The rejected lifted step `d` shortened by `shrink_factor`, up to
+    /// `backtracking_steps` times, each judged by value against its own
+    /// model prediction: the first that passes the ratio test, with its
+    /// ratio and length factor, and the number of shortenings judged.
+    fn backtrack(&mut self, d: &[f64], limits: &Limits) -> (Option<(Vec<f64>, f64, f64)>, usize) {
+        let mut factor = 1.0;
+        for tried in 1..=self.settings.backtracking_steps {
+            factor *= self.settings.shrink_factor;
+            let short: Vec<f64> = d.iter().map(|v| factor * v).collect();
+            let predicted = self.predicted_reduction(&short);
+            if predicted.is_nan() || predicted <= 0.0 {
+                return (None, tried - 1);
+            }
+            let x = (0..self.problem.dim())
+                .map(|j| {
+                    (self.current.x[j] + short[j])
+                        .clamp(limits.region_lower[j], limits.region_upper[j])
+                })
+                .collect();
+            let (x, ratio, _) = self.judge(x, predicted);
+            if ratio >= self.settings.ratio_reject {
+                return (Some((x, ratio, factor)), tried);
+            }
+        }
+        (None, self.settings.backtracking_steps)
     }
 
     /// The model is stationary on this side of a kink that holds the step
@@ -681,6 +720,7 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             subproblem_iterations: qp.iterations,
             subproblem_time_s: qp.setup_time_s + qp.solve_time_s,
             correction_status: None,
+            backtracks: 0,
         }
     }
 

@@ -85,6 +85,15 @@ pub struct Settings {
     /// exact up to a kink just beyond the radius alternates: accepted at r,
     /// grown to 2r, rejected, shrunk to r. Default `0`.
     pub regrow_delay: usize,
+    /// Second-order solver: a step still rejected after its second-order
+    /// correction is tried again shortened by `shrink_factor`, up to this
+    /// many times, each judged by value against its own model prediction
+    /// (no further subproblem); the first that passes the ratio test is
+    /// accepted and the radius shrinks to its length. It saves a subproblem
+    /// where the model is exact up to a kink just inside the radius (phase
+    /// 1's collocation by height and its crossing rule). `0` rejects at
+    /// once. Default `2`.
+    pub backtracking_steps: usize,
     /// Consecutive failed Clarabel solves before the solve ends with
     /// [`nlp::Status::SubproblemFailed`]. Default `3`.
     pub max_subproblem_failures: usize,
@@ -180,6 +189,7 @@ impl Default for Settings {
             shrink_factor: 0.5,
             grow_factor: 2.0,
             regrow_delay: 0,
+            backtracking_steps: 2,
             max_subproblem_failures: 3,
             subproblem_max_iterations: 200,
             subproblem_tolerance: 1e-9,

@@ -545,6 +545,7 @@ impl<'a, P: Smooth + ?Sized> Run<'a, P> {
             subproblem_iterations: solution.iterations + correction.map_or(0, |c| c.iterations),
             subproblem_time_s: solution.time_s + correction.map_or(0.0, |c| c.time_s),
             correction_status: correction.map(|c| c.status.clone()),
+            backtracks: 0,
         }
     }
 

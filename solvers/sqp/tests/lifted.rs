@@ -6,7 +6,7 @@ mod lifted_problems;
 
 use lifted_problems::{
     derivative_error, random_multipliers, violation_and_objective, AtColumns, Functions, Hs14,
-    Hs35, Hs39, Hs43, Hs6, Hs71, Minimax3, Pendulum, Rng,
+    Hs35, Hs39, Hs43, Hs6, Hs71, Kinked, Minimax3, Pendulum, Rng,
 };
 use nlp::{Error, History, Lifted, Multipliers, Problem, RowValues, SparseModel, Status};
 use sqp::{solve_lifted, IterationRecord, Outcome, Settings};
@@ -643,13 +643,15 @@ fn an_objective_target_ends_the_solve_once_reached() {
     assert!(solve_lifted(&p, &Hs71::START, &nan, &mut nlp::NoObserver).is_err());
 }
 
-/// Solves `p` from `start` with `regrow_delay = delay`; returns the
+/// Solves `p` from `start` with `regrow_delay = delay` and no
+/// backtracking (which would accept some rejected steps); returns the
 /// outcome and how often the trust radius grew right after iteration `k`
 /// although step `k − 1` was rejected (step `k` accepted): the regrowth
 /// that the delay holds back.
 fn with_regrow_delay<P: Lifted>(p: &P, start: &[f64], delay: usize) -> (Outcome, usize) {
     let settings = Settings {
         regrow_delay: delay,
+        backtracking_steps: 0,
         ..accurate()
     };
     let mut log = History::default();
@@ -712,4 +714,45 @@ fn the_log_records_the_second_order_corrections() {
         "{solved:?}"
     );
     assert!(corrections(false).is_empty());
+}
+
+/// On [`Kinked`], whose models are exact up to a kink, a step rejected
+/// beyond a kink is accepted shortened: with backtracking the solve
+/// reaches the same optimum in fewer iterations (subproblems), and the
+/// log records the backtracked acceptances.
+#[test]
+fn backtracking_accepts_a_shortened_step_short_of_a_kink() {
+    let p = Kinked::problem();
+    let solve = |steps: usize| {
+        let settings = Settings {
+            backtracking_steps: steps,
+            stall_iterations: 0,
+            ..accurate()
+        };
+        let mut log = History::<IterationRecord>::default();
+        let outcome = solve_lifted(&p, &Kinked::START, &settings, &mut log).unwrap();
+        report(&format!("kinked, backtracking {steps}"), &outcome, 0.0);
+        (outcome, log.0)
+    };
+    let (plain, plain_log) = solve(0);
+    let (shortened, log) = solve(2);
+    for outcome in [&plain, &shortened] {
+        assert!(
+            (outcome.objective - Kinked::OPTIMUM).abs() < 1e-5 && outcome.max_violation <= 1e-10,
+            "J = {}, violation {}",
+            outcome.objective,
+            outcome.max_violation
+        );
+    }
+    assert!(plain_log.iter().all(|r| r.backtracks == 0));
+    assert!(
+        log.iter().any(|r| r.accepted && r.backtracks > 0),
+        "{log:?}"
+    );
+    assert!(
+        log.len() < plain_log.len(),
+        "{} iterations with backtracking, {} without",
+        log.len(),
+        plain_log.len()
+    );
 }

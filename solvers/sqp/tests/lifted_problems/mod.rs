@@ -740,3 +740,41 @@ impl Rng {
             .collect()
     }
 }
+
+/// Minimise `a` subject to `a ≥ φ(b)` on `[−10, 10]²`, `φ` convex and
+/// piecewise linear in `|b − 5|` with kinks at 0, 1, 2, 3 and 4 (slopes
+/// 0.5 to 2.5): every model is exact up to the next kink, where the
+/// slope of the constraint drops, like phase 1's collocation by height.
+/// The optimum is `(0, 5)`, objective term `a + 20`.
+pub struct Kinked;
+
+impl Kinked {
+    pub const OPTIMUM: f64 = 20.0;
+    pub const START: [f64; 2] = [10.0, -5.0];
+    pub fn problem() -> Dense<Kinked> {
+        Dense {
+            f: Kinked,
+            lo: vec![-10.0; 2],
+            hi: vec![10.0; 2],
+            dims: vec![1],
+        }
+    }
+}
+
+impl Functions for Kinked {
+    fn rows<T: DualNum<Primitive = f64>>(&self, x: &[T]) -> (Vec<T>, Vec<T>) {
+        let offset = x[1].clone() - 5.0;
+        let distance = if offset.re() < 0.0 { -offset } else { offset };
+        let phi = (0..5)
+            .map(|k| {
+                let beyond = distance.clone() - k as f64;
+                if beyond.re() > 0.0 {
+                    beyond * 0.5
+                } else {
+                    T::zero()
+                }
+            })
+            .sum::<T>();
+        (vec![x[0].clone() + 20.0], vec![phi - x[0].clone()])
+    }
+}
