@@ -876,8 +876,10 @@ fn rk4_reimplementation_is_exact_on_closed_forms() {
     assert!((wrap(3.0 * PI / 2.0) + PI / 2.0).abs() < 1e-12);
 }
 
-fn small_run(sc: &Scenario, seed: u64, whole: bool) -> RunRecord {
-    let settings = RunSettings::new(
+/// The small swarm of [`SWARM`] × [`ITERATIONS`] with the whole swarm's
+/// best, at `seed`.
+fn small_settings(sc: &Scenario, seed: u64) -> RunSettings {
+    RunSettings::new(
         sc,
         &Overrides {
             swarm_size: Some(SWARM),
@@ -887,7 +889,11 @@ fn small_run(sc: &Scenario, seed: u64, whole: bool) -> RunRecord {
             phase2_neighbourhood: Some(0),
             ..Default::default()
         },
-    );
+    )
+}
+
+fn small_run(sc: &Scenario, seed: u64, whole: bool) -> RunRecord {
+    let settings = small_settings(sc, seed);
     if whole {
         run_whole(sc, &settings)
     } else {
@@ -1042,17 +1048,7 @@ fn closed_loop_trajectories_resimulate_and_verdicts_hold() {
     let mut checked = 0;
     for seed in 0..3 {
         let open = small_run(&sc, seed, false);
-        let settings = RunSettings::new(
-            &sc,
-            &Overrides {
-                swarm_size: Some(SWARM),
-                iterations: Some(ITERATIONS),
-                seed: Some(seed),
-                neighbourhood: Some(0),
-                phase2_neighbourhood: Some(0),
-                ..Default::default()
-            },
-        );
+        let settings = small_settings(&sc, seed);
         let closed = uaav_auv_bench::harness::run_closed_loop(&sc, &settings, &open).unwrap();
         checked += usize::from(closed.closed_loop.is_some());
         findings.extend(check_run(&sc, &closed, false).findings);

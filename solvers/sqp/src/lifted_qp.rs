@@ -229,11 +229,8 @@ fn screened(model: &SparseModel, hint: &Hint<'_>) -> Vec<bool> {
         reach[r] += (v * hint.step[col]).abs();
     }
     let largest = hint.multipliers.iter().fold(0.0_f64, |m, &l| m.max(l));
-    let recent = |i: usize| {
-        hint.multipliers.len() == reach.len()
-            && hint.multipliers[i] > BINDING_SHARE * largest
-            && largest > 0.0
-    };
+    let same_rows = hint.multipliers.len() == reach.len();
+    let recent = |i: usize| same_rows && hint.multipliers[i] > BINDING_SHARE * largest;
     model
         .inequalities
         .iter()

@@ -17,9 +17,9 @@
 //! A rejected step gets a second-order correction, then, if still
 //! rejected, is tried at fractions of its length judged by value
 //! ([`Settings::backtracking_steps`]): a model exact up to a kink inside
-//! the step passes there, where no correction helps. The best point seen (violation beyond the feasibility tolerance first,
-//! then objective) is returned, so the solve never ends worse than it
-//! started.
+//! the step passes there, where no correction helps. The best point seen
+//! (violation beyond the feasibility tolerance first, then objective) is
+//! returned, so the solve never ends worse than it started.
 
 use crate::frame::variable_scales;
 use crate::lifted_qp::{convexify, quadratic_form, solve_qp, Hint, QpData, QpSolution};
@@ -433,22 +433,21 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
                 }
             }
         }
-        let mut taken = step_norm;
-        let mut backtracks = 0;
+        let (mut taken, mut backtracks, mut shortened) = (step_norm, 0, false);
         if ratio < self.settings.ratio_reject {
             let shorter;
             (shorter, backtracks) = self.backtrack(&d, &limits);
             if let Some((shorter, shorter_ratio, factor)) = shorter {
-                (x, ratio, taken) = (shorter, shorter_ratio, factor * step_norm);
+                (x, ratio, taken, shortened) = (shorter, shorter_ratio, factor * step_norm, true);
                 self.radius *= factor;
-                self.accepted_since_rejection = 0;
             }
         }
         let accepted = ratio >= self.settings.ratio_reject;
-        self.accepted_since_rejection = if accepted {
-            self.accepted_since_rejection.saturating_add(1)
-        } else {
-            0
+        // A shortened step is the first success after the full step's rejection.
+        self.accepted_since_rejection = match (accepted, shortened) {
+            (false, _) => 0,
+            (true, true) => 1,
+            (true, false) => self.accepted_since_rejection.saturating_add(1),
         };
         self.radius = self.next_radius(ratio, taken, binding);
         if qp.sigma > self.settings.feasibility_tolerance && !binding {
