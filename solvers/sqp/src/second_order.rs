@@ -286,6 +286,9 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             if self.on_target() {
                 return Ok(Status::Converged);
             }
+            if k == 0 && self.settings.start_multipliers {
+                self.model_start_with_multipliers()?;
+            }
             let (record, status) = self.iteration(k)?;
             observer.observe(k, &record);
             self.iterations += 1;
@@ -364,21 +367,56 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
         }
     }
 
+    /// The subproblem's data at the current point.
+    fn qp_data<'b>(&'b self, scale: &'b [f64], limits: &'b Limits) -> QpData<'b> {
+        QpData {
+            dim: self.problem.dim(),
+            scale,
+            step_lower: &limits.step_lower,
+            step_upper: &limits.step_upper,
+            hessian: &self.current.hessian,
+            proximal: self.settings.proximal_weight * self.objective_scale,
+            penalty: self.penalty,
+            term_dims: &self.dims,
+        }
+    }
+
+    /// [`Settings::start_multipliers`]: models the start again with the
+    /// multipliers of the subproblem solved on its curvature-free model;
+    /// that subproblem's step becomes the row screen's hint. Nothing
+    /// changes when the subproblem fails.
+    fn model_start_with_multipliers(&mut self) -> Result<(), Error> {
+        let scale = self.scales();
+        let limits = self.step_limits();
+        let hint_step = self.trust_box_step();
+        let hint = Hint {
+            step: &hint_step,
+            multipliers: &[],
+        };
+        let qp = solve_qp(
+            &self.current.model,
+            &self.qp_data(&scale, &limits),
+            self.settings,
+            &hint,
+        )?;
+        self.timing.subproblem_setup_s += qp.setup_time_s;
+        self.timing.subproblem_solve_s += qp.solve_time_s;
+        if qp.usable {
+            self.last_step = Some(qp.z.iter().zip(&scale).map(|(z, s)| z * s).collect());
+            self.last_multipliers
+                .clone_from(&qp.multipliers.inequalities);
+            let x = self.current.x.clone();
+            self.move_to(&x, &qp.multipliers);
+        }
+        Ok(())
+    }
+
     fn iteration(&mut self, k: usize) -> Result<(IterationRecord, Option<Status>), Error> {
         let radius = self.radius;
         let scale = self.scales();
         let limits = self.step_limits();
         let (step_lower, step_upper) = (&limits.step_lower, &limits.step_upper);
-        let data = QpData {
-            dim: self.problem.dim(),
-            scale: &scale,
-            step_lower,
-            step_upper,
-            hessian: &self.current.hessian,
-            proximal: self.settings.proximal_weight * self.objective_scale,
-            penalty: self.penalty,
-            term_dims: &self.dims,
-        };
+        let data = self.qp_data(&scale, &limits);
         let first_step;
         let step = match &self.last_step {
             Some(step) => step.as_slice(),

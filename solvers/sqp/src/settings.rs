@@ -65,6 +65,14 @@ pub struct Settings {
     /// subproblem with values shifted to the trial point) before shrinking
     /// the trust region. Default `true`.
     pub second_order_correction: bool,
+    /// Second-order solver: before its first step, solve the subproblem
+    /// once on the start's model without curvature (no multipliers are
+    /// known there) and model the start again with that subproblem's
+    /// multipliers, so that the first step, like every later one, sees the
+    /// Lagrangian's Hessian. Without it the first step is first-order: it
+    /// runs to the trust box's corner and is often rejected. Default `false`
+    /// (README, "Settings of the refinement": not faster).
+    pub start_multipliers: bool,
     /// Steps with merit ratio `ρ = actual / predicted` below this are
     /// rejected (SCvx ρ0, dimensionless). Default `1e-4`.
     pub ratio_reject: f64,
@@ -183,6 +191,7 @@ impl Default for Settings {
             proximal_weight: 1e-4,
             quasi_newton: true,
             second_order_correction: true,
+            start_multipliers: false,
             ratio_reject: 1e-4,
             ratio_shrink: 0.25,
             ratio_grow: 0.75,

@@ -756,3 +756,41 @@ fn backtracking_accepts_a_shortened_step_short_of_a_kink() {
         plain_log.len()
     );
 }
+
+/// `start_multipliers`: the first step's model carries the Lagrangian's
+/// curvature (from a curvature-free subproblem's multipliers), so on HS71,
+/// whose constraints are curved, the first step's merit ratio is nearer 1
+/// than the first-order step's, and both runs reach the optimum.
+#[test]
+fn start_multipliers_give_the_first_step_the_curvature() {
+    let p = Hs71::problem();
+    let solve = |start_multipliers: bool| {
+        let settings = Settings {
+            start_multipliers,
+            ..accurate()
+        };
+        let mut log = History::<IterationRecord>::default();
+        let outcome = solve_lifted(&p, &Hs71::START, &settings, &mut log).unwrap();
+        report(
+            &format!("hs71, start multipliers {start_multipliers}"),
+            &outcome,
+            0.0,
+        );
+        (outcome, log.0)
+    };
+    let (plain, plain_log) = solve(false);
+    let (estimated, log) = solve(true);
+    for outcome in [&plain, &estimated] {
+        assert!(
+            (outcome.objective - Hs71::OPTIMUM).abs() < 1e-6,
+            "J = {}",
+            outcome.objective
+        );
+    }
+    let (first, plain_first) = (log[0].ratio, plain_log[0].ratio);
+    assert!(log[0].accepted && plain_log[0].accepted);
+    assert!(
+        (1.0 - first).abs() < (1.0 - plain_first).abs(),
+        "first ratio {first} with start multipliers, {plain_first} without"
+    );
+}
