@@ -11,6 +11,8 @@
 //!   harness builds them: `phase2`, `phase1` (free tf1) and `whole` (free
 //!   contact time, from the first re-timed start) by the default
 //!   second-order `sqp::solve_lifted`, `phase2_first_order` by `sqp::solve`.
+//! - `lifted_model`: one second-order linearisation (`nlp::Lifted::model`,
+//!   every row weighted) of phase 2 and of phase 1 at those start points.
 //! - `pso_solve_one_core`: the same three solves on a one-thread pool.
 //! - Scaling groups, each printing the exponent `p` of `time ∝ x^p` fitted
 //!   to its mean times: `pso_phase2_points` (D = 10–80),
@@ -294,6 +296,33 @@ fn bench_sqp(c: &mut Criterion) {
         })
     });
     group.finish();
+
+    let mut group = c.benchmark_group("lifted_model");
+    bench_lifted_model(&mut group, "phase2", &phase2, &x0);
+    bench_lifted_model(&mut group, "phase1", &free, &x1);
+    group.finish();
+}
+
+/// One linearisation of `problem` at `x` with every row weighted by one, so
+/// that every block's Lagrangian Hessian is formed, as in an SQP iteration
+/// after the first.
+fn bench_lifted_model<P: nlp::Lifted>(
+    group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    name: &str,
+    problem: &P,
+    x: &[f64],
+) {
+    let mut model = nlp::SparseModel::default();
+    problem.model(x, None, &mut model);
+    let ones = |n: usize| vec![1.0; n];
+    let multipliers = nlp::Multipliers {
+        terms: ones(model.terms.len()),
+        equalities: ones(model.equalities.len()),
+        inequalities: ones(model.inequalities.len()),
+    };
+    group.bench_function(name, |b| {
+        b.iter(|| problem.model(black_box(x), Some(&multipliers), &mut model))
+    });
 }
 
 /// The PSO's best point of `problem` (a set-up solve, outside the timing).
