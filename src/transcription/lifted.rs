@@ -14,19 +14,20 @@
 //! simulation of `x`, so every row equals the single-shooting row at the
 //! same point.
 
+use super::sym_dual::{self, SymDual2};
 use crate::model::{Family, Real, Sink, State};
 use nalgebra::{Const, U1};
-use num_dual::{Dual2SVec64, DualSVec64};
+use num_dual::DualSVec64;
 
 /// Most inputs a block may have.
-pub const LOCAL: usize = 14;
+pub const LOCAL: usize = sym_dual::DIRECTIONS;
 
 /// First-order scalar of a values pass (its gradient tells constant rows).
 type Dual1 = DualSVec64<LOCAL>;
 /// Second-order scalar of a model pass.
-type Dual2 = Dual2SVec64<LOCAL>;
+type Dual2 = SymDual2;
 
-crate::model::real::impl_real_for_dual!(Dual1, Dual2);
+crate::model::real::impl_real_for_dual!(Dual1);
 
 /// One input of a block.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -133,21 +134,18 @@ impl Seeded for Dual1 {
 
 impl Seeded for Dual2 {
     fn seed(value: f64, direction: Option<usize>) -> Self {
-        let d = Dual2::from_re(value);
-        direction.map_or(d, |i| d.derivative(i))
+        direction.map_or(SymDual2::cst(value), |i| SymDual2::variable(value, i))
     }
     fn gradient(&self) -> [f64; LOCAL] {
-        let v = self.v1.unwrap_generic(U1, Const::<LOCAL>);
-        std::array::from_fn(|i| v[i])
+        SymDual2::gradient(self)
     }
     fn add_hessian(&self, weight: f64, out: &mut [f64]) {
         if weight == 0.0 {
             return;
         }
-        let h = self.v2.unwrap_generic(Const::<LOCAL>, Const::<LOCAL>);
         for a in 0..LOCAL {
             for b in 0..LOCAL {
-                out[a * LOCAL + b] += weight * h[(a, b)];
+                out[a * LOCAL + b] += weight * self.second(a, b);
             }
         }
     }

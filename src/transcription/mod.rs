@@ -15,6 +15,7 @@ pub mod lifted;
 pub mod phase1;
 pub mod phase1_free;
 pub mod phase2;
+mod sym_dual;
 pub mod violations;
 pub mod whole;
 pub mod whole_free;
