@@ -302,7 +302,7 @@ impl Real for SymDual2 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use num_dual::{Dual2SVec64, DualNum};
+    use num_dual::Dual2SVec64;
 
     type Reference = Dual2SVec64<DIRECTIONS>;
     crate::model::real::impl_real_for_dual!(Reference);
