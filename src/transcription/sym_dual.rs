@@ -70,6 +70,7 @@ impl SymDual2 {
         v
     }
 
+    /// The first derivatives.
     pub fn gradient(&self) -> [f64; DIRECTIONS] {
         self.gradient
     }
