@@ -140,13 +140,8 @@ impl Seeded for Dual2 {
         SymDual2::gradient(self)
     }
     fn add_hessian(&self, weight: f64, out: &mut [f64]) {
-        if weight == 0.0 {
-            return;
-        }
-        for a in 0..LOCAL {
-            for b in 0..LOCAL {
-                out[a * LOCAL + b] += weight * self.second(a, b);
-            }
+        if weight != 0.0 {
+            self.add_weighted_hessian(weight, out);
         }
     }
 }

@@ -31,13 +31,6 @@ pub struct SymDual2 {
     hessian: [f64; PAIRS],
 }
 
-/// Position of the pair `(i, j)`, `i ≤ j`, in the packed upper triangle
-/// (row by row: row `i` holds `(i, i..DIRECTIONS)`).
-fn pair(i: usize, j: usize) -> usize {
-    debug_assert!(i <= j && j < DIRECTIONS);
-    i * DIRECTIONS - i * (i + 1) / 2 + j
-}
-
 /// The packed upper triangle with entry `k` = `entry(k, i, j)`.
 fn pairs(mut entry: impl FnMut(usize, usize, usize) -> f64) -> [f64; PAIRS] {
     let mut h = [0.0; PAIRS];
@@ -75,9 +68,20 @@ impl SymDual2 {
         self.gradient
     }
 
-    /// `∂²/∂i∂j`.
-    pub fn second(&self, i: usize, j: usize) -> f64 {
-        self.hessian[pair(i.min(j), i.max(j))]
+    /// `out += weight · H`, `out` the full `DIRECTIONS × DIRECTIONS` Hessian
+    /// row by row (both triangles).
+    pub fn add_weighted_hessian(&self, weight: f64, out: &mut [f64]) {
+        let mut k = 0;
+        for i in 0..DIRECTIONS {
+            for j in i..DIRECTIONS {
+                let v = weight * self.hessian[k];
+                out[i * DIRECTIONS + j] += v;
+                if i != j {
+                    out[j * DIRECTIONS + i] += v;
+                }
+                k += 1;
+            }
+        }
     }
 
     /// Every entry times `f` (num-dual's product with a scalar).
@@ -306,6 +310,20 @@ mod tests {
     use num_dual::Dual2SVec64;
 
     type Reference = Dual2SVec64<DIRECTIONS>;
+
+    /// Position of the pair `(i, j)`, `i ≤ j`, in the packed upper triangle
+    /// (row by row: row `i` holds `(i, i..DIRECTIONS)`).
+    fn pair(i: usize, j: usize) -> usize {
+        debug_assert!(i <= j && j < DIRECTIONS);
+        i * DIRECTIONS - i * (i + 1) / 2 + j
+    }
+
+    impl SymDual2 {
+        /// `∂²/∂i∂j`.
+        fn second(&self, i: usize, j: usize) -> f64 {
+            self.hessian[pair(i.min(j), i.max(j))]
+        }
+    }
     crate::model::real::impl_real_for_dual!(Reference);
 
     /// An expression with every operation of [`Real`], constants mixed in,
@@ -381,6 +399,16 @@ mod tests {
         assert!((0..DIRECTIONS).all(|i| (0..DIRECTIONS).all(|j| y.second(i, j) == 0.0)));
         let z = x * x;
         assert_eq!((z.gradient()[2], z.second(2, 2)), (6.0, 2.0));
+        let mut full = vec![1.0; DIRECTIONS * DIRECTIONS];
+        (z * SymDual2::variable(1.0, 4)).add_weighted_hessian(0.5, &mut full);
+        for (p, v) in full.iter().enumerate() {
+            let expected = match (p / DIRECTIONS, p % DIRECTIONS) {
+                (2, 2) => 1.0 + 0.5 * 2.0,
+                (2, 4) | (4, 2) => 1.0 + 0.5 * 6.0,
+                _ => 1.0,
+            };
+            assert_eq!(*v, expected, "entry {p}");
+        }
         assert_eq!(pair(DIRECTIONS - 1, DIRECTIONS - 1), PAIRS - 1);
         assert_eq!(pair(1, 1), DIRECTIONS);
     }
