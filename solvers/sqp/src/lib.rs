@@ -67,6 +67,7 @@
 
 #![warn(missing_docs)]
 
+mod csc;
 mod frame;
 mod lifted_qp;
 mod model;

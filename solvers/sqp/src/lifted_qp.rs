@@ -22,8 +22,8 @@
 //! every subproblem feasible with one extra variable; its merit is the ℓ∞
 //! exact penalty `J + μ max(0, max_i c_i)`.
 
+use crate::csc::csc_from_triplets;
 use crate::model::term_ranges;
-use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use nalgebra::{DMatrix, SymmetricEigen};
 use nlp::{Error, HessianBlock, Multipliers, SparseModel, Triplets};
@@ -333,8 +333,8 @@ fn solve_rows(
             .iter()
             .map(|&t| SupportedConeT::SecondOrderConeT(t + 1)),
     );
-    let a = CscMatrix::new_from_triplets(n_rows, columns + 2, a.rows, a.cols, a.values);
-    let p = CscMatrix::new_from_triplets(columns + 2, columns + 2, p.rows, p.cols, p.values);
+    let a = csc_from_triplets(n_rows, columns + 2, &a);
+    let p = csc_from_triplets(columns + 2, columns + 2, &p);
     let mut solver = DefaultSolver::new(
         &p,
         &q,
