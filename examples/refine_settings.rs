@@ -40,6 +40,7 @@ fn apply(variant: &str, sqp: &mut uaav_auv_bench::scenario::SqpSettings) {
             "backtrack-0" => settings.backtracking_steps = 0,
             "backtrack-1" => settings.backtracking_steps = 1,
             "backtrack-3" => settings.backtracking_steps = 3,
+            "shrink-past-backtracks" => settings.shrink_past_backtracks = true,
             "regrow-1" => settings.regrow_delay = 1,
             "regrow-2" => settings.regrow_delay = 2,
             "radius-0.03" => settings.trust_radius_initial = 0.03,

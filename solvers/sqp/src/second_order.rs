@@ -478,6 +478,8 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             if let Some((shorter, shorter_ratio, factor)) = shorter {
                 (x, ratio, taken, shortened) = (shorter, shorter_ratio, factor * step_norm, true);
                 self.radius *= factor;
+            } else if self.settings.shrink_past_backtracks {
+                taken = step_norm * self.settings.shrink_factor.powi(backtracks as i32);
             }
         }
         let accepted = ratio >= self.settings.ratio_reject;

@@ -102,6 +102,15 @@ pub struct Settings {
     /// 1's collocation by height and its crossing rule). `0` rejects at
     /// once. Default `2`.
     pub backtracking_steps: usize,
+    /// Second-order solver: after a rejection whose shortened copies were
+    /// all rejected too, the trust radius shrinks below the shortest copy
+    /// judged (`shrink_factor` times its length) instead of below the full
+    /// step: the model is already known to fail at that length, and
+    /// halving from the full step would solve subproblems for steps about
+    /// as long as the copies. Default `false` (README, "Settings of the
+    /// refinement", "Shrinking past the halvings": fewer iterations, but
+    /// a longer tf1 on static and a slower whole method on moving-known).
+    pub shrink_past_backtracks: bool,
     /// Consecutive failed Clarabel solves before the solve ends with
     /// [`nlp::Status::SubproblemFailed`]. Default `3`.
     pub max_subproblem_failures: usize,
@@ -199,6 +208,7 @@ impl Default for Settings {
             grow_factor: 2.0,
             regrow_delay: 0,
             backtracking_steps: 2,
+            shrink_past_backtracks: false,
             max_subproblem_failures: 3,
             subproblem_max_iterations: 200,
             subproblem_tolerance: 1e-9,

@@ -757,6 +757,48 @@ fn backtracking_accepts_a_shortened_step_short_of_a_kink() {
     );
 }
 
+/// `shrink_past_backtracks`: after a rejection whose halvings were all
+/// rejected too, the next radius lies below the shortest halving judged
+/// (`shrink_factor³` of the radius after two halvings); without it, it is
+/// only halved. Both solves still reach the optimum.
+#[test]
+fn shrinking_past_the_halvings_puts_the_radius_below_them() {
+    let p = Hs71::problem();
+    let solve = |shrink_past_backtracks: bool| {
+        let settings = Settings {
+            shrink_past_backtracks,
+            ..accurate()
+        };
+        let mut log = History::<IterationRecord>::default();
+        let outcome = solve_lifted(&p, &Hs71::START, &settings, &mut log).unwrap();
+        assert!(
+            (outcome.objective - Hs71::OPTIMUM).abs() < 1e-6 && outcome.max_violation <= 1e-10,
+            "J = {}, violation {}",
+            outcome.objective,
+            outcome.max_violation
+        );
+        // (radius of a fully rejected step, the next radius) pairs.
+        log.0
+            .windows(2)
+            .filter(|w| !w[0].accepted && w[0].backtracks == 2 && w[0].ratio.is_finite())
+            .map(|w| (w[0].trust_radius, w[1].trust_radius))
+            .collect::<Vec<_>>()
+    };
+    let shrink = Settings::default().shrink_factor;
+    let past = solve(true);
+    assert!(!past.is_empty(), "no step was rejected after its halvings");
+    assert!(
+        past.iter()
+            .all(|&(r, next)| next <= shrink.powi(3) * r * (1.0 + 1e-12)),
+        "{past:?}"
+    );
+    let halved = solve(false);
+    assert!(
+        halved.iter().any(|&(r, next)| next > shrink.powi(3) * r),
+        "{halved:?}"
+    );
+}
+
 /// `start_multipliers`: the first step's model carries the Lagrangian's
 /// curvature (from a curvature-free subproblem's multipliers), so on HS71,
 /// whose constraints are curved, the first step's merit ratio is nearer 1
