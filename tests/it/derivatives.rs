@@ -11,9 +11,15 @@
 //! row in emission order and the rows at x, x + h e_j and x − h e_j align
 //! one to one (the family sequence of the plain simulation is compared to
 //! make sure of it; a column where it changes is skipped and counted). The
-//! central difference reads the `terms` / `constraints` values of
-//! `linearize` itself at x ± h e_j, with h = 3e-6 · max(1, |x_j|) (see
-//! [`STEP`]) and the step actually taken in floating point as the divisor.
+//! central difference reads the terms and rows of the plain f64
+//! simulation at x − h e_j, x and x + h e_j, with h = 3e-6 · max(1, |x_j|)
+//! (see [`STEP`]) and the step actually taken in floating point as the
+//! divisor. Those are the values `linearize` returns, less the constant
+//! backoff of its non-constant rows (checked at x, to rounding), so their
+//! differences are `linearize`'s own; reading them from `linearize` at
+//! x ± h e_j formed a 121-direction dual Jacobian of 10 000 slots at each
+//! of 242 probes a point, and made these the slowest tests of the suite
+//! (phase 2 30 s, the whole method 21 s, single-threaded).
 //!
 //! An entry passes when |J_ad − J_fd| ≤ 1e-6 · max(1, |J_fd|). The
 //! transcription is only piecewise smooth (medium switches, Eq. 6's
@@ -591,23 +597,24 @@ fn check_case<P: Subject>(case: &Case<P>, exempt: Option<Family>) -> Tally {
         let nth = rows.families[..i].iter().filter(|&&g| g == f).count();
         format!("row {i} ({} #{nth})", f.name())
     };
-    let mut lp = Linearization::for_problem(p);
-    let mut lm = Linearization::for_problem(p);
+    let (mut plus, mut minus) = ((Vec::new(), Rows::default()), (Vec::new(), Rows::default()));
     for j in 0..n {
         let class = (j / points).min(6);
-        let (mut same_p, mut same_m) = (false, false);
         let steps = probe(x, j, step(x, j), |side, xs| {
-            let (lin, same) = match side {
-                Side::Plus => (&mut lp, &mut same_p),
-                Side::Minus => (&mut lm, &mut same_m),
+            let values = match side {
+                Side::Plus => &mut plus,
+                Side::Minus => &mut minus,
             };
-            p.linearize(xs, lin);
-            *same = p.plain(xs).1.families == rows.families;
+            *values = p.plain(xs);
         });
+        let (same_p, same_m) = (
+            plus.1.families == rows.families,
+            minus.1.families == rows.families,
+        );
 
         for k in 0..lin.terms.len() {
             let ad = lin.terms_jacobian[k * n + j];
-            let f = (lm.terms[k], lin.terms[k], lp.terms[k]);
+            let f = (minus.0[k], terms[k], plus.0[k]);
             let what = || format!("{}: term {k} wrt {}", case.label, variable(j, points));
             tally.note(judge(ad, f, steps, TOLERANCE), None, class, what);
         }
@@ -618,7 +625,7 @@ fn check_case<P: Subject>(case: &Case<P>, exempt: Option<Family>) -> Tally {
         }
         for i in 0..m {
             let ad = lin.constraints_jacobian[i * n + j];
-            let f = (lm.constraints[i], lin.constraints[i], lp.constraints[i]);
+            let f = (minus.1.values[i], rows.values[i], plus.1.values[i]);
             let what = || {
                 format!(
                     "{}: {} wrt {}",
