@@ -757,20 +757,24 @@ fn backtracking_accepts_a_shortened_step_short_of_a_kink() {
     );
 }
 
+/// HS71 from its start under `settings`, with the iteration log.
+fn hs71_logged(settings: &Settings) -> (Outcome, Vec<IterationRecord>) {
+    let mut log = History::<IterationRecord>::default();
+    let outcome = solve_lifted(&Hs71::problem(), &Hs71::START, settings, &mut log).unwrap();
+    (outcome, log.0)
+}
+
 /// `shrink_past_backtracks`: after a rejection whose halvings were all
 /// rejected too, the next radius lies below the shortest halving judged
 /// (`shrink_factor³` of the radius after two halvings); without it, it is
 /// only halved. Both solves still reach the optimum.
 #[test]
 fn shrinking_past_the_halvings_puts_the_radius_below_them() {
-    let p = Hs71::problem();
     let solve = |shrink_past_backtracks: bool| {
-        let settings = Settings {
+        let (outcome, log) = hs71_logged(&Settings {
             shrink_past_backtracks,
             ..accurate()
-        };
-        let mut log = History::<IterationRecord>::default();
-        let outcome = solve_lifted(&p, &Hs71::START, &settings, &mut log).unwrap();
+        });
         assert!(
             (outcome.objective - Hs71::OPTIMUM).abs() < 1e-6 && outcome.max_violation <= 1e-10,
             "J = {}, violation {}",
@@ -778,8 +782,7 @@ fn shrinking_past_the_halvings_puts_the_radius_below_them() {
             outcome.max_violation
         );
         // (radius of a fully rejected step, the next radius) pairs.
-        log.0
-            .windows(2)
+        log.windows(2)
             .filter(|w| !w[0].accepted && w[0].backtracks == 2 && w[0].ratio.is_finite())
             .map(|w| (w[0].trust_radius, w[1].trust_radius))
             .collect::<Vec<_>>()
@@ -805,20 +808,17 @@ fn shrinking_past_the_halvings_puts_the_radius_below_them() {
 /// than the first-order step's, and both runs reach the optimum.
 #[test]
 fn start_multipliers_give_the_first_step_the_curvature() {
-    let p = Hs71::problem();
     let solve = |start_multipliers: bool| {
-        let settings = Settings {
+        let (outcome, log) = hs71_logged(&Settings {
             start_multipliers,
             ..accurate()
-        };
-        let mut log = History::<IterationRecord>::default();
-        let outcome = solve_lifted(&p, &Hs71::START, &settings, &mut log).unwrap();
+        });
         report(
             &format!("hs71, start multipliers {start_multipliers}"),
             &outcome,
             0.0,
         );
-        (outcome, log.0)
+        (outcome, log)
     };
     let (plain, plain_log) = solve(false);
     let (estimated, log) = solve(true);
