@@ -567,6 +567,7 @@ fn check_case<P: Subject>(case: &Case<P>, exempt: Option<Family>) -> Tally {
 
     // Values: terms as simulated and recorded, rows plus the backoff, padding.
     let recorded = p.recorded_terms(x);
+    assert_eq!(lin.terms.len(), terms.len(), "{}: terms", case.label);
     for (k, &t) in lin.terms.iter().enumerate() {
         for reference in [terms[k], recorded[k]] {
             let e = (t - reference).abs() / reference.abs().max(1.0);
@@ -612,9 +613,9 @@ fn check_case<P: Subject>(case: &Case<P>, exempt: Option<Family>) -> Tally {
             minus.1.families == rows.families,
         );
 
-        for k in 0..lin.terms.len() {
+        for (k, &f0) in terms.iter().enumerate() {
             let ad = lin.terms_jacobian[k * n + j];
-            let f = (minus.0[k], terms[k], plus.0[k]);
+            let f = (minus.0[k], f0, plus.0[k]);
             let what = || format!("{}: term {k} wrt {}", case.label, variable(j, points));
             tally.note(judge(ad, f, steps, TOLERANCE), None, class, what);
         }
