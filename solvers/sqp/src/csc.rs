@@ -2,8 +2,9 @@
 //!
 //! Clarabel's `CscMatrix::new_from_triplets` orders the entries by (column,
 //! row) with a stable comparison sort through index closures, which took
-//! about 6 % of a refinement (README, "Where the time of a phase-2
-//! refinement goes"). Two stable counting sorts, by row and then by
+//! about 6 % of a refinement's samples (README, the refinement section's
+//! "Profiled again after the stop at the bound"). Two stable counting
+//! sorts, by row and then by
 //! column, give the same order in `O(entries + rows + columns)`, and
 //! repeated positions are summed left to right in that order as there, so
 //! the matrix is Clarabel's to the bit (a test).
