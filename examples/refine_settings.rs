@@ -36,6 +36,8 @@ fn apply(variant: &str, sqp: &mut uaav_auv_bench::scenario::SqpSettings) {
             "stall-5" => settings.stall_iterations = 5,
             "stall-7" => settings.stall_iterations = 7,
             "no-correction" => settings.second_order_correction = false,
+            "corrections-2" => settings.correction_rounds = 2,
+            "corrections-4" => settings.correction_rounds = 4,
             "start-multipliers" => settings.start_multipliers = true,
             "backtrack-0" => settings.backtracking_steps = 0,
             "backtrack-1" => settings.backtracking_steps = 1,

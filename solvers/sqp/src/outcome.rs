@@ -26,9 +26,12 @@ pub struct IterationRecord {
     pub subproblem_iterations: u32,
     /// Clarabel's solve time in seconds, including the correction's.
     pub subproblem_time_s: f64,
-    /// Clarabel's status for the second-order correction subproblem, solved
-    /// when the first trial point was rejected; `None` if none was solved.
+    /// Clarabel's status for the (last) second-order correction
+    /// subproblem, solved when the first trial point was rejected; `None`
+    /// if none was solved.
     pub correction_status: Option<String>,
+    /// Correction subproblems solved (`Settings::correction_rounds`).
+    pub corrections: usize,
     /// Shortened copies of a rejected step judged by value
     /// (`Settings::backtracking_steps`); the step was accepted if one passed.
     pub backtracks: usize,

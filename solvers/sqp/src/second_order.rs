@@ -159,6 +159,10 @@ fn shift(values: &mut [f64], truth: &[f64], jacobian: &nlp::Triplets, d: &[f64])
     }
 }
 
+/// A repeated correction must lower the trial's violation below this
+/// share of the last one's (IPOPT's `kappa_soc`).
+const CORRECTION_PROGRESS: f64 = 0.99;
+
 /// The parts of [`QpData`] that the correction reuses, owned.
 struct OwnedQpData {
     dim: usize,
@@ -503,6 +507,7 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             subproblem_iterations: first.subproblem_iterations + correction.iterations,
             subproblem_time_s: first.subproblem_time_s + correction.time_s,
             correction_status: correction.status,
+            corrections: correction.rounds,
             backtracks,
             ..first
         };
@@ -661,7 +666,10 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
     /// solved again at the current point with the terms and inequality rows
     /// shifted so that the model reproduces their true values at the
     /// rejected step `d` (`c(x + d) − C d`, likewise for the terms). The
-    /// corrected point is judged against the first step's prediction.
+    /// corrected point is judged against the first step's prediction; when
+    /// it is rejected too, up to [`Settings::correction_rounds`] corrections
+    /// in all are made, each shifted to the last corrected point and its
+    /// step, while each lowers the violation by [`CORRECTION_PROGRESS`].
     /// Not formed (no status) when the rows of the trial point do not
     /// match the model's; no corrected point unless its subproblem was
     /// solved.
@@ -672,52 +680,94 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
         data: &OwnedQpData,
         predicted: f64,
     ) -> Result<Correction, Error> {
-        let model = &self.current.model;
-        let matches = trial.terms.len() == model.terms.len()
-            && trial.inequalities.len() == model.inequalities.len()
-            && trial
-                .terms
-                .iter()
-                .chain(&trial.inequalities)
-                .all(|v| v.is_finite());
-        if !matches || predicted <= 0.0 {
-            return Ok(Correction::default());
+        let mut correction = Correction::default();
+        if predicted <= 0.0 || !self.matches_model(trial) {
+            return Ok(correction);
         }
+        let (mut rows, mut step) = (trial.clone(), d.to_vec());
+        let mut violation = values_of(&rows.terms, &rows.inequalities, &self.dims).max_violation;
+        for round in 1..=self.settings.correction_rounds {
+            let Some((corrected, judged)) =
+                self.correction_round(&rows, &step, data, predicted, &mut correction)?
+            else {
+                return Ok(correction);
+            };
+            let judged_violation =
+                values_of(&judged.terms, &judged.inequalities, &self.dims).max_violation;
+            let rejected = correction
+                .point
+                .as_ref()
+                .is_some_and(|(_, ratio)| *ratio < self.settings.ratio_reject);
+            let again = rejected
+                && round < self.settings.correction_rounds
+                && self.matches_model(&judged)
+                && judged_violation <= CORRECTION_PROGRESS * violation;
+            if !again {
+                return Ok(correction);
+            }
+            (rows, step, violation) = (judged, corrected, judged_violation);
+        }
+        Ok(correction)
+    }
+
+    /// One correction: the subproblem with the model shifted to `rows`, the
+    /// true values after the lifted `step`; its point is judged and kept in
+    /// `correction`. Returns the corrected lifted step and the rows there,
+    /// or `None` when the subproblem was not solved.
+    fn correction_round(
+        &mut self,
+        rows: &RowValues,
+        step: &[f64],
+        data: &OwnedQpData,
+        predicted: f64,
+        correction: &mut Correction,
+    ) -> Result<Option<(Vec<f64>, RowValues)>, Error> {
+        let model = &self.current.model;
         let mut shifted = model.clone();
-        shift(&mut shifted.terms, &trial.terms, &model.terms_jacobian, d);
+        shift(&mut shifted.terms, &rows.terms, &model.terms_jacobian, step);
         shift(
             &mut shifted.inequalities,
-            &trial.inequalities,
+            &rows.inequalities,
             &model.inequalities_jacobian,
-            d,
+            step,
         );
         let qp = solve_qp(
             &shifted,
             &data.borrow(&self.current.hessian, &self.dims),
             self.settings,
             &Hint {
-                step: d,
+                step,
                 multipliers: &self.last_multipliers,
             },
         )?;
         self.timing.subproblem_setup_s += qp.setup_time_s;
         self.timing.subproblem_solve_s += qp.solve_time_s;
-        let mut correction = Correction {
-            iterations: qp.iterations,
-            time_s: qp.setup_time_s + qp.solve_time_s,
-            ..Correction::default()
-        };
+        correction.rounds += 1;
+        correction.iterations += qp.iterations;
+        correction.time_s += qp.setup_time_s + qp.solve_time_s;
+        correction.status = Some(qp.status.clone());
         if !qp.usable {
-            correction.status = Some(qp.status);
-            return Ok(correction);
+            return Ok(None);
         }
-        let d2: Vec<f64> = qp.z.iter().zip(&data.scale).map(|(z, s)| z * s).collect();
+        let corrected: Vec<f64> = qp.z.iter().zip(&data.scale).map(|(z, s)| z * s).collect();
         let limits = self.step_limits();
-        let (x, _) = self.trial_point(&d2, &limits, &qp);
-        let (x, ratio, _) = self.judge(x, predicted);
-        correction.status = Some(qp.status);
+        let (x, _) = self.trial_point(&corrected, &limits, &qp);
+        let (x, ratio, judged) = self.judge(x, predicted);
         correction.point = Some((x, ratio));
-        Ok(correction)
+        Ok(Some((corrected, judged)))
+    }
+
+    /// `rows` are finite and have the current model's shape: a correction
+    /// can be shifted to them.
+    fn matches_model(&self, rows: &RowValues) -> bool {
+        let model = &self.current.model;
+        rows.terms.len() == model.terms.len()
+            && rows.inequalities.len() == model.inequalities.len()
+            && rows
+                .terms
+                .iter()
+                .chain(&rows.inequalities)
+                .all(|v| v.is_finite())
     }
 
     fn on_failure(&mut self) -> Option<Status> {
@@ -762,6 +812,7 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             subproblem_iterations: qp.iterations,
             subproblem_time_s: qp.setup_time_s + qp.solve_time_s,
             correction_status: None,
+            corrections: 0,
             backtracks: 0,
         }
     }
@@ -795,7 +846,9 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
 struct Correction {
     /// Its subproblem's status, `None` when it was not formed.
     status: Option<String>,
-    /// Its subproblem's interior-point iterations and time (s).
+    /// Correction subproblems solved.
+    rounds: usize,
+    /// Their interior-point iterations and time (s).
     iterations: u32,
     time_s: f64,
     /// The corrected point with its merit ratio, when the subproblem was solved.

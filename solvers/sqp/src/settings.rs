@@ -65,6 +65,11 @@ pub struct Settings {
     /// subproblem with values shifted to the trial point) before shrinking
     /// the trust region. Default `true`.
     pub second_order_correction: bool,
+    /// Second-order solver: corrections tried in a row on one rejected
+    /// step, each shifted to the last corrected trial point (IPOPT's
+    /// repeated correction), while each lowers the trial's violation by at
+    /// least 1 %. Default `1`.
+    pub correction_rounds: usize,
     /// Second-order solver: before its first step, solve the subproblem
     /// once on the start's model without curvature (no multipliers are
     /// known there) and model the start again with that subproblem's
@@ -200,6 +205,7 @@ impl Default for Settings {
             proximal_weight: 1e-4,
             quasi_newton: true,
             second_order_correction: true,
+            correction_rounds: 1,
             start_multipliers: false,
             ratio_reject: 1e-4,
             ratio_shrink: 0.25,
@@ -362,6 +368,12 @@ impl Settings {
         if self.max_subproblem_failures == 0 {
             return Err(invalid("max_subproblem_failures", "must be >= 1"));
         }
+        if self.correction_rounds == 0 {
+            return Err(invalid(
+                "correction_rounds",
+                "must be >= 1 (`second_order_correction = false` turns the correction off)",
+            ));
+        }
         if self.subproblem_max_iterations == 0 {
             return Err(invalid("subproblem_max_iterations", "must be >= 1"));
         }
@@ -454,6 +466,13 @@ mod tests {
                 "max_subproblem_failures",
                 Settings {
                     max_subproblem_failures: 0,
+                    ..Default::default()
+                },
+            ),
+            (
+                "correction_rounds",
+                Settings {
+                    correction_rounds: 0,
                     ..Default::default()
                 },
             ),

@@ -546,6 +546,7 @@ impl<'a, P: Smooth + ?Sized> Run<'a, P> {
             subproblem_time_s: solution.time_s + correction.map_or(0.0, |c| c.time_s),
             correction_status: correction.map(|c| c.status.clone()),
             backtracks: 0,
+            corrections: usize::from(correction.is_some()),
         }
     }
 

@@ -836,3 +836,30 @@ fn start_multipliers_give_the_first_step_the_curvature() {
         "first ratio {first} with start multipliers, {plain_first} without"
     );
 }
+
+/// `correction_rounds`: on HS71 some corrected point is rejected and, with
+/// four rounds allowed, corrected again (never more than four times); with
+/// one round none is. Both solves reach the optimum.
+#[test]
+fn repeated_corrections_are_made_and_counted() {
+    let solve = |correction_rounds: usize| {
+        let (outcome, log) = hs71_logged(&Settings {
+            correction_rounds,
+            ..accurate()
+        });
+        assert!(
+            (outcome.objective - Hs71::OPTIMUM).abs() < 1e-6 && outcome.max_violation <= 1e-10,
+            "J = {}, violation {}",
+            outcome.objective,
+            outcome.max_violation
+        );
+        log.iter().map(|r| r.corrections).collect::<Vec<_>>()
+    };
+    let one = solve(1);
+    assert!(one.contains(&1) && one.iter().all(|&c| c <= 1), "{one:?}");
+    let four = solve(4);
+    assert!(
+        four.iter().any(|&c| c >= 2) && four.iter().all(|&c| c <= 4),
+        "{four:?}"
+    );
+}
