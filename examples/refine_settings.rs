@@ -37,6 +37,8 @@ fn apply(variant: &str, sqp: &mut uaav_auv_bench::scenario::SqpSettings) {
             "stall-7" => settings.stall_iterations = 7,
             "no-correction" => settings.second_order_correction = false,
             "corrections-2" => settings.correction_rounds = 2,
+            "penalty-10" => settings.penalty = 10.0,
+            "penalty-100" => settings.penalty = 100.0,
             "corrections-4" => settings.correction_rounds = 4,
             "start-multipliers" => settings.start_multipliers = true,
             "backtrack-0" => settings.backtracking_steps = 0,
