@@ -764,6 +764,18 @@ fn hs71_logged(settings: &Settings) -> (Outcome, Vec<IterationRecord>) {
     (outcome, log.0)
 }
 
+/// [`hs71_logged`], checked to reach the optimum to 1e-6 feasibly.
+fn hs71_at_the_optimum(settings: &Settings) -> Vec<IterationRecord> {
+    let (outcome, log) = hs71_logged(settings);
+    assert!(
+        (outcome.objective - Hs71::OPTIMUM).abs() < 1e-6 && outcome.max_violation <= 1e-10,
+        "J = {}, violation {}",
+        outcome.objective,
+        outcome.max_violation
+    );
+    log
+}
+
 /// `shrink_past_backtracks`: after a rejection whose halvings were all
 /// rejected too, the next radius lies below the shortest halving judged
 /// (`shrink_factor³` of the radius after two halvings); without it, it is
@@ -771,16 +783,10 @@ fn hs71_logged(settings: &Settings) -> (Outcome, Vec<IterationRecord>) {
 #[test]
 fn shrinking_past_the_halvings_puts_the_radius_below_them() {
     let solve = |shrink_past_backtracks: bool| {
-        let (outcome, log) = hs71_logged(&Settings {
+        let log = hs71_at_the_optimum(&Settings {
             shrink_past_backtracks,
             ..accurate()
         });
-        assert!(
-            (outcome.objective - Hs71::OPTIMUM).abs() < 1e-6 && outcome.max_violation <= 1e-10,
-            "J = {}, violation {}",
-            outcome.objective,
-            outcome.max_violation
-        );
         // (radius of a fully rejected step, the next radius) pairs.
         log.windows(2)
             .filter(|w| !w[0].accepted && w[0].backtracks == 2 && w[0].ratio.is_finite())
@@ -843,17 +849,13 @@ fn start_multipliers_give_the_first_step_the_curvature() {
 #[test]
 fn repeated_corrections_are_made_and_counted() {
     let solve = |correction_rounds: usize| {
-        let (outcome, log) = hs71_logged(&Settings {
+        hs71_at_the_optimum(&Settings {
             correction_rounds,
             ..accurate()
-        });
-        assert!(
-            (outcome.objective - Hs71::OPTIMUM).abs() < 1e-6 && outcome.max_violation <= 1e-10,
-            "J = {}, violation {}",
-            outcome.objective,
-            outcome.max_violation
-        );
-        log.iter().map(|r| r.corrections).collect::<Vec<_>>()
+        })
+        .iter()
+        .map(|r| r.corrections)
+        .collect::<Vec<_>>()
     };
     let one = solve(1);
     assert!(one.contains(&1) && one.iter().all(|&c| c <= 1), "{one:?}");
