@@ -687,18 +687,14 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
         let (mut rows, mut step) = (trial.clone(), d.to_vec());
         let mut violation = values_of(&rows.terms, &rows.inequalities, &self.dims).max_violation;
         for round in 1..=self.settings.correction_rounds {
-            let Some((corrected, judged)) =
+            let Some((corrected, judged, ratio)) =
                 self.correction_round(&rows, &step, data, predicted, &mut correction)?
             else {
                 return Ok(correction);
             };
             let judged_violation =
                 values_of(&judged.terms, &judged.inequalities, &self.dims).max_violation;
-            let rejected = correction
-                .point
-                .as_ref()
-                .is_some_and(|(_, ratio)| *ratio < self.settings.ratio_reject);
-            let again = rejected
+            let again = ratio < self.settings.ratio_reject
                 && round < self.settings.correction_rounds
                 && self.matches_model(&judged)
                 && judged_violation <= CORRECTION_PROGRESS * violation;
@@ -712,8 +708,8 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
 
     /// One correction: the subproblem with the model shifted to `rows`, the
     /// true values after the lifted `step`; its point is judged and kept in
-    /// `correction`. Returns the corrected lifted step and the rows there,
-    /// or `None` when the subproblem was not solved.
+    /// `correction`. Returns the corrected lifted step, the rows there and
+    /// its merit ratio, or `None` when the subproblem was not solved.
     fn correction_round(
         &mut self,
         rows: &RowValues,
@@ -721,7 +717,7 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
         data: &OwnedQpData,
         predicted: f64,
         correction: &mut Correction,
-    ) -> Result<Option<(Vec<f64>, RowValues)>, Error> {
+    ) -> Result<Option<(Vec<f64>, RowValues, f64)>, Error> {
         let model = &self.current.model;
         let mut shifted = model.clone();
         shift(&mut shifted.terms, &rows.terms, &model.terms_jacobian, step);
@@ -754,7 +750,7 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
         let (x, _) = self.trial_point(&corrected, &limits, &qp);
         let (x, ratio, judged) = self.judge(x, predicted);
         correction.point = Some((x, ratio));
-        Ok(Some((corrected, judged)))
+        Ok(Some((corrected, judged, ratio)))
     }
 
     /// `rows` are finite and have the current model's shape: a correction
