@@ -998,8 +998,8 @@ fn trajectories_resimulate_and_verdicts_hold() {
     let files = scenario_files();
     assert_eq!(
         files.len(),
-        5,
-        "bundled scenarios (SPEC §7, offset, moving-kalman-noisy): {files:?}"
+        6,
+        "bundled scenarios (SPEC §7, moving-kalman-noisy, offset, reverse): {files:?}"
     );
     for file in &files {
         let sc = Scenario::load(file).expect("bundled scenario");
