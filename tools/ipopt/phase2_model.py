@@ -286,7 +286,7 @@ def validate(json_path, toml_path):
             x = st.raw["x_" + key]
             j2, rows, _ = simulate(sc, st, x)
             ok, viol, fam = verdict(rows)
-            rel = abs(j2 - st.raw["j2_" + key]) / abs(st.raw["j2_" + key])
+            rel = abs(j2 - st.raw["objective_" + key]) / abs(st.raw["objective_" + key])
             worst = max(worst, rel)
             if ok != st.raw["feasible_" + key]:
                 mismatches += 1
