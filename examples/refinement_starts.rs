@@ -34,7 +34,7 @@ struct Start {
 
 enum Problem {
     Phase1(Phase1FreeTime),
-    Phase2(Box<Phase2>),
+    Phase2(Phase2),
 }
 
 impl Problem {
@@ -52,7 +52,7 @@ impl Problem {
     fn bounds(&self) -> nlp::Bounds<'_> {
         match self {
             Problem::Phase1(p) => nlp::Problem::bounds(p),
-            Problem::Phase2(p) => nlp::Problem::bounds(p.as_ref()),
+            Problem::Phase2(p) => nlp::Problem::bounds(p),
         }
     }
 }
@@ -79,7 +79,7 @@ fn start(scenario: &Scenario, phase: usize, seed: u64) -> Start {
             .expect("the phase-2 PSO runs")
             .solution
             .x;
-        (Problem::Phase2(Box::new(phase2)), x_pso)
+        (Problem::Phase2(phase2), x_pso)
     };
     Start {
         seed,
