@@ -35,17 +35,14 @@ import os
 import sys
 import time
 
-for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
-             "MUMPS_NUM_THREADS", "GOTO_NUM_THREADS"):
-    os.environ[_var] = "1"
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from lifted_nlp import (TIGHTEN, LiftedNlp, Rows, add_common_arguments,  # noqa: E402
+                        edge_of, ipopt_options, parse_seeds)
 
 import casadi as ca  # noqa: E402
 import numpy as np  # noqa: E402
-
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import phase2_model as pm  # noqa: E402
 
-TIGHTEN = 2e-6  # every inequality row tightened by this (its own unit)
 
 
 # --------------------------------------------------------------------------
@@ -102,7 +99,7 @@ def fixed_segment_cell(nodes, dt, whole, tf, lo, hi):
 # The NLP of one seed
 
 
-class LiftedPhase2:
+class LiftedPhase2(LiftedNlp):
     """The lifted NLP of one seed, built once around a reference point
     (x_pso) that fixes the number of steps, the tf2 box and the active
     pieces of Eqs. 6 and 14."""
@@ -147,12 +144,8 @@ class LiftedPhase2:
         ubw.append(inf)
 
         rk4 = rk4_function()
-        g, lbg, ubg = [], [], []
-
-        def leq(expr, bound):  # expr <= bound
-            g.append(expr)
-            lbg.append(-inf)
-            ubg.append(bound)
+        rows = Rows()
+        leq = rows.leq
 
         def state(X, x0, k):
             return ca.DM(x0) if k == 0 else X[:, k - 1]
@@ -179,9 +172,7 @@ class LiftedPhase2:
             h = tf - whole * sc.dt if k == whole else sc.dt
             for X, x0, uk in ((XU, st.uaav0, ctrl[:3]), (XA, st.auv0, ctrl[3:])):
                 nxt = rk4(state(X, x0, k), ca.vertcat(*uk), h)
-                g.append(X[:, k] - nxt)
-                lbg += [0.0] * 6
-                ubg += [0.0] * 6
+                rows.defect(X[:, k] - nxt)
 
         depth, sx, sy, clear = sc.seabed
         for k in range(1, m + 1):
@@ -223,9 +214,7 @@ class LiftedPhase2:
         _, idx, lim, shift, sign = min(pieces)
         self.strike_piece = ("pitch" if idx == 4 else "yaw", sign, shift)
         expr = sign * (XU[idx, m - 1] - XA[idx, m - 1] + shift)
-        g.append(expr)
-        lbg.append(lim + TIGHTEN)
-        ubg.append(math.pi)
+        rows.between(expr, lim + TIGHTEN, math.pi)
 
         # Eq. 16 in epigraph form: |p - p_T(tf)|^2 <= t for both vehicles.
         pt = ca.DM(st.target_start) + ca.DM(st.target_velocity) * (st.start_time + tf)
@@ -234,24 +223,8 @@ class LiftedPhase2:
             leq(ca.dot(dd, dd) - t_epi, 0.0)
 
         self.lbw, self.ubw = np.array(lbw), np.array(ubw)
-        self.lbg, self.ubg = np.array(lbg), np.array(ubg)
-        nlp = {"x": w, "f": t_epi, "g": ca.vertcat(*g)}
-        opts = {
-            "print_time": False,
-            "ipopt.print_level": 0,
-            "ipopt.sb": "yes",
-            "ipopt.linear_solver": "mumps",
-            "ipopt.tol": 1e-8,
-            "ipopt.constr_viol_tol": 1e-8,
-            "ipopt.acceptable_constr_viol_tol": 1e-8,
-            "ipopt.max_iter": 3000,
-            # IPOPT relaxes bounds by bound_relax_factor (1e-8); project the
-            # result back so that controls (Eqs. 2-4, untightened box) and
-            # tf2 (the cell) stay inside their original bounds.
-            "ipopt.honor_original_bounds": "yes",
-        }
-        opts.update({"ipopt." + k: v for k, v in (options or {}).items()})
-        self.solver = ca.nlpsol("phase2", "ipopt", nlp, opts)
+        nlp = {"x": w, "f": t_epi, "g": self.set_rows(rows)}
+        self.build_solver("phase2", nlp, options)
 
     # ----------------------------------------------------------------------
 
@@ -296,33 +269,9 @@ class LiftedPhase2:
         t0 = (0.5 * sc.d_safe + 1.0) ** 2
         return np.concatenate([np.zeros(self.n_c), [tf], states[0], states[1], [t0]])
 
-    def solve(self, w0):
-        """Runs IPOPT from w0; returns (decision vector, status,
-        iterations, wall time of the solve call alone)."""
-        w0 = np.clip(w0, self.lbw, self.ubw)
-        t0 = time.perf_counter()
-        r = self.solver(x0=w0, lbx=self.lbw, ubx=self.ubw, lbg=self.lbg, ubg=self.ubg)
-        wall = time.perf_counter() - t0
-        stats = self.solver.stats()
-        w = np.array(r["x"]).ravel()
-        return w[:self.n_c + 1], stats["return_status"], stats["iter_count"], wall
-
 
 # --------------------------------------------------------------------------
 # Command line
-
-
-def parse_seeds(text, available):
-    if text is None:
-        return available
-    out = []
-    for part in text.split(","):
-        if "-" in part:
-            a, b = part.split("-")
-            out += range(int(a), int(b) + 1)
-        else:
-            out.append(int(part))
-    return [s for s in out if s in available]
 
 
 def main():
@@ -331,25 +280,11 @@ def main():
     ap.add_argument("scenario", help="scenario TOML")
     ap.add_argument("--init", choices=["same", "straight"], default="same")
     ap.add_argument("--segments", choices=["exact", "fixed"], default="exact")
-    ap.add_argument("--seeds", help="e.g. 0-29 or 0,3,5")
-    ap.add_argument("--ipopt", action="append", default=[], metavar="KEY=VALUE",
-                    help="extra IPOPT option (repeatable)")
-    ap.add_argument("--tag", default="", help="suffix of the output file names")
-    ap.add_argument("--out", default=".", help="output directory")
+    add_common_arguments(ap)
     a = ap.parse_args()
 
     sc = pm.Scenario(a.scenario)
-    options = {}
-    for kv in a.ipopt:
-        k, v = kv.split("=", 1)
-        try:
-            v = int(v)
-        except ValueError:
-            try:
-                v = float(v)
-            except ValueError:
-                pass
-        options[k] = v
+    options = ipopt_options(a.ipopt)
     _, starts = pm.load_starts(a.starts)
     by_seed = {s.seed: s for s in starts}
     seeds = parse_seeds(a.seeds, list(by_seed))
@@ -372,12 +307,8 @@ def main():
             j2, rows, _ = pm.simulate(sc, st, x)
             ok, viol, fam = pm.verdict(rows)
             tf = x[-1]
-            edge = ""
             lo, hi = nlp.tf_box
-            if abs(tf - lo) < 1e-6:
-                edge = "cell_lo" if abs(lo - nlp.cell[0]) < 1e-12 else "box_lo"
-            elif abs(tf - hi) < 1e-6:
-                edge = "cell_hi" if abs(hi - nlp.cell[1]) < 1e-12 else "box_hi"
+            edge = edge_of(tf, nlp.tf_box, nlp.cell)
             n_speed = nlp.surface_pieces.count("speed")
             out.writerow([seed, status, iters, f"{wall:.6f}", f"{build:.6f}", repr(float(j2)),
                           repr(float(tf)), repr(float(lo)), repr(float(hi)), edge, ok, repr(float(viol)),
