@@ -3,6 +3,7 @@ solve. Each model builds its variables w, bounds lbw/ubw, rows g with
 lbg/ubg, and keeps the first `n_c + 1` entries of w (the collocated
 controls and the final time) as the decision vector."""
 
+import argparse
 import os
 import time
 
@@ -85,13 +86,18 @@ class LiftedNlp:
 # Command line pieces of both tools
 
 
-def add_common_arguments(ap):
-    """--seeds, --ipopt, --tag and --out."""
+def parser(doc, starts_help):
+    """The command line both tools share: the starts file and the scenario,
+    then --seeds, --ipopt, --tag and --out."""
+    ap = argparse.ArgumentParser(description=doc.splitlines()[0])
+    ap.add_argument("starts", help=starts_help)
+    ap.add_argument("scenario", help="scenario TOML")
     ap.add_argument("--seeds", help="e.g. 0-29 or 0,3,5")
     ap.add_argument("--ipopt", action="append", default=[], metavar="KEY=VALUE",
                     help="extra IPOPT option (repeatable)")
     ap.add_argument("--tag", default="", help="suffix of the output file names")
     ap.add_argument("--out", default=".", help="output directory")
+    return ap
 
 
 def ipopt_options(pairs):

@@ -34,7 +34,6 @@ Modelling choices (see README.md, "Phase 1"):
 - Eq. 7: both pieces as rows at tf1.
 """
 
-import argparse
 import csv
 import math
 import os
@@ -42,8 +41,8 @@ import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from lifted_nlp import (TIGHTEN, LiftedNlp, Rows, add_common_arguments,  # noqa: E402
-                        edge_of, ipopt_options, parse_seeds)
+from lifted_nlp import (TIGHTEN, LiftedNlp, Rows, edge_of,  # noqa: E402
+                        ipopt_options, parse_seeds, parser)
 
 import casadi as ca  # noqa: E402
 import numpy as np  # noqa: E402
@@ -329,15 +328,12 @@ def solve_seed(sc, st, args, options):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("starts", help="phase-1 starts JSON from the Rust exporter")
-    ap.add_argument("scenario", help="scenario TOML")
+    ap = parser(__doc__, "phase-1 starts JSON from the Rust exporter")
     ap.add_argument("--segments", default="fixed",
                     help="fixed (default), exact, or windowK (exact over the start's "
                          "piece +- K, heights bounded to them)")
     ap.add_argument("--medium", choices=["fixed", "free"], default="fixed")
     ap.add_argument("--cells", choices=["start", "descend"], default="start")
-    add_common_arguments(ap)
     a = ap.parse_args()
 
     sc = p1.Scenario1(a.scenario)

@@ -28,7 +28,6 @@ Modelling choices (see README.md):
   lifted model; Eqs. 5, 9, 10 become bounds of the lifted states.
 """
 
-import argparse
 import csv
 import math
 import os
@@ -36,8 +35,8 @@ import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from lifted_nlp import (TIGHTEN, LiftedNlp, Rows, add_common_arguments,  # noqa: E402
-                        edge_of, ipopt_options, parse_seeds)
+from lifted_nlp import (TIGHTEN, LiftedNlp, Rows, edge_of,  # noqa: E402
+                        ipopt_options, parse_seeds, parser)
 
 import casadi as ca  # noqa: E402
 import numpy as np  # noqa: E402
@@ -275,12 +274,9 @@ class LiftedPhase2(LiftedNlp):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("starts", help="starts JSON from the Rust exporter")
-    ap.add_argument("scenario", help="scenario TOML")
+    ap = parser(__doc__, "starts JSON from the Rust exporter")
     ap.add_argument("--init", choices=["same", "straight"], default="same")
     ap.add_argument("--segments", choices=["exact", "fixed"], default="exact")
-    add_common_arguments(ap)
     a = ap.parse_args()
 
     sc = pm.Scenario(a.scenario)
