@@ -185,8 +185,9 @@ pub(crate) fn solve_qp(
     hint: &Hint<'_>,
 ) -> Result<QpSolution, Error> {
     let m = model.inequalities.len();
+    let margins = row_margins(model, settings.row_margin);
     let mut keep = if settings.screen_rows && hint.step.len() == model.columns(data.dim) {
-        screened(model, hint)
+        screened(model, hint, &margins)
     } else {
         vec![true; m]
     };
@@ -201,7 +202,7 @@ pub(crate) fn solve_qp(
         let broken = if all || !qp.usable {
             Vec::new()
         } else {
-            broken_rows(model, &keep, &qp, data.scale)
+            broken_rows(model, &keep, &qp, data.scale, &margins)
         };
         if all || (qp.usable && broken.is_empty()) {
             (qp.setup_time_s, qp.solve_time_s, qp.iterations) = (setup, solve, iterations);
@@ -216,13 +217,30 @@ pub(crate) fn solve_qp(
     }
 }
 
+/// [`crate::Settings::row_margin`] of each inequality row: rows whose
+/// linearisation is constant (no nonzero Jacobian entry, e.g. a row of
+/// the fixed start state) keep their bound, which no step can move them
+/// inside.
+fn row_margins(model: &SparseModel, margin: f64) -> Vec<f64> {
+    let mut margins = vec![0.0; model.inequalities.len()];
+    if margin > 0.0 {
+        let c = &model.inequalities_jacobian;
+        for (&r, &v) in c.rows.iter().zip(&c.values) {
+            if v != 0.0 {
+                margins[r] = margin;
+            }
+        }
+    }
+    margins
+}
+
 /// Screened solves before the subproblem is solved on every row.
 const SCREEN_ROUNDS: usize = 3;
 
 /// Rows within twice the first-order change of `hint.step` of their bound,
 /// and the rows that bound by `hint.multipliers` when it has the model's
 /// length.
-fn screened(model: &SparseModel, hint: &Hint<'_>) -> Vec<bool> {
+fn screened(model: &SparseModel, hint: &Hint<'_>, margins: &[f64]) -> Vec<bool> {
     let mut reach = vec![0.0; model.inequalities.len()];
     let c = &model.inequalities_jacobian;
     for ((&r, &col), &v) in c.rows.iter().zip(&c.cols).zip(&c.values) {
@@ -235,8 +253,11 @@ fn screened(model: &SparseModel, hint: &Hint<'_>) -> Vec<bool> {
         .inequalities
         .iter()
         .zip(&reach)
+        .zip(margins)
         .enumerate()
-        .map(|(i, (&ci, r))| ci + 2.0 * r + SCREEN_MARGIN * (1.0 + ci.abs()) >= 0.0 || recent(i))
+        .map(|(i, ((&ci, r), margin))| {
+            ci + margin + 2.0 * r + SCREEN_MARGIN * (1.0 + ci.abs()) >= 0.0 || recent(i)
+        })
         .collect()
 }
 
@@ -253,14 +274,21 @@ const SCREEN_MARGIN: f64 = 1e-6;
 const CHECK_MARGIN: f64 = 1e-9;
 
 /// Omitted rows the linearised step breaks beyond the elastic slack.
-fn broken_rows(model: &SparseModel, keep: &[bool], qp: &QpSolution, scale: &[f64]) -> Vec<usize> {
+fn broken_rows(
+    model: &SparseModel,
+    keep: &[bool],
+    qp: &QpSolution,
+    scale: &[f64],
+    margins: &[f64],
+) -> Vec<usize> {
     let d: Vec<f64> = qp.z.iter().zip(scale).map(|(z, s)| z * s).collect();
     let mut rows = model.inequalities.clone();
     model.inequalities_jacobian.multiply_add(&d, &mut rows);
     rows.iter()
         .enumerate()
         .filter(|&(i, &v)| {
-            !keep[i] && v > qp.sigma + CHECK_MARGIN * (1.0 + model.inequalities[i].abs())
+            !keep[i]
+                && v + margins[i] > qp.sigma + CHECK_MARGIN * (1.0 + model.inequalities[i].abs())
         })
         .map(|(i, _)| i)
         .collect()
@@ -278,6 +306,7 @@ fn solve_rows(
     let columns = model.columns(data.dim);
     let (s_col, sigma_col) = (columns, columns + 1);
     let kept: Vec<usize> = (0..keep.len()).filter(|&i| keep[i]).collect();
+    let margins = row_margins(model, settings.row_margin);
     let mut slot = vec![usize::MAX; keep.len()];
     for (k, &i) in kept.iter().enumerate() {
         slot[i] = k;
@@ -303,7 +332,7 @@ fn solve_rows(
     }
     for (k, &i) in kept.iter().enumerate() {
         a.push(rows.inequality(k), sigma_col, -1.0);
-        b[rows.inequality(k)] = -model.inequalities[i];
+        b[rows.inequality(k)] = -model.inequalities[i] - margins[i];
     }
     a.push(rows.sigma(), sigma_col, -1.0);
     for j in 0..data.dim {
@@ -490,6 +519,10 @@ mod tests {
         assert!(full.z.iter().any(|z| z.abs() > 0.1));
     }
 
+    fn no_margins(model: &SparseModel) -> Vec<f64> {
+        vec![0.0; model.inequalities.len()]
+    }
+
     /// A step far too short to reach any of the fan's rows.
     fn tiny_hint(multipliers: &[f64]) -> Hint<'_> {
         Hint {
@@ -503,7 +536,7 @@ mod tests {
         let model = fan();
         let full = solve(&model, false, &[1e-3, 1e-3]);
         let bound = &full.multipliers.inequalities;
-        let keep = screened(&model, &tiny_hint(bound));
+        let keep = screened(&model, &tiny_hint(bound), &no_margins(&model));
         let largest = bound.iter().fold(0.0_f64, |m, &l| m.max(l));
         let binding: Vec<bool> = bound.iter().map(|&l| l > 1e-3 * largest).collect();
         assert!(binding.iter().any(|&b| b) && !binding.iter().all(|&b| b));
@@ -511,20 +544,71 @@ mod tests {
         // Their step breaks none of the rows left out: one solve suffices.
         let screened_qp = solve_rows(&model, &data(), &crate::Settings::default(), &keep)
             .expect("the subproblem solves");
-        assert!(broken_rows(&model, &keep, &screened_qp, &[1.0, 1.0]).is_empty());
+        assert!(broken_rows(
+            &model,
+            &keep,
+            &screened_qp,
+            &[1.0, 1.0],
+            &no_margins(&model)
+        )
+        .is_empty());
         // Multipliers of another model's rows are ignored.
-        assert!(screened(&model, &tiny_hint(&bound[1..]))
-            .iter()
-            .all(|&k| !k));
+        assert!(
+            screened(&model, &tiny_hint(&bound[1..]), &no_margins(&model))
+                .iter()
+                .all(|&k| !k)
+        );
     }
 
     #[test]
     fn a_tiny_hint_leaves_out_rows_and_they_are_added_back() {
         let model = fan();
-        let keep = screened(&model, &tiny_hint(&[]));
+        let keep = screened(&model, &tiny_hint(&[]), &no_margins(&model));
         assert!(keep.iter().all(|&k| !k), "every row is far from its bound");
         let empty = solve_rows(&model, &data(), &crate::Settings::default(), &keep)
             .expect("the subproblem solves");
-        assert!(!broken_rows(&model, &keep, &empty, &[1.0, 1.0]).is_empty());
+        assert!(!broken_rows(&model, &keep, &empty, &[1.0, 1.0], &no_margins(&model)).is_empty());
+    }
+
+    #[test]
+    fn the_row_margin_moves_the_step_inside_the_rows_it_can_move() {
+        let mut model = fan();
+        // A row no step moves (the fixed start's), at its bound.
+        model.inequalities.push(0.0);
+        let row_value = |qp: &QpSolution, i: usize| {
+            let mut rows = model.inequalities.clone();
+            model.inequalities_jacobian.multiply_add(&qp.z, &mut rows);
+            rows[i]
+        };
+        let margin = 0.05;
+        let settings = |row_margin| crate::Settings {
+            row_margin,
+            ..crate::Settings::default()
+        };
+        let hint = Hint {
+            step: &[4.0, 4.0],
+            multipliers: &[],
+        };
+        let plain = solve_qp(&model, &data(), &settings(0.0), &hint).expect("solves");
+        let tight = solve_qp(&model, &data(), &settings(margin), &hint).expect("solves");
+        let binding: Vec<usize> = (0..40)
+            .filter(|&i| plain.multipliers.inequalities[i] > 1e-3)
+            .collect();
+        assert!(!binding.is_empty());
+        for &i in &binding {
+            assert!(
+                row_value(&plain, i).abs() < 1e-6,
+                "row {i} binds without a margin"
+            );
+        }
+        for i in 0..40 {
+            assert!(
+                row_value(&tight, i) <= -margin + 1e-6,
+                "row {i} within the margin"
+            );
+        }
+        // The constant row keeps its bound: no elastic slack is needed.
+        assert!(tight.sigma < 1e-6, "sigma {}", tight.sigma);
+        assert_eq!(row_margins(&model, margin)[40], 0.0);
     }
 }

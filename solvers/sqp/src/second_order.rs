@@ -494,7 +494,8 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             (true, false) => self.accepted_since_rejection.saturating_add(1),
         };
         self.radius = self.next_radius(ratio, taken, binding);
-        if qp.sigma > self.settings.feasibility_tolerance && !binding {
+        let margin = self.settings.row_margin;
+        if qp.sigma > self.settings.feasibility_tolerance + margin && !binding {
             self.penalty =
                 (self.penalty * self.settings.penalty_growth).min(self.settings.penalty_max);
         }

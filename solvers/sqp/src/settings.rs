@@ -116,6 +116,13 @@ pub struct Settings {
     /// refinement", "Shrinking past the halvings": fewer iterations, but
     /// a longer tf1 on static and a slower whole method on moving-known).
     pub shrink_past_backtracks: bool,
+    /// Second-order solver: every inequality row of a subproblem is
+    /// tightened by this (constraint units), so that a step aims this far
+    /// inside each linearised row. A curved row's second-order error up to
+    /// the margin then leaves the trial point feasible instead of a few
+    /// 10⁻⁶ over its bound, which the exact penalty rejects. Rows keep
+    /// their true bound in the merit and in every verdict. Default `0`.
+    pub row_margin: f64,
     /// Consecutive failed Clarabel solves before the solve ends with
     /// [`nlp::Status::SubproblemFailed`]. Default `3`.
     pub max_subproblem_failures: usize,
@@ -215,6 +222,7 @@ impl Default for Settings {
             regrow_delay: 0,
             backtracking_steps: 2,
             shrink_past_backtracks: false,
+            row_margin: 0.0,
             max_subproblem_failures: 3,
             subproblem_max_iterations: 200,
             subproblem_tolerance: 1e-9,
@@ -305,6 +313,9 @@ impl Settings {
         self.validate_penalty()?;
         if !(self.proximal_weight.is_finite() && self.proximal_weight >= 0.0) {
             return Err(invalid("proximal_weight", "must be finite and >= 0"));
+        }
+        if !(self.row_margin.is_finite() && self.row_margin >= 0.0) {
+            return Err(invalid("row_margin", "must be finite and >= 0"));
         }
         self.validate_ratios()?;
         if self.objective_target.is_some_and(f64::is_nan) {
@@ -466,6 +477,13 @@ mod tests {
                 "max_subproblem_failures",
                 Settings {
                     max_subproblem_failures: 0,
+                    ..Default::default()
+                },
+            ),
+            (
+                "row_margin",
+                Settings {
+                    row_margin: -1e-6,
                     ..Default::default()
                 },
             ),
