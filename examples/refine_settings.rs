@@ -45,6 +45,8 @@ fn apply(variant: &str, sqp: &mut uaav_auv_bench::scenario::SqpSettings) {
             "backtrack-1" => settings.backtracking_steps = 1,
             "backtrack-3" => settings.backtracking_steps = 3,
             "shrink-past-backtracks" => settings.shrink_past_backtracks = true,
+            "halvings-first" => settings.halvings_first = true,
+            "phase1-corrections-first" => sqp.refinement.phase1_halvings_first = false,
             "margin-1e-6" => settings.row_margin = 1e-6,
             "margin-1e-5" => settings.row_margin = 1e-5,
             "margin-1e-4" => settings.row_margin = 1e-4,

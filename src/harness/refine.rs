@@ -63,8 +63,8 @@ impl RefinementStage {
     }
 
     /// The scenario's `[sqp]` solver settings for this stage: the stop at
-    /// the bound (`sqp.stop_at_bound_m`) where a bound is known, and phase
-    /// 2's own first trust radius.
+    /// the bound (`sqp.stop_at_bound_m`) where a bound is known, phase 2's
+    /// own first trust radius and phase 1's halvings before corrections.
     pub fn settings(self, scenario: &Scenario) -> sqp::Settings {
         let mut settings = solver_settings(scenario);
         let (bound, stop) = (
@@ -74,6 +74,9 @@ impl RefinementStage {
         settings.objective_target = (bound.is_finite() && stop > 0.0).then_some(bound + stop);
         if self == RefinementStage::Phase2 {
             settings.trust_radius_initial = scenario.sqp.refinement.phase2_trust_radius_initial;
+        }
+        if self == RefinementStage::Phase1 && scenario.sqp.refinement.phase1_halvings_first {
+            settings.halvings_first = true;
         }
         settings
     }
@@ -441,5 +444,21 @@ mod tests {
             RefinementStage::Phase2.settings(&scenario).objective_target,
             None
         );
+    }
+
+    #[test]
+    fn only_phase_1_tries_the_halvings_first_by_default() {
+        let mut scenario = static_scenario();
+        let stages = [
+            RefinementStage::Phase1,
+            RefinementStage::Phase2,
+            RefinementStage::Whole,
+        ];
+        let first = |scenario: &Scenario| stages.map(|s| s.settings(scenario).halvings_first);
+        assert_eq!(first(&scenario), [true, false, false]);
+        scenario.sqp.refinement.phase1_halvings_first = false;
+        assert_eq!(first(&scenario), [false, false, false]);
+        scenario.sqp.solver.halvings_first = true;
+        assert_eq!(first(&scenario), [true, true, true]);
     }
 }

@@ -419,6 +419,15 @@ pub struct Refinement {
     /// README).
     #[serde(default = "phase2_radius")]
     pub phase2_trust_radius_initial: f64,
+    /// Phase 1's second-order refinement tries a rejected step's halvings
+    /// before its second-order correction (`sqp::Settings::halvings_first`
+    /// for that stage; phase 2 and the whole method keep the scenario's
+    /// `sqp.halvings_first`). Default `true` (measured on 30 seeds of four
+    /// scenarios: phase 1's median 28–42 % faster, every seed still at the
+    /// bound; the whole method was slower with it, so it has its own key;
+    /// README).
+    #[serde(default = "yes")]
+    pub phase1_halvings_first: bool,
     /// The second-order refinement also enforces Eqs. 9, 11, 12 and 13 at
     /// the inner moments of the between-samples sub-grid
     /// (`report.subgrid_steps` sub-steps of every interval), so that the
@@ -440,7 +449,7 @@ pub struct Refinement {
 }
 
 impl Refinement {
-    const KEYS: [&'static str; 11] = [
+    const KEYS: [&'static str; 12] = [
         "constraint_rows",
         "starts",
         "chain_phase1",
@@ -450,6 +459,7 @@ impl Refinement {
         "whole_retime_factors",
         "stop_at_bound_m",
         "phase2_trust_radius_initial",
+        "phase1_halvings_first",
         "subgrid_safety",
         "debris_rows_in_air",
     ];

@@ -467,22 +467,29 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
         }
         let (mut x, mut ratio, rows) = self.judge(x, predicted);
         let mut correction = Correction::default();
-        if ratio < self.settings.ratio_reject && self.settings.second_order_correction {
-            correction = self.correct(&rows, &d, &data, predicted)?;
-            if let Some((corrected, corrected_ratio)) = correction.point.take() {
-                if corrected_ratio >= self.settings.ratio_reject {
-                    (x, ratio) = (corrected, corrected_ratio);
-                }
-            }
-        }
         let (mut taken, mut backtracks, mut shortened) = (step_norm, 0, false);
-        if ratio < self.settings.ratio_reject {
+        let halvings_first = self.settings.halvings_first;
+        for halvings in [halvings_first, !halvings_first] {
+            if ratio >= self.settings.ratio_reject {
+                break;
+            }
+            if !halvings {
+                if self.settings.second_order_correction {
+                    correction = self.correct(&rows, &d, &data, predicted)?;
+                    if let Some((corrected, corrected_ratio)) = correction.point.take() {
+                        if corrected_ratio >= self.settings.ratio_reject {
+                            (x, ratio) = (corrected, corrected_ratio);
+                        }
+                    }
+                }
+                continue;
+            }
             let shorter;
             (shorter, backtracks) = self.backtrack(&d, &limits);
             if let Some((shorter, shorter_ratio, factor)) = shorter {
                 (x, ratio, taken, shortened) = (shorter, shorter_ratio, factor * step_norm, true);
                 self.radius *= factor;
-            } else if self.settings.shrink_past_backtracks {
+            } else if self.settings.shrink_past_backtracks && !halvings_first {
                 taken = step_norm * self.settings.shrink_factor.powi(backtracks as i32);
             }
         }

@@ -99,7 +99,8 @@ pub struct Settings {
     /// grown to 2r, rejected, shrunk to r. Default `0`.
     pub regrow_delay: usize,
     /// Second-order solver: a step still rejected after its second-order
-    /// correction is tried again shortened by `shrink_factor`, up to this
+    /// correction (before it, with [`Settings::halvings_first`]) is tried
+    /// again shortened by `shrink_factor`, up to this
     /// many times, each judged by value against its own model prediction
     /// (no further subproblem); the first that passes the ratio test is
     /// accepted and the radius shrinks to its length. It saves a subproblem
@@ -116,6 +117,12 @@ pub struct Settings {
     /// refinement", "Shrinking past the halvings": fewer iterations, but
     /// a longer tf1 on static and a slower whole method on moving-known).
     pub shrink_past_backtracks: bool,
+    /// Second-order solver: a rejected step is first tried shortened (the
+    /// `backtracking_steps` halvings, judged by value), and only when
+    /// every halving fails is it corrected, which costs a subproblem.
+    /// Default `false`: the correction comes first (the harness turns it on
+    /// for phase 1, where it was measured faster).
+    pub halvings_first: bool,
     /// Second-order solver: every inequality row of a subproblem is
     /// tightened by this (constraint units), so that a step aims this far
     /// inside each linearised row. A curved row's second-order error up to
@@ -222,6 +229,7 @@ impl Default for Settings {
             regrow_delay: 0,
             backtracking_steps: 2,
             shrink_past_backtracks: false,
+            halvings_first: false,
             row_margin: 0.0,
             max_subproblem_failures: 3,
             subproblem_max_iterations: 200,

@@ -865,3 +865,38 @@ fn repeated_corrections_are_made_and_counted() {
         "{four:?}"
     );
 }
+
+/// `halvings_first`: a rejected step is tried shortened before it is
+/// corrected, so a correction is solved only after every halving failed,
+/// and some step on HS71 is accepted halved without one; by default the
+/// correction comes first. Both solves reach the optimum.
+#[test]
+fn halvings_first_spares_the_correction_when_a_halving_passes() {
+    let solve = |halvings_first: bool| {
+        hs71_at_the_optimum(&Settings {
+            halvings_first,
+            ..accurate()
+        })
+    };
+    let steps = Settings::default().backtracking_steps;
+    let first = solve(true);
+    assert!(
+        first
+            .iter()
+            .all(|r| r.corrections == 0 || r.backtracks == steps),
+        "a correction before the halvings failed"
+    );
+    assert!(
+        first
+            .iter()
+            .any(|r| r.accepted && r.backtracks > 0 && r.corrections == 0),
+        "no step was accepted halved"
+    );
+    let default = solve(false);
+    assert!(
+        default
+            .iter()
+            .all(|r| r.backtracks == 0 || r.corrections == 1),
+        "a halving before the correction"
+    );
+}
