@@ -465,34 +465,32 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
         if stationary {
             return Ok((self.cross_kink(k, radius, x, &qp), None));
         }
-        let (mut x, mut ratio, rows) = self.judge(x, predicted);
-        let mut correction = Correction::default();
-        let (mut taken, mut backtracks, mut shortened) = (step_norm, 0, false);
-        let halvings_first = self.settings.halvings_first;
-        for halvings in [halvings_first, !halvings_first] {
-            if ratio >= self.settings.ratio_reject {
-                break;
-            }
-            if !halvings {
-                if self.settings.second_order_correction {
-                    correction = self.correct(&rows, &d, &data, predicted)?;
-                    if let Some((corrected, corrected_ratio)) = correction.point.take() {
-                        if corrected_ratio >= self.settings.ratio_reject {
-                            (x, ratio) = (corrected, corrected_ratio);
-                        }
-                    }
-                }
-                continue;
-            }
-            let shorter;
-            (shorter, backtracks) = self.backtrack(&d, &limits);
-            if let Some((shorter, shorter_ratio, factor)) = shorter {
-                (x, ratio, taken, shortened) = (shorter, shorter_ratio, factor * step_norm, true);
-                self.radius *= factor;
-            } else if self.settings.shrink_past_backtracks && !halvings_first {
-                taken = step_norm * self.settings.shrink_factor.powi(backtracks as i32);
-            }
+        let (x, ratio, rows) = self.judge(x, predicted);
+        let mut trial = Trial {
+            x,
+            ratio,
+            taken: step_norm,
+            backtracks: 0,
+            shortened: false,
+        };
+        let correction = if self.settings.halvings_first {
+            self.try_halvings(&d, &limits, &mut trial);
+            self.try_correction(&rows, &d, &data, predicted, &mut trial)?
+        } else {
+            let correction = self.try_correction(&rows, &d, &data, predicted, &mut trial)?;
+            self.try_halvings(&d, &limits, &mut trial);
+            correction
+        };
+        if trial.ratio < self.settings.ratio_reject && self.settings.shrink_past_backtracks {
+            trial.taken = step_norm * self.settings.shrink_factor.powi(trial.backtracks as i32);
         }
+        let Trial {
+            x,
+            ratio,
+            taken,
+            backtracks,
+            shortened,
+        } = trial;
         let accepted = ratio >= self.settings.ratio_reject;
         // A shortened step is the first success after the full step's rejection.
         self.accepted_since_rejection = match (accepted, shortened) {
@@ -520,6 +518,43 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             ..first
         };
         Ok((record, status))
+    }
+
+    /// A rejected `trial` replaced by its second-order correction when that
+    /// passes the ratio test; what the correction cost.
+    fn try_correction(
+        &mut self,
+        rows: &RowValues,
+        d: &[f64],
+        data: &OwnedQpData,
+        predicted: f64,
+        trial: &mut Trial,
+    ) -> Result<Correction, Error> {
+        if trial.ratio >= self.settings.ratio_reject || !self.settings.second_order_correction {
+            return Ok(Correction::default());
+        }
+        let mut correction = self.correct(rows, d, data, predicted)?;
+        if let Some((corrected, corrected_ratio)) = correction.point.take() {
+            if corrected_ratio >= self.settings.ratio_reject {
+                (trial.x, trial.ratio) = (corrected, corrected_ratio);
+            }
+        }
+        Ok(correction)
+    }
+
+    /// A rejected `trial` replaced by the first halving of `d` that passes
+    /// the ratio test ([`Self::backtrack`]), the radius shrunk to it.
+    fn try_halvings(&mut self, d: &[f64], limits: &Limits, trial: &mut Trial) {
+        if trial.ratio >= self.settings.ratio_reject {
+            return;
+        }
+        let (shorter, backtracks) = self.backtrack(d, limits);
+        trial.backtracks = backtracks;
+        if let Some((x, ratio, factor)) = shorter {
+            (trial.x, trial.ratio, trial.shortened) = (x, ratio, true);
+            trial.taken *= factor;
+            self.radius *= factor;
+        }
     }
 
     /// `x + d` clipped into the smooth region. A component held at an edge
@@ -843,6 +878,18 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             timing,
         }
     }
+}
+
+/// The point an iteration judges: the full step, or what rescued it.
+struct Trial {
+    x: Vec<f64>,
+    ratio: f64,
+    /// Length of the step taken (scaled ∞-norm).
+    taken: f64,
+    /// Halvings judged.
+    backtracks: usize,
+    /// Whether a halving was accepted.
+    shortened: bool,
 }
 
 /// What a second-order correction gave.
