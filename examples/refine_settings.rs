@@ -79,6 +79,7 @@ struct Phase {
     iterations: Vec<f64>,
     objective: Vec<f64>,
     interior_point: Vec<f64>,
+    corrections: Vec<f64>,
     model_share: Vec<f64>,
     setup_share: Vec<f64>,
     solve_share: Vec<f64>,
@@ -93,6 +94,8 @@ impl Phase {
         let qps: u32 = r.log.iter().map(|l| l.subproblem_iterations).sum();
         self.interior_point
             .push(qps as f64 / r.log.len().max(1) as f64);
+        let corrections: usize = r.log.iter().map(|l| l.corrections).sum();
+        self.corrections.push(corrections as f64);
         self.model_share.push(t.model_s / r.wall_time_s);
         self.setup_share.push(t.subproblem_setup_s / r.wall_time_s);
         self.solve_share.push(t.subproblem_solve_s / r.wall_time_s);
@@ -101,11 +104,12 @@ impl Phase {
     fn describe(&self) -> String {
         let (median, p95) = quantiles(self.wall.clone());
         format!(
-            "median {:.0} ms, p95 {:.0} ms, {:.0} iterations, {:.1} Clarabel iterations per \
-             subproblem; time: model {:.0}%, Clarabel set-up {:.0}%, solve {:.0}%; median J {:.4}",
+            "median {:.0} ms, p95 {:.0} ms, {:.0} iterations, {:.0} corrections, {:.1} Clarabel \
+             iterations per subproblem; time: model {:.0}%, Clarabel set-up {:.0}%, solve {:.0}%; median J {:.4}",
             1e3 * median,
             1e3 * p95,
             quantiles(self.iterations.clone()).0,
+            quantiles(self.corrections.clone()).0,
             quantiles(self.interior_point.clone()).0,
             100.0 * quantiles(self.model_share.clone()).0,
             100.0 * quantiles(self.setup_share.clone()).0,
