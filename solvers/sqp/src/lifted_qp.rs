@@ -194,7 +194,7 @@ pub(crate) fn solve_qp(
     let (mut setup, mut solve, mut iterations) = (0.0, 0.0, 0);
     let mut round = 0;
     loop {
-        let mut qp = solve_rows(model, data, settings, &keep)?;
+        let mut qp = solve_rows(model, data, settings, &keep, &margins)?;
         setup += qp.setup_time_s;
         solve += qp.solve_time_s;
         iterations += qp.iterations;
@@ -295,18 +295,19 @@ fn broken_rows(
 }
 
 /// Builds and solves the subproblem at `model` on the inequality rows
-/// marked in `keep` (the others get zero multipliers).
+/// marked in `keep` (the others get zero multipliers), each tightened by
+/// its entry of `margins` ([`row_margins`]).
 fn solve_rows(
     model: &SparseModel,
     data: &QpData<'_>,
     settings: &crate::Settings,
     keep: &[bool],
+    margins: &[f64],
 ) -> Result<QpSolution, Error> {
     let clock = Instant::now();
     let columns = model.columns(data.dim);
     let (s_col, sigma_col) = (columns, columns + 1);
     let kept: Vec<usize> = (0..keep.len()).filter(|&i| keep[i]).collect();
-    let margins = row_margins(model, settings.row_margin);
     let mut slot = vec![usize::MAX; keep.len()];
     for (k, &i) in kept.iter().enumerate() {
         slot[i] = k;
@@ -542,8 +543,14 @@ mod tests {
         assert!(binding.iter().any(|&b| b) && !binding.iter().all(|&b| b));
         assert_eq!(keep, binding);
         // Their step breaks none of the rows left out: one solve suffices.
-        let screened_qp = solve_rows(&model, &data(), &crate::Settings::default(), &keep)
-            .expect("the subproblem solves");
+        let screened_qp = solve_rows(
+            &model,
+            &data(),
+            &crate::Settings::default(),
+            &keep,
+            &no_margins(&model),
+        )
+        .expect("the subproblem solves");
         assert!(broken_rows(
             &model,
             &keep,
@@ -565,8 +572,14 @@ mod tests {
         let model = fan();
         let keep = screened(&model, &tiny_hint(&[]), &no_margins(&model));
         assert!(keep.iter().all(|&k| !k), "every row is far from its bound");
-        let empty = solve_rows(&model, &data(), &crate::Settings::default(), &keep)
-            .expect("the subproblem solves");
+        let empty = solve_rows(
+            &model,
+            &data(),
+            &crate::Settings::default(),
+            &keep,
+            &no_margins(&model),
+        )
+        .expect("the subproblem solves");
         assert!(!broken_rows(&model, &keep, &empty, &[1.0, 1.0], &no_margins(&model)).is_empty());
     }
 

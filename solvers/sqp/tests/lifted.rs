@@ -894,6 +894,10 @@ fn halvings_first_spares_the_correction_when_a_halving_passes() {
     );
     let default = solve(false);
     assert!(
+        default.iter().any(|r| r.backtracks > 0),
+        "no halving was judged by default"
+    );
+    assert!(
         default
             .iter()
             .all(|r| r.backtracks == 0 || r.corrections == 1),
