@@ -524,6 +524,18 @@ mod tests {
         vec![0.0; model.inequalities.len()]
     }
 
+    /// The default subproblem on the rows in `keep`, without margins.
+    fn solve_kept(model: &SparseModel, keep: &[bool]) -> QpSolution {
+        solve_rows(
+            model,
+            &data(),
+            &crate::Settings::default(),
+            keep,
+            &no_margins(model),
+        )
+        .expect("the subproblem solves")
+    }
+
     /// A step far too short to reach any of the fan's rows.
     fn tiny_hint(multipliers: &[f64]) -> Hint<'_> {
         Hint {
@@ -543,14 +555,7 @@ mod tests {
         assert!(binding.iter().any(|&b| b) && !binding.iter().all(|&b| b));
         assert_eq!(keep, binding);
         // Their step breaks none of the rows left out: one solve suffices.
-        let screened_qp = solve_rows(
-            &model,
-            &data(),
-            &crate::Settings::default(),
-            &keep,
-            &no_margins(&model),
-        )
-        .expect("the subproblem solves");
+        let screened_qp = solve_kept(&model, &keep);
         assert!(broken_rows(
             &model,
             &keep,
@@ -572,14 +577,7 @@ mod tests {
         let model = fan();
         let keep = screened(&model, &tiny_hint(&[]), &no_margins(&model));
         assert!(keep.iter().all(|&k| !k), "every row is far from its bound");
-        let empty = solve_rows(
-            &model,
-            &data(),
-            &crate::Settings::default(),
-            &keep,
-            &no_margins(&model),
-        )
-        .expect("the subproblem solves");
+        let empty = solve_kept(&model, &keep);
         assert!(!broken_rows(&model, &keep, &empty, &[1.0, 1.0], &no_margins(&model)).is_empty());
     }
 
