@@ -46,6 +46,7 @@ fn apply(variant: &str, sqp: &mut uaav_auv_bench::scenario::SqpSettings) {
             "backtrack-3" => settings.backtracking_steps = 3,
             "shrink-past-backtracks" => settings.shrink_past_backtracks = true,
             "halvings-first" => settings.halvings_first = true,
+            "correction-new-solver" => settings.correction_keeps_solver = false,
             "phase1-corrections-first" => sqp.refinement.phase1_halvings_first = false,
             "margin-1e-6" => settings.row_margin = 1e-6,
             "margin-1e-5" => settings.row_margin = 1e-5,
@@ -103,9 +104,11 @@ impl Phase {
 
     fn describe(&self) -> String {
         let (median, p95) = quantiles(self.wall.clone());
+        let total: f64 = self.wall.iter().sum();
         format!(
-            "median {:.0} ms, p95 {:.0} ms, {:.0} iterations, {:.0} corrections, {:.1} Clarabel \
+            "total {:.0} ms, median {:.0} ms, p95 {:.0} ms, {:.0} iterations, {:.0} corrections, {:.1} Clarabel \
              iterations per subproblem; time: model {:.0}%, Clarabel set-up {:.0}%, solve {:.0}%; median J {:.4}",
+            1e3 * total,
             1e3 * median,
             1e3 * p95,
             quantiles(self.iterations.clone()).0,

@@ -1,7 +1,9 @@
 //! The convex subproblem of the second-order solver, in Clarabel's standard
 //! form, built afresh from a [`SparseModel`] every iteration (the lifted
 //! problem's rows and sparsity may change from one point to the next), on
-//! the inequality rows a screen keeps ([`solve_qp`]).
+//! the inequality rows a screen keeps ([`solve_qp`]); a second-order
+//! correction, which changes only its values, re-solves the iteration's
+//! Clarabel solver ([`KeptSolver`]).
 //!
 //! Clarabel solves `min ½ v'Pv + q'v` subject to `b − Av ∈ K`. With every
 //! lifted variable scaled, `d_j = S_j z_j`, the variables are
@@ -184,30 +186,65 @@ pub(crate) fn solve_qp(
     settings: &crate::Settings,
     hint: &Hint<'_>,
 ) -> Result<QpSolution, Error> {
+    solve_qp_kept(model, data, settings, hint).map(|(qp, _)| qp)
+}
+
+/// [`solve_qp`], with the solver of its last solve kept for
+/// [`KeptSolver::solve_shifted`].
+pub(crate) fn solve_qp_kept(
+    model: &SparseModel,
+    data: &QpData<'_>,
+    settings: &crate::Settings,
+    hint: &Hint<'_>,
+) -> Result<(QpSolution, KeptSolver), Error> {
     let m = model.inequalities.len();
     let margins = row_margins(model, settings.row_margin);
-    let mut keep = if settings.screen_rows && hint.step.len() == model.columns(data.dim) {
+    let keep = if settings.screen_rows && hint.step.len() == model.columns(data.dim) {
         screened(model, hint, &margins)
     } else {
         vec![true; m]
     };
-    let (mut setup, mut solve, mut iterations) = (0.0, 0.0, 0);
+    solve_screened(model, data, settings, keep, &margins, Cost::default())
+}
+
+/// Clarabel's set-up and solve times and iterations, summed over solves.
+#[derive(Clone, Copy, Debug, Default)]
+struct Cost {
+    setup: f64,
+    solve: f64,
+    iterations: u32,
+}
+
+impl Cost {
+    fn add(self, qp: &QpSolution) -> Cost {
+        Cost {
+            setup: self.setup + qp.setup_time_s,
+            solve: self.solve + qp.solve_time_s,
+            iterations: self.iterations + qp.iterations,
+        }
+    }
+}
+
+/// The screened solves of [`solve_qp`] from the rows in `keep`, charged
+/// `spent` beforehand.
+fn solve_screened(
+    model: &SparseModel,
+    data: &QpData<'_>,
+    settings: &crate::Settings,
+    mut keep: Vec<bool>,
+    margins: &[f64],
+    spent: Cost,
+) -> Result<(QpSolution, KeptSolver), Error> {
+    let mut cost = spent;
     let mut round = 0;
     loop {
-        let mut qp = solve_rows(model, data, settings, &keep, &margins)?;
-        setup += qp.setup_time_s;
-        solve += qp.solve_time_s;
-        iterations += qp.iterations;
-        let all = keep.iter().all(|&k| k);
-        let broken = if all || !qp.usable {
-            Vec::new()
-        } else {
-            broken_rows(model, &keep, &qp, data.scale, &margins)
+        let (mut qp, kept) = solve_rows(model, data, settings, &keep, margins)?;
+        cost = cost.add(&qp);
+        let Some(broken) = kept.rows_to_add(model, data, &qp) else {
+            (qp.setup_time_s, qp.solve_time_s, qp.iterations) =
+                (cost.setup, cost.solve, cost.iterations);
+            return Ok((qp, kept));
         };
-        if all || (qp.usable && broken.is_empty()) {
-            (qp.setup_time_s, qp.solve_time_s, qp.iterations) = (setup, solve, iterations);
-            return Ok(qp);
-        }
         round += 1;
         if !qp.usable || round >= SCREEN_ROUNDS {
             keep.iter_mut().for_each(|k| *k = true);
@@ -303,46 +340,29 @@ fn solve_rows(
     settings: &crate::Settings,
     keep: &[bool],
     margins: &[f64],
-) -> Result<QpSolution, Error> {
+) -> Result<(QpSolution, KeptSolver), Error> {
     let clock = Instant::now();
-    let columns = model.columns(data.dim);
+    let layout = Layout::new(model, data, keep);
+    let (columns, rows) = (layout.columns, &layout.rows);
     let (s_col, sigma_col) = (columns, columns + 1);
-    let kept: Vec<usize> = (0..keep.len()).filter(|&i| keep[i]).collect();
-    let mut slot = vec![usize::MAX; keep.len()];
-    for (k, &i) in kept.iter().enumerate() {
-        slot[i] = k;
-    }
-    let rows = Rows {
-        equalities: model.equalities.len(),
-        inequalities: kept.len(),
-        dim: data.dim,
-    };
-    let term_rows: usize = data.term_dims.iter().sum();
-    let n_rows = rows.cones_start() + term_rows + data.term_dims.len();
     let mut a = Triplets::default();
-    let mut b = vec![0.0; n_rows];
     push_scaled(&mut a, &model.equalities_jacobian, data.scale, 0, 1.0);
-    for (i, e) in model.equalities.iter().enumerate() {
-        b[i] = -e;
-    }
     let c = &model.inequalities_jacobian;
     for ((&r, &col), &v) in c.rows.iter().zip(&c.cols).zip(&c.values) {
         if keep[r] {
-            a.push(rows.inequality(slot[r]), col, v * data.scale[col]);
+            a.push(rows.inequality(layout.slot[r]), col, v * data.scale[col]);
         }
     }
-    for (k, &i) in kept.iter().enumerate() {
+    for k in 0..layout.kept.len() {
         a.push(rows.inequality(k), sigma_col, -1.0);
-        b[rows.inequality(k)] = -model.inequalities[i] - margins[i];
     }
     a.push(rows.sigma(), sigma_col, -1.0);
     for j in 0..data.dim {
         a.push(rows.upper(j), j, 1.0);
-        b[rows.upper(j)] = data.step_upper[j];
         a.push(rows.lower(j), j, -1.0);
-        b[rows.lower(j)] = -data.step_lower[j];
     }
-    let term_row = cone_rows(&mut a, &mut b, model, data, rows.cones_start(), s_col);
+    cone_rows(&mut a, model, data, &layout, s_col);
+    let b = layout.right_hand_side(model, data, margins);
     let mut p = hessian_triplets(data, columns);
     p.values
         .iter_mut()
@@ -363,9 +383,9 @@ fn solve_rows(
             .iter()
             .map(|&t| SupportedConeT::SecondOrderConeT(t + 1)),
     );
-    let a = csc_from_triplets(n_rows, columns + 2, &a);
+    let a = csc_from_triplets(layout.n_rows, columns + 2, &a);
     let p = csc_from_triplets(columns + 2, columns + 2, &p);
-    let mut solver = DefaultSolver::new(
+    let solver = DefaultSolver::new(
         &p,
         &q,
         &a,
@@ -374,75 +394,221 @@ fn solve_rows(
         crate::subproblem::clarabel_settings(settings, false)?,
     )
     .map_err(|e| Error::InvalidProblem(format!("building the Clarabel subproblem: {e}")))?;
-    let setup_time_s = clock.elapsed().as_secs_f64();
-    let clock = Instant::now();
-    solver.solve();
-    let solve_time_s = clock.elapsed().as_secs_f64();
-    let solution = &solver.solution;
-    let finite = solution.x.iter().chain(&solution.z).all(|v| v.is_finite());
-    let usable = finite
-        && matches!(
-            solution.status,
-            SolverStatus::Solved | SolverStatus::AlmostSolved
-        );
-    let unscale = 1.0 / q[s_col];
-    let z: Vec<f64> = solution.z.iter().map(|v| v * unscale).collect();
-    let multipliers = Multipliers {
-        terms: term_row.iter().map(|&r| -z[r]).collect(),
-        equalities: z[..rows.equalities].to_vec(),
-        inequalities: slot
-            .iter()
-            .map(|&k| {
-                if k == usize::MAX {
-                    0.0
-                } else {
-                    z[rows.inequality(k)].max(0.0)
-                }
-            })
-            .collect(),
+    let mut kept = KeptSolver {
+        solver,
+        layout,
+        unscale: 1.0 / cost,
+        keep: keep.to_vec(),
+        margins: margins.to_vec(),
+        set_ups: 1,
     };
-    Ok(QpSolution {
-        status: solution.status.to_string(),
-        usable,
-        iterations: solution.iterations,
-        setup_time_s,
-        solve_time_s,
-        z: solution.x[..columns].to_vec(),
-        sigma: solution.x[sigma_col].max(0.0),
-        multipliers,
-        upper_duals: (0..data.dim).map(|j| z[rows.upper(j)]).collect(),
-        lower_duals: (0..data.dim).map(|j| z[rows.lower(j)]).collect(),
-    })
+    let setup_time_s = clock.elapsed().as_secs_f64();
+    let qp = kept.solve(setup_time_s);
+    Ok((qp, kept))
 }
 
-/// Appends the second-order cone rows `(s, g_k + G_k S z)` of every term,
-/// starting at row `start`; returns the row of every stacked term entry.
+/// Where every part of a subproblem sits in Clarabel's standard form:
+/// the kept inequality rows and the stacked terms' rows.
+struct Layout {
+    rows: Rows,
+    /// Lifted columns (the step's length).
+    columns: usize,
+    n_rows: usize,
+    /// The model's inequality rows kept, in order, and the slot of each
+    /// model row among them (`usize::MAX`: left out).
+    kept: Vec<usize>,
+    slot: Vec<usize>,
+    /// Row of every stacked term entry, and the first row (the bound
+    /// `s`) of every term's cone.
+    term_row: Vec<usize>,
+    cone_heads: Vec<usize>,
+}
+
+impl Layout {
+    fn new(model: &SparseModel, data: &QpData<'_>, keep: &[bool]) -> Self {
+        let kept: Vec<usize> = (0..keep.len()).filter(|&i| keep[i]).collect();
+        let mut slot = vec![usize::MAX; keep.len()];
+        for (k, &i) in kept.iter().enumerate() {
+            slot[i] = k;
+        }
+        let rows = Rows {
+            equalities: model.equalities.len(),
+            inequalities: kept.len(),
+            dim: data.dim,
+        };
+        let mut term_row = vec![0; model.terms.len()];
+        let mut cone_heads = Vec::with_capacity(data.term_dims.len());
+        let mut row = rows.cones_start();
+        for range in term_ranges(data.term_dims) {
+            cone_heads.push(row);
+            let len = range.len();
+            for (offset, p) in range.enumerate() {
+                term_row[p] = row + 1 + offset;
+            }
+            row += 1 + len;
+        }
+        Layout {
+            columns: model.columns(data.dim),
+            n_rows: row,
+            rows,
+            kept,
+            slot,
+            term_row,
+            cone_heads,
+        }
+    }
+
+    /// Clarabel's `b`: minus the equalities and the kept inequality rows
+    /// (each tightened by its margin), the step limits, the term values.
+    fn right_hand_side(&self, model: &SparseModel, data: &QpData<'_>, margins: &[f64]) -> Vec<f64> {
+        let rows = &self.rows;
+        let mut b = vec![0.0; self.n_rows];
+        for (i, e) in model.equalities.iter().enumerate() {
+            b[i] = -e;
+        }
+        for (k, &i) in self.kept.iter().enumerate() {
+            b[rows.inequality(k)] = -model.inequalities[i] - margins[i];
+        }
+        for j in 0..data.dim {
+            b[rows.upper(j)] = data.step_upper[j];
+            b[rows.lower(j)] = -data.step_lower[j];
+        }
+        for (p, &value) in model.terms.iter().enumerate() {
+            b[self.term_row[p]] = value;
+        }
+        b
+    }
+}
+
+/// A solved subproblem's Clarabel solver with its rows, kept so that a
+/// subproblem that differs only in its values, not in its derivatives (a
+/// second-order correction: the same point's model shifted to a trial
+/// point's values), is solved without a new set-up (equilibration, KKT
+/// assembly, ordering, symbolic factorisation).
+pub(crate) struct KeptSolver {
+    solver: DefaultSolver<f64>,
+    layout: Layout,
+    /// Clarabel's duals times this are the model's multipliers.
+    unscale: f64,
+    keep: Vec<bool>,
+    margins: Vec<f64>,
+    /// Clarabel set-ups this solver's answers have cost so far.
+    set_ups: usize,
+}
+
+impl KeptSolver {
+    /// The subproblem of `model`, whose derivatives must be those this
+    /// solver was built from (only the values of the terms, the
+    /// equalities and the inequality rows differ), first on the same rows
+    /// with only Clarabel's right-hand side replaced; the rows its step
+    /// breaks are then screened in as by [`solve_qp`], and this becomes the
+    /// solver of the last solve.
+    pub(crate) fn solve_shifted(
+        &mut self,
+        model: &SparseModel,
+        data: &QpData<'_>,
+        settings: &crate::Settings,
+    ) -> Result<QpSolution, Error> {
+        let clock = Instant::now();
+        let b = self.layout.right_hand_side(model, data, &self.margins);
+        let mut keep = self.keep.clone();
+        let mut spent = Cost::default();
+        if self.solver.update_b(&b).is_ok() {
+            let qp = self.solve(clock.elapsed().as_secs_f64());
+            match self.rows_to_add(model, data, &qp) {
+                None => return Ok(qp),
+                Some(broken) if qp.usable => broken.into_iter().for_each(|i| keep[i] = true),
+                Some(_) => keep.iter_mut().for_each(|k| *k = true),
+            }
+            spent = spent.add(&qp);
+        }
+        let margins = std::mem::take(&mut self.margins);
+        let set_ups = self.set_ups;
+        let (qp, kept) = solve_screened(model, data, settings, keep, &margins, spent)?;
+        *self = kept;
+        self.set_ups += set_ups;
+        Ok(qp)
+    }
+
+    /// `None` when `qp` is this solver's final answer (every row kept, or
+    /// a usable step that breaks no row left out); otherwise the left-out
+    /// rows its step breaks (all of them matter only when it is usable).
+    fn rows_to_add(
+        &self,
+        model: &SparseModel,
+        data: &QpData<'_>,
+        qp: &QpSolution,
+    ) -> Option<Vec<usize>> {
+        if self.keep.iter().all(|&k| k) {
+            return None;
+        }
+        if !qp.usable {
+            return Some(Vec::new());
+        }
+        let broken = broken_rows(model, &self.keep, qp, data.scale, &self.margins);
+        (!broken.is_empty()).then_some(broken)
+    }
+
+    /// Runs Clarabel and reads its solution back into the model's terms.
+    fn solve(&mut self, setup_time_s: f64) -> QpSolution {
+        let clock = Instant::now();
+        self.solver.solve();
+        let solve_time_s = clock.elapsed().as_secs_f64();
+        let (layout, rows) = (&self.layout, &self.layout.rows);
+        let solution = &self.solver.solution;
+        let finite = solution.x.iter().chain(&solution.z).all(|v| v.is_finite());
+        let usable = finite
+            && matches!(
+                solution.status,
+                SolverStatus::Solved | SolverStatus::AlmostSolved
+            );
+        let z: Vec<f64> = solution.z.iter().map(|v| v * self.unscale).collect();
+        let multipliers = Multipliers {
+            terms: layout.term_row.iter().map(|&r| -z[r]).collect(),
+            equalities: z[..rows.equalities].to_vec(),
+            inequalities: layout
+                .slot
+                .iter()
+                .map(|&k| {
+                    if k == usize::MAX {
+                        0.0
+                    } else {
+                        z[rows.inequality(k)].max(0.0)
+                    }
+                })
+                .collect(),
+        };
+        QpSolution {
+            status: solution.status.to_string(),
+            usable,
+            iterations: solution.iterations,
+            setup_time_s,
+            solve_time_s,
+            z: solution.x[..layout.columns].to_vec(),
+            sigma: solution.x[layout.columns + 1].max(0.0),
+            multipliers,
+            upper_duals: (0..rows.dim).map(|j| z[rows.upper(j)]).collect(),
+            lower_duals: (0..rows.dim).map(|j| z[rows.lower(j)]).collect(),
+        }
+    }
+}
+
+/// Appends the second-order cone rows `(s, g_k + G_k S z)` of every term
+/// at the layout's rows.
 fn cone_rows(
     a: &mut Triplets,
-    b: &mut [f64],
     model: &SparseModel,
     data: &QpData<'_>,
-    start: usize,
+    layout: &Layout,
     s_col: usize,
-) -> Vec<usize> {
-    let mut term_row = vec![0; model.terms.len()];
-    let mut row = start;
-    for range in term_ranges(data.term_dims) {
-        a.push(row, s_col, -1.0);
-        let len = range.len();
-        for (offset, p) in range.enumerate() {
-            term_row[p] = row + 1 + offset;
-        }
-        row += 1 + len;
+) {
+    for &head in &layout.cone_heads {
+        a.push(head, s_col, -1.0);
     }
     let g = &model.terms_jacobian;
     for ((&r, &c), &v) in g.rows.iter().zip(&g.cols).zip(&g.values) {
-        a.push(term_row[r], c, -v * data.scale[c]);
+        a.push(layout.term_row[r], c, -v * data.scale[c]);
     }
-    for (p, &value) in model.terms.iter().enumerate() {
-        b[term_row[p]] = value;
-    }
-    term_row
 }
 
 #[cfg(test)]
@@ -534,6 +700,7 @@ mod tests {
             &no_margins(model),
         )
         .expect("the subproblem solves")
+        .0
     }
 
     /// A step far too short to reach any of the fan's rows.
@@ -621,5 +788,78 @@ mod tests {
         // The constant row keeps its bound: no elastic slack is needed.
         assert!(tight.sigma < 1e-6, "sigma {}", tight.sigma);
         assert_eq!(row_margins(&model, margin)[40], 0.0);
+    }
+
+    /// The fan with its values moved (its derivatives kept): the terms
+    /// aim elsewhere and every row's bound moves by `row_shift`.
+    fn shifted_fan(row_shift: f64) -> SparseModel {
+        let mut model = fan();
+        model.terms = vec![-2.5, -2.6];
+        model.inequalities.iter_mut().for_each(|c| *c += row_shift);
+        model
+    }
+
+    /// The same step up to Clarabel's tolerance: the distance objective is
+    /// flat along the binding edge, where 1e-9 in the objective allows
+    /// about 1e-4 in the step.
+    fn assert_same_step(a: &QpSolution, b: &QpSolution) {
+        assert!(a.usable && b.usable, "{} / {}", a.status, b.status);
+        for (x, y) in a.z.iter().zip(&b.z) {
+            assert!((x - y).abs() < 1e-4, "{:?} vs {:?}", a.z, b.z);
+        }
+    }
+
+    #[test]
+    fn a_shifted_subproblem_reuses_the_solver_and_matches_a_fresh_solve() {
+        let settings = crate::Settings::default();
+        let hint = Hint {
+            step: &[0.5, 0.5],
+            multipliers: &[],
+        };
+        let (first, mut kept) = solve_qp_kept(&fan(), &data(), &settings, &hint).expect("solves");
+        assert!(
+            first.usable && kept.keep.iter().any(|&k| !k),
+            "some rows left out"
+        );
+        let shifted = shifted_fan(0.02);
+        let reused = kept
+            .solve_shifted(&shifted, &data(), &settings)
+            .expect("solves");
+        assert_eq!(kept.set_ups, 1, "only the right-hand side changed");
+        let same_rows = solve_rows(
+            &shifted,
+            &data(),
+            &settings,
+            &kept.keep,
+            &no_margins(&shifted),
+        )
+        .expect("solves")
+        .0;
+        assert_eq!(
+            reused.z, same_rows.z,
+            "a fresh solver on the same rows, to the bit"
+        );
+        assert_same_step(&reused, &solve(&shifted, false, &[1e-3, 1e-3]));
+        assert!(reused
+            .z
+            .iter()
+            .zip(&first.z)
+            .any(|(a, b)| (a - b).abs() > 1e-3));
+    }
+
+    #[test]
+    fn a_shifted_subproblem_takes_in_the_rows_its_step_breaks() {
+        let settings = crate::Settings::default();
+        let model = fan();
+        let none = vec![false; model.inequalities.len()];
+        let (_, mut kept) =
+            solve_rows(&model, &data(), &settings, &none, &no_margins(&model)).expect("solves");
+        let shifted = shifted_fan(0.5);
+        let qp = kept
+            .solve_shifted(&shifted, &data(), &settings)
+            .expect("solves");
+        assert!(kept.set_ups > 1, "rows were screened in");
+        assert!(kept.keep.iter().any(|&k| k));
+        assert_same_step(&qp, &solve(&shifted, false, &[1e-3, 1e-3]));
     }
 }

@@ -22,7 +22,9 @@
 //! returned, so the solve never ends worse than it started.
 
 use crate::frame::variable_scales;
-use crate::lifted_qp::{convexify, quadratic_form, solve_qp, Hint, QpData, QpSolution};
+use crate::lifted_qp::{
+    convexify, quadratic_form, solve_qp, solve_qp_kept, Hint, KeptSolver, QpData, QpSolution,
+};
 use crate::model::{norm, term_ranges, Values};
 use crate::{IterationRecord, Outcome, Settings, Timing};
 use nlp::Status;
@@ -433,7 +435,8 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             step,
             multipliers: &self.last_multipliers,
         };
-        let qp = solve_qp(&self.current.model, &data, self.settings, &hint)?;
+        let (qp, kept) = solve_qp_kept(&self.current.model, &data, self.settings, &hint)?;
+        let mut kept = self.settings.correction_keeps_solver.then_some(kept);
         let data = data_owned(&data);
         self.timing.subproblem_setup_s += qp.setup_time_s;
         self.timing.subproblem_solve_s += qp.solve_time_s;
@@ -475,9 +478,10 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
         };
         let correction = if self.settings.halvings_first {
             self.try_halvings(&d, &limits, &mut trial);
-            self.try_correction(&rows, &d, &data, predicted, &mut trial)?
+            self.try_correction(&rows, &d, &data, predicted, &mut trial, &mut kept)?
         } else {
-            let correction = self.try_correction(&rows, &d, &data, predicted, &mut trial)?;
+            let correction =
+                self.try_correction(&rows, &d, &data, predicted, &mut trial, &mut kept)?;
             self.try_halvings(&d, &limits, &mut trial);
             correction
         };
@@ -529,11 +533,12 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
         data: &OwnedQpData,
         predicted: f64,
         trial: &mut Trial,
+        kept: &mut Option<KeptSolver>,
     ) -> Result<Correction, Error> {
         if trial.ratio >= self.settings.ratio_reject || !self.settings.second_order_correction {
             return Ok(Correction::default());
         }
-        let mut correction = self.correct(rows, d, data, predicted)?;
+        let mut correction = self.correct(rows, d, data, predicted, kept)?;
         if let Some((corrected, corrected_ratio)) = correction.point.take() {
             if corrected_ratio >= self.settings.ratio_reject {
                 (trial.x, trial.ratio) = (corrected, corrected_ratio);
@@ -722,6 +727,7 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
         d: &[f64],
         data: &OwnedQpData,
         predicted: f64,
+        kept: &mut Option<KeptSolver>,
     ) -> Result<Correction, Error> {
         let mut correction = Correction::default();
         if predicted <= 0.0 || !self.matches_model(trial) {
@@ -731,7 +737,7 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
         let mut violation = values_of(&rows.terms, &rows.inequalities, &self.dims).max_violation;
         for round in 1..=self.settings.correction_rounds {
             let Some((corrected, judged, ratio)) =
-                self.correction_round(&rows, &step, data, predicted, &mut correction)?
+                self.correction_round(&rows, &step, data, predicted, &mut correction, kept)?
             else {
                 return Ok(correction);
             };
@@ -760,6 +766,7 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
         data: &OwnedQpData,
         predicted: f64,
         correction: &mut Correction,
+        kept: &mut Option<KeptSolver>,
     ) -> Result<Option<(Vec<f64>, RowValues, f64)>, Error> {
         let model = &self.current.model;
         let mut shifted = model.clone();
@@ -770,15 +777,19 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             &model.inequalities_jacobian,
             step,
         );
-        let qp = solve_qp(
-            &shifted,
-            &data.borrow(&self.current.hessian, &self.dims),
-            self.settings,
-            &Hint {
-                step,
-                multipliers: &self.last_multipliers,
-            },
-        )?;
+        let borrowed = data.borrow(&self.current.hessian, &self.dims);
+        let qp = match kept {
+            Some(kept) => kept.solve_shifted(&shifted, &borrowed, self.settings)?,
+            None => solve_qp(
+                &shifted,
+                &borrowed,
+                self.settings,
+                &Hint {
+                    step,
+                    multipliers: &self.last_multipliers,
+                },
+            )?,
+        };
         self.timing.subproblem_setup_s += qp.setup_time_s;
         self.timing.subproblem_solve_s += qp.solve_time_s;
         correction.rounds += 1;

@@ -70,6 +70,12 @@ pub struct Settings {
     /// repeated correction), while each lowers the trial's violation by at
     /// least 1 %. Default `1`.
     pub correction_rounds: usize,
+    /// Second-order solver: a correction subproblem, which differs from its
+    /// step's only in its values (Clarabel's right-hand side), reuses that
+    /// step's Clarabel solver and rows instead of a new set-up and row
+    /// screen; rows its step breaks are screened in as usual. Default
+    /// `true` (README, "A correction on the step's solver").
+    pub correction_keeps_solver: bool,
     /// Second-order solver: before its first step, solve the subproblem
     /// once on the start's model without curvature (no multipliers are
     /// known there) and model the start again with that subproblem's
@@ -230,6 +236,7 @@ impl Default for Settings {
             backtracking_steps: 2,
             shrink_past_backtracks: false,
             halvings_first: false,
+            correction_keeps_solver: true,
             row_margin: 0.0,
             max_subproblem_failures: 3,
             subproblem_max_iterations: 200,
