@@ -103,7 +103,7 @@ impl Real for f64 {
         (sin, (1.0 - sin * sin).sqrt())
     }
     /// Both polynomials side by side, in lanes the compiler can pack.
-    #[inline]
+    #[inline(always)]
     fn sin_cos_small_pair(a: f64, b: f64) -> ((f64, f64), (f64, f64)) {
         if a.abs() > SMALL_ANGLE_RAD || b.abs() > SMALL_ANGLE_RAD {
             return (a.sin_cos_small(), b.sin_cos_small());
