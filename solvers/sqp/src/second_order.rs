@@ -14,8 +14,10 @@
 //! Globalisation is the trust region of the first-order solver: the ratio
 //! of the actual to the predicted reduction of the ℓ∞ exact penalty
 //! `φ = J + μ max(0, max_i c_i)`, the model including the quadratic term.
-//! A rejected step gets a second-order correction, then, if still
-//! rejected, is tried at fractions of its length judged by value
+//! A rejected step gets a second-order correction (the step's subproblem
+//! with its values shifted, re-solved on the step's Clarabel solver:
+//! [`Settings::correction_keeps_solver`]), then, if still rejected, is
+//! tried at fractions of its length judged by value
 //! ([`Settings::backtracking_steps`]): a model exact up to a kink inside
 //! the step passes there, where no correction helps. The best point seen
 //! (violation beyond the feasibility tolerance first, then objective) is
