@@ -14,7 +14,7 @@
 //! simulation of `x`, so every row equals the single-shooting row at the
 //! same point.
 
-use super::sym_dual::{self, SymDual2};
+use super::sym_dual::{self, SymDual1, SymDual2};
 use crate::model::{Family, Real, Sink, State};
 use nalgebra::{Const, U1};
 use num_dual::DualSVec64;
@@ -129,6 +129,15 @@ impl Seeded for Dual1 {
     fn gradient(&self) -> [f64; LOCAL] {
         let v = self.eps.unwrap_generic(Const::<LOCAL>, U1);
         std::array::from_fn(|i| v[i])
+    }
+}
+
+impl Seeded for SymDual1 {
+    fn seed(value: f64, direction: Option<usize>) -> Self {
+        direction.map_or(SymDual1::cst(value), |i| SymDual1::variable(value, i))
+    }
+    fn gradient(&self) -> [f64; LOCAL] {
+        SymDual1::gradient(self)
     }
 }
 
@@ -282,10 +291,47 @@ pub fn model_at<P: Blocks>(
         aux,
         ..Default::default()
     };
-    let evaluated: Vec<(Local<Dual2>, BlockOut<Dual2>)> = blocks
+    let context = Context {
+        x,
+        trajectories: &trajectories,
+        blocks: &blocks,
+        layout: &layout,
+    };
+    match multipliers {
+        Some(_) => fill_model::<P, Dual2>(problem, &context, multipliers, out),
+        None => fill_model::<P, SymDual1>(problem, &context, None, out),
+    }
+}
+
+/// What [`fill_model`] evaluates the blocks at.
+struct Context<'a, K> {
+    x: &'a [f64],
+    trajectories: &'a [Vec<State<f64>>],
+    blocks: &'a [Block<K>],
+    layout: &'a Layout,
+}
+
+/// Evaluates every block in the dual numbers `T` and scatters its rows,
+/// Jacobians and (with multipliers that fit) Hessian into `out`. Without
+/// multipliers there is no Hessian to form: [`SymDual1`] gives the values
+/// and Jacobians of [`SymDual2`] to the bit (a test) without the second
+/// derivatives, which are most of the cost.
+fn fill_model<P: Blocks, T: Seeded>(
+    problem: &P,
+    context: &Context<'_, P::Kind>,
+    multipliers: Option<&nlp::Multipliers>,
+    out: &mut nlp::SparseModel,
+) {
+    let Context {
+        x,
+        trajectories,
+        blocks,
+        layout,
+    } = *context;
+    let evaluated: Vec<(Local<T>, BlockOut<T>)> = blocks
         .iter()
         .map(|block| {
-            let local = seed_inputs::<Dual2>(&block.inputs, x, &trajectories, &layout);
+            let local = seed_inputs::<T>(&block.inputs, x, trajectories, layout);
             let mut emitted = BlockOut::new(problem.row_budget().debris_rows_in_air);
             problem.evaluate_block(&block.kind, &local.values, &mut emitted);
             (local, emitted)
@@ -300,8 +346,8 @@ pub fn model_at<P: Blocks>(
             problem,
             local,
             emitted,
-            &layout,
-            &trajectories,
+            layout,
+            trajectories,
             &weights,
             &mut hessian,
             out,

@@ -9,9 +9,10 @@
 //! upper-triangle Hessian entry are computed as num-dual computes them;
 //! num-dual's lower triangle differs from its upper one in the last bits
 //! (the two cross terms of a product are added in the other order), and
-//! this type has no lower triangle. A number made by [`SymDual2::cst`]
+//! this type has no lower triangle. A number made by [`SymDual::cst`]
 //! carries no derivatives and multiplies like an `f64`, as num-dual's
-//! absent derivatives do.
+//! absent derivatives do. [`SymDual1`] is the same number without the
+//! Hessian, for a model that needs no second derivatives.
 
 use crate::model::Real;
 use std::ops::{Add, Div, Mul, Neg, Sub};
@@ -21,19 +22,31 @@ pub const DIRECTIONS: usize = 14;
 /// Packed upper-triangle entries of the Hessian.
 const PAIRS: usize = DIRECTIONS * (DIRECTIONS + 1) / 2;
 
-/// A value with its gradient and its packed symmetric Hessian.
+/// A value with its gradient and its packed symmetric Hessian of `N`
+/// entries: [`PAIRS`] ([`SymDual2`]) or none ([`SymDual1`], the same
+/// values and gradients, computed by the same formulas, without the
+/// second derivatives).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SymDual2 {
+pub struct SymDual<const N: usize> {
     re: f64,
     /// No derivatives (a constant): `gradient` and `hessian` are zero.
     constant: bool,
     gradient: [f64; DIRECTIONS],
-    hessian: [f64; PAIRS],
+    hessian: [f64; N],
 }
 
-/// The packed upper triangle with entry `k` = `entry(k, i, j)`.
-fn pairs(mut entry: impl FnMut(usize, usize, usize) -> f64) -> [f64; PAIRS] {
-    let mut h = [0.0; PAIRS];
+/// Second-order: values, gradients and the packed Hessian.
+pub type SymDual2 = SymDual<PAIRS>;
+/// First-order: values and gradients, equal to [`SymDual2`]'s to the bit.
+pub type SymDual1 = SymDual<0>;
+
+/// The packed upper triangle with entry `k` = `entry(k, i, j)` (nothing
+/// when `N` is 0).
+fn pairs<const N: usize>(mut entry: impl FnMut(usize, usize, usize) -> f64) -> [f64; N] {
+    let mut h = [0.0; N];
+    if N == 0 {
+        return h;
+    }
     let mut k = 0;
     for i in 0..DIRECTIONS {
         for j in i..DIRECTIONS {
@@ -44,14 +57,14 @@ fn pairs(mut entry: impl FnMut(usize, usize, usize) -> f64) -> [f64; PAIRS] {
     h
 }
 
-impl SymDual2 {
+impl<const N: usize> SymDual<N> {
     /// A constant.
     pub fn cst(re: f64) -> Self {
-        SymDual2 {
+        SymDual {
             re,
             constant: true,
             gradient: [0.0; DIRECTIONS],
-            hessian: [0.0; PAIRS],
+            hessian: [0.0; N],
         }
     }
 
@@ -71,6 +84,9 @@ impl SymDual2 {
     /// `out += weight · H`, `out` the full `DIRECTIONS × DIRECTIONS` Hessian
     /// row by row (both triangles).
     pub fn add_weighted_hessian(&self, weight: f64, out: &mut [f64]) {
+        if N == 0 {
+            return;
+        }
         let mut k = 0;
         for i in 0..DIRECTIONS {
             for j in i..DIRECTIONS {
@@ -123,7 +139,7 @@ impl SymDual2 {
     }
 }
 
-impl Add for SymDual2 {
+impl<const N: usize> Add for SymDual<N> {
     type Output = Self;
     fn add(self, other: Self) -> Self {
         match (self.constant, other.constant) {
@@ -146,7 +162,7 @@ impl Add for SymDual2 {
     }
 }
 
-impl Neg for SymDual2 {
+impl<const N: usize> Neg for SymDual<N> {
     type Output = Self;
     fn neg(mut self) -> Self {
         self.re = -self.re;
@@ -158,7 +174,7 @@ impl Neg for SymDual2 {
     }
 }
 
-impl Sub for SymDual2 {
+impl<const N: usize> Sub for SymDual<N> {
     type Output = Self;
     fn sub(self, other: Self) -> Self {
         match (self.constant, other.constant) {
@@ -185,7 +201,7 @@ impl Sub for SymDual2 {
     }
 }
 
-impl Mul for SymDual2 {
+impl<const N: usize> Mul for SymDual<N> {
     type Output = Self;
     /// The product rule in num-dual's order: `b'' a + a' b' + b' a' + a'' b`.
     fn mul(self, other: Self) -> Self {
@@ -215,7 +231,7 @@ impl Mul for SymDual2 {
     }
 }
 
-impl Div for SymDual2 {
+impl<const N: usize> Div for SymDual<N> {
     type Output = Self;
     /// The quotient rule in num-dual's order.
     fn div(self, other: Self) -> Self {
@@ -247,7 +263,7 @@ impl Div for SymDual2 {
     }
 }
 
-impl Add<f64> for SymDual2 {
+impl<const N: usize> Add<f64> for SymDual<N> {
     type Output = Self;
     fn add(mut self, other: f64) -> Self {
         self.re += other;
@@ -255,7 +271,7 @@ impl Add<f64> for SymDual2 {
     }
 }
 
-impl Sub<f64> for SymDual2 {
+impl<const N: usize> Sub<f64> for SymDual<N> {
     type Output = Self;
     fn sub(mut self, other: f64) -> Self {
         self.re -= other;
@@ -263,14 +279,14 @@ impl Sub<f64> for SymDual2 {
     }
 }
 
-impl Mul<f64> for SymDual2 {
+impl<const N: usize> Mul<f64> for SymDual<N> {
     type Output = Self;
     fn mul(self, other: f64) -> Self {
         self.scaled(other)
     }
 }
 
-impl Div<f64> for SymDual2 {
+impl<const N: usize> Div<f64> for SymDual<N> {
     type Output = Self;
     /// Every entry divided by `other`, as num-dual divides (not a product
     /// with the reciprocal).
@@ -284,9 +300,9 @@ impl Div<f64> for SymDual2 {
     }
 }
 
-impl Real for SymDual2 {
+impl<const N: usize> Real for SymDual<N> {
     fn cst(value: f64) -> Self {
-        SymDual2::cst(value)
+        SymDual::cst(value)
     }
     fn re(self) -> f64 {
         self.re
@@ -386,6 +402,30 @@ mod tests {
             }
             assert!(a.re().is_finite() && (0..DIRECTIONS).any(|i| a.second(i, i) != 0.0));
         }
+    }
+
+    /// The first-order type computes the second-order type's values and
+    /// gradients, to the bit.
+    #[test]
+    fn the_first_order_type_is_the_second_without_its_hessian() {
+        for seed in 0..20 {
+            let x = inputs(seed);
+            let first: Vec<SymDual1> = (0..DIRECTIONS)
+                .map(|i| SymDual1::variable(x[i], i))
+                .collect();
+            let second: Vec<SymDual2> = (0..DIRECTIONS)
+                .map(|i| SymDual2::variable(x[i], i))
+                .collect();
+            let (a, b) = (expression(&first), expression(&second));
+            assert_eq!(a.re(), b.re());
+            assert_eq!(a.gradient(), b.gradient(), "seed {seed}");
+            assert!(a.gradient().iter().all(|g| g.is_finite()));
+            assert!(a.gradient().iter().any(|&g| g != 0.0));
+        }
+        let mut full = vec![1.0; DIRECTIONS * DIRECTIONS];
+        let x = SymDual1::variable(3.0, 2);
+        (x * x).add_weighted_hessian(0.5, &mut full);
+        assert!(full.iter().all(|&v| v == 1.0), "no second derivatives");
     }
 
     #[test]

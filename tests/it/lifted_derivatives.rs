@@ -223,3 +223,34 @@ fn whole_free_contact_jacobian_and_hessian_match_central_differences() {
 fn whole_free_contact_lifting_has_zero_defects() {
     assert_zero_defects(&whole_free(&scenario()), 18);
 }
+
+/// The model without multipliers (first-order dual numbers) has the
+/// values and Jacobians of the second-order pass to the bit: the same
+/// model with zero multipliers, whose Hessian is then empty.
+fn assert_first_order_pass_is_exact<P: Blocks>(p: &P, seed: u64) {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    for _ in 0..3 {
+        let x = random_point(p, &mut rng);
+        let mut first = SparseModel::default();
+        model_at(p, &x, None, None, &mut first);
+        let zero = Multipliers {
+            terms: vec![0.0; first.terms.len()],
+            equalities: vec![0.0; first.equalities.len()],
+            inequalities: vec![0.0; first.inequalities.len()],
+        };
+        let mut second = SparseModel::default();
+        model_at(p, &x, None, Some(&zero), &mut second);
+        assert!(first.hessian.is_empty() && second.hessian.is_empty());
+        assert!(!first.inequalities_jacobian.is_empty());
+        assert_eq!(first, second);
+    }
+}
+
+#[test]
+fn the_model_without_multipliers_is_the_second_order_pass_to_the_bit() {
+    let s = scenario();
+    assert_first_order_pass_is_exact(&phase2(&s), 21);
+    let free = Phase1FreeTime::new(&s, 8).with_rows(row_budget(&s));
+    assert_first_order_pass_is_exact(&free, 22);
+    assert_first_order_pass_is_exact(&whole_free(&s), 23);
+}
