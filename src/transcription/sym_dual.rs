@@ -372,6 +372,14 @@ mod tests {
         })
     }
 
+    /// The inputs of seed `seed` as variables of their directions.
+    fn variables<const N: usize>(seed: u64) -> Vec<SymDual<N>> {
+        let x = inputs(seed);
+        (0..DIRECTIONS)
+            .map(|i| SymDual::variable(x[i], i))
+            .collect()
+    }
+
     /// Values, gradients and the upper triangle equal num-dual's to the
     /// bit (the same formulas in the same order); num-dual's lower triangle
     /// agrees to rounding.
@@ -379,9 +387,7 @@ mod tests {
     fn matches_num_dual_to_the_bit() {
         for seed in 0..20 {
             let x = inputs(seed);
-            let ours: Vec<SymDual2> = (0..DIRECTIONS)
-                .map(|i| SymDual2::variable(x[i], i))
-                .collect();
+            let ours: Vec<SymDual2> = variables(seed);
             let theirs: Vec<Reference> = (0..DIRECTIONS)
                 .map(|i| Reference::from_re(x[i]).derivative(i))
                 .collect();
@@ -409,13 +415,8 @@ mod tests {
     #[test]
     fn the_first_order_type_is_the_second_without_its_hessian() {
         for seed in 0..20 {
-            let x = inputs(seed);
-            let first: Vec<SymDual1> = (0..DIRECTIONS)
-                .map(|i| SymDual1::variable(x[i], i))
-                .collect();
-            let second: Vec<SymDual2> = (0..DIRECTIONS)
-                .map(|i| SymDual2::variable(x[i], i))
-                .collect();
+            let first: Vec<SymDual1> = variables(seed);
+            let second: Vec<SymDual2> = variables(seed);
             let (a, b) = (expression(&first), expression(&second));
             assert_eq!(a.re(), b.re());
             assert_eq!(a.gradient(), b.gradient(), "seed {seed}");
