@@ -353,7 +353,7 @@ fn solve_rows(
             a.push(rows.inequality(layout.slot[r]), col, v * data.scale[col]);
         }
     }
-    for k in 0..layout.kept.len() {
+    for k in 0..rows.inequalities {
         a.push(rows.inequality(k), sigma_col, -1.0);
     }
     a.push(rows.sigma(), sigma_col, -1.0);
@@ -398,7 +398,6 @@ fn solve_rows(
         solver,
         layout,
         unscale: 1.0 / cost,
-        keep: keep.to_vec(),
         margins: margins.to_vec(),
         set_ups: 1,
     };
@@ -414,9 +413,9 @@ struct Layout {
     /// Lifted columns (the step's length).
     columns: usize,
     n_rows: usize,
-    /// The model's inequality rows kept, in order, and the slot of each
-    /// model row among them (`usize::MAX`: left out).
-    kept: Vec<usize>,
+    /// Which of the model's inequality rows are kept, and the slot of each
+    /// among the kept ones (`usize::MAX`: left out).
+    keep: Vec<bool>,
     slot: Vec<usize>,
     /// Row of every stacked term entry, and the first row (the bound
     /// `s`) of every term's cone.
@@ -426,14 +425,15 @@ struct Layout {
 
 impl Layout {
     fn new(model: &SparseModel, data: &QpData<'_>, keep: &[bool]) -> Self {
-        let kept: Vec<usize> = (0..keep.len()).filter(|&i| keep[i]).collect();
         let mut slot = vec![usize::MAX; keep.len()];
-        for (k, &i) in kept.iter().enumerate() {
-            slot[i] = k;
+        let mut kept = 0;
+        for (i, _) in keep.iter().enumerate().filter(|(_, &k)| k) {
+            slot[i] = kept;
+            kept += 1;
         }
         let rows = Rows {
             equalities: model.equalities.len(),
-            inequalities: kept.len(),
+            inequalities: kept,
             dim: data.dim,
         };
         let mut term_row = vec![0; model.terms.len()];
@@ -451,7 +451,7 @@ impl Layout {
             columns: model.columns(data.dim),
             n_rows: row,
             rows,
-            kept,
+            keep: keep.to_vec(),
             slot,
             term_row,
             cone_heads,
@@ -466,8 +466,10 @@ impl Layout {
         for (i, e) in model.equalities.iter().enumerate() {
             b[i] = -e;
         }
-        for (k, &i) in self.kept.iter().enumerate() {
-            b[rows.inequality(k)] = -model.inequalities[i] - margins[i];
+        for (i, &k) in self.slot.iter().enumerate() {
+            if k != usize::MAX {
+                b[rows.inequality(k)] = -model.inequalities[i] - margins[i];
+            }
         }
         for j in 0..data.dim {
             b[rows.upper(j)] = data.step_upper[j];
@@ -490,7 +492,6 @@ pub(crate) struct KeptSolver {
     layout: Layout,
     /// Clarabel's duals times this are the model's multipliers.
     unscale: f64,
-    keep: Vec<bool>,
     margins: Vec<f64>,
     /// Clarabel set-ups this solver's answers have cost so far.
     set_ups: usize,
@@ -511,7 +512,7 @@ impl KeptSolver {
     ) -> Result<QpSolution, Error> {
         let clock = Instant::now();
         let b = self.layout.right_hand_side(model, data, &self.margins);
-        let mut keep = self.keep.clone();
+        let mut keep = self.layout.keep.clone();
         let mut spent = Cost::default();
         if self.solver.update_b(&b).is_ok() {
             let qp = self.solve(clock.elapsed().as_secs_f64());
@@ -539,13 +540,14 @@ impl KeptSolver {
         data: &QpData<'_>,
         qp: &QpSolution,
     ) -> Option<Vec<usize>> {
-        if self.keep.iter().all(|&k| k) {
+        let keep = &self.layout.keep;
+        if keep.iter().all(|&k| k) {
             return None;
         }
         if !qp.usable {
             return Some(Vec::new());
         }
-        let broken = broken_rows(model, &self.keep, qp, data.scale, &self.margins);
+        let broken = broken_rows(model, keep, qp, data.scale, &self.margins);
         (!broken.is_empty()).then_some(broken)
     }
 
@@ -818,7 +820,7 @@ mod tests {
         };
         let (first, mut kept) = solve_qp_kept(&fan(), &data(), &settings, &hint).expect("solves");
         assert!(
-            first.usable && kept.keep.iter().any(|&k| !k),
+            first.usable && kept.layout.keep.iter().any(|&k| !k),
             "some rows left out"
         );
         let shifted = shifted_fan(0.02);
@@ -830,7 +832,7 @@ mod tests {
             &shifted,
             &data(),
             &settings,
-            &kept.keep,
+            &kept.layout.keep,
             &no_margins(&shifted),
         )
         .expect("solves")
@@ -859,7 +861,7 @@ mod tests {
             .solve_shifted(&shifted, &data(), &settings)
             .expect("solves");
         assert!(kept.set_ups > 1, "rows were screened in");
-        assert!(kept.keep.iter().any(|&k| k));
+        assert!(kept.layout.keep.iter().any(|&k| k));
         assert_same_step(&qp, &solve(&shifted, false, &[1e-3, 1e-3]));
     }
 }
