@@ -16,7 +16,9 @@
 //! `φ = J + μ max(0, max_i c_i)`, the model including the quadratic term.
 //! A rejected step gets a second-order correction (the step's subproblem
 //! with its values shifted, re-solved on the step's Clarabel solver:
-//! [`Settings::correction_keeps_solver`]), then, if still rejected, is
+//! [`Settings::correction_keeps_solver`]; a step accepted with a ratio
+//! below [`Settings::correction_below_ratio`] gets one too), then, if
+//! still rejected, is
 //! tried at fractions of its length judged by value
 //! ([`Settings::backtracking_steps`]): a model exact up to a kink inside
 //! the step passes there, where no correction helps. The best point seen
@@ -526,8 +528,10 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
         Ok((record, status))
     }
 
-    /// A rejected `trial` replaced by its second-order correction when that
-    /// passes the ratio test; what the correction cost.
+    /// A rejected `trial` (or one accepted below
+    /// [`Settings::correction_below_ratio`]) replaced by its second-order
+    /// correction when that passes the ratio test with a higher ratio; what
+    /// the correction cost.
     fn try_correction(
         &mut self,
         rows: &RowValues,
@@ -537,12 +541,13 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
         trial: &mut Trial,
         kept: &mut Option<KeptSolver>,
     ) -> Result<Correction, Error> {
-        if trial.ratio >= self.settings.ratio_reject || !self.settings.second_order_correction {
+        let below = trial.ratio < self.settings.correction_ratio();
+        if !below || !self.settings.second_order_correction {
             return Ok(Correction::default());
         }
         let mut correction = self.correct(rows, d, data, predicted, kept)?;
         if let Some((corrected, corrected_ratio)) = correction.point.take() {
-            if corrected_ratio >= self.settings.ratio_reject {
+            if corrected_ratio >= self.settings.ratio_reject && corrected_ratio > trial.ratio {
                 (trial.x, trial.ratio) = (corrected, corrected_ratio);
             }
         }
@@ -717,7 +722,8 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
     /// shifted so that the model reproduces their true values at the
     /// rejected step `d` (`c(x + d) − C d`, likewise for the terms). The
     /// corrected point is judged against the first step's prediction; when
-    /// it is rejected too, up to [`Settings::correction_rounds`] corrections
+    /// its ratio is still below the correction threshold (rejected, or below
+    /// [`Settings::correction_below_ratio`]), up to [`Settings::correction_rounds`] corrections
     /// in all are made, each shifted to the last corrected point and its
     /// step, while each lowers the violation by [`CORRECTION_PROGRESS`].
     /// Not formed (no status) when the rows of the trial point do not
@@ -745,7 +751,7 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             };
             let judged_violation =
                 values_of(&judged.terms, &judged.inequalities, &self.dims).max_violation;
-            let again = ratio < self.settings.ratio_reject
+            let again = ratio < self.settings.correction_ratio()
                 && round < self.settings.correction_rounds
                 && self.matches_model(&judged)
                 && judged_violation <= CORRECTION_PROGRESS * violation;

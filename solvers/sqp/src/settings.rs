@@ -70,6 +70,17 @@ pub struct Settings {
     /// repeated correction), while each lowers the trial's violation by at
     /// least 1 %. Default `1`.
     pub correction_rounds: usize,
+    /// Second-order solver: a step *accepted* with a merit ratio below
+    /// this gets the second-order correction too (and further rounds, up
+    /// to `correction_rounds`, while the corrected ratio stays below it);
+    /// the corrected point replaces the step when its ratio is higher.
+    /// Along a curved active row whose curvature the model lacks, each
+    /// step leaves a violation of the order of its square (the Maratos
+    /// effect): accepted at a ratio of about 0.5, the trust radius never
+    /// grows, and the refinement crawls. `0` corrects rejected steps only.
+    /// Default `0` (phase 1 has its own key in the harness; README, "Correcting
+    /// accepted steps").
+    pub correction_below_ratio: f64,
     /// Second-order solver: a correction subproblem, which differs from its
     /// step's only in its values (Clarabel's right-hand side), reuses that
     /// step's Clarabel solver and rows instead of a new set-up and row
@@ -226,6 +237,7 @@ impl Default for Settings {
             quasi_newton: true,
             second_order_correction: true,
             correction_rounds: 1,
+            correction_below_ratio: 0.0,
             start_multipliers: false,
             ratio_reject: 1e-4,
             ratio_shrink: 0.25,
@@ -289,6 +301,13 @@ impl Settings {
             radius
         };
         next.min(self.trust_radius_max)
+    }
+
+    /// Merit ratio below which a step gets a second-order correction:
+    /// every rejected step, and accepted ones below
+    /// [`Settings::correction_below_ratio`].
+    pub(crate) fn correction_ratio(&self) -> f64 {
+        self.ratio_reject.max(self.correction_below_ratio)
     }
 
     /// A failed Clarabel solve: the trust radius shrinks, and the solve
@@ -380,6 +399,9 @@ impl Settings {
                 "ratio_reject",
                 "need 0 <= ratio_reject <= ratio_shrink <= ratio_grow < 1",
             ));
+        }
+        if !(self.correction_below_ratio >= 0.0 && self.correction_below_ratio < 1.0) {
+            return Err(invalid("correction_below_ratio", "must lie in [0, 1)"));
         }
         if !(self.shrink_factor > 0.0 && self.shrink_factor < 1.0) {
             return Err(invalid("shrink_factor", "must lie in (0, 1)"));

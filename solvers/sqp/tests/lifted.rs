@@ -5,7 +5,7 @@
 mod lifted_problems;
 
 use lifted_problems::{
-    derivative_error, random_multipliers, violation_and_objective, AtColumns, Functions, Hs14,
+    derivative_error, random_multipliers, violation_and_objective, Arc, AtColumns, Functions, Hs14,
     Hs35, Hs39, Hs43, Hs6, Hs71, Kinked, Minimax3, Pendulum, Rng,
 };
 use nlp::{Error, History, Lifted, Multipliers, Problem, RowValues, SparseModel, Status};
@@ -902,5 +902,51 @@ fn halvings_first_spares_the_correction_when_a_halving_passes() {
             .iter()
             .all(|r| r.backtracks == 0 || r.corrections == 1),
         "a halving before the correction"
+    );
+}
+
+/// On [`Arc`], correcting the steps accepted below a ratio of 0.75
+/// (`correction_below_ratio`) lets the trust radius grow along the curved
+/// edge: the optimum in fewer iterations than with rejected steps
+/// corrected only, and the log records corrections of accepted steps.
+#[test]
+fn correcting_accepted_steps_follows_a_curved_edge_in_fewer_iterations() {
+    let p = Arc::problem();
+    let solve = |below: f64, rounds: usize| {
+        let settings = Settings {
+            correction_below_ratio: below,
+            correction_rounds: rounds,
+            ..accurate()
+        };
+        let mut log = History::<IterationRecord>::default();
+        let outcome = solve_lifted(&p, &Arc::START, &settings, &mut log).unwrap();
+        report(
+            &format!("arc, correction below {below}, {rounds} rounds"),
+            &outcome,
+            0.0,
+        );
+        (outcome, log.0)
+    };
+    let (rejected_only, plain_log) = solve(0.0, 1);
+    let (corrected, log) = solve(0.75, 4);
+    for outcome in [&rejected_only, &corrected] {
+        assert!(
+            (outcome.objective - Arc::OPTIMUM).abs() < 1e-6 && outcome.max_violation <= 1e-10,
+            "J = {}, violation {}",
+            outcome.objective,
+            outcome.max_violation
+        );
+        assert!(distance(&outcome.solution.x, &Arc::SOLUTION) < 1e-3);
+    }
+    assert!(
+        log.iter()
+            .any(|r| r.accepted && r.corrections > 0 && r.backtracks == 0),
+        "{log:?}"
+    );
+    assert!(
+        log.len() < plain_log.len(),
+        "{} iterations correcting accepted steps, {} without",
+        log.len(),
+        plain_log.len()
     );
 }

@@ -778,3 +778,32 @@ impl Functions for Kinked {
         (vec![x[0].clone() + 20.0], vec![phi - x[0].clone()])
     }
 }
+
+/// A linear objective along a curved active row: `min x + 30` on the disc
+/// `x² + y² ≤ 100` from its top, `(0, 10)`. Every step along the edge's
+/// tangent leaves the disc by about its length squared (the Maratos
+/// effect of an exact-penalty merit), as phase 1's steps along Eq. 7 do.
+/// The optimum is `(−10, 0)`, objective 20.
+pub struct Arc;
+
+impl Arc {
+    pub const OPTIMUM: f64 = 20.0;
+    pub const SOLUTION: [f64; 2] = [-10.0, 0.0];
+    pub const START: [f64; 2] = [0.0, 10.0];
+    pub fn problem() -> Dense<Arc> {
+        Dense {
+            f: Arc,
+            lo: vec![-20.0; 2],
+            hi: vec![20.0; 2],
+            dims: vec![1],
+        }
+    }
+}
+
+impl Functions for Arc {
+    fn rows<T: DualNum<Primitive = f64>>(&self, x: &[T]) -> (Vec<T>, Vec<T>) {
+        let (a, b) = (x[0].clone(), x[1].clone());
+        let disc = a.clone() * a.clone() + b.clone() * b - 100.0;
+        (vec![a + 30.0], vec![disc])
+    }
+}
