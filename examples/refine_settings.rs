@@ -48,6 +48,16 @@ fn apply(variant: &str, sqp: &mut uaav_auv_bench::scenario::SqpSettings) {
             "halvings-first" => settings.halvings_first = true,
             "correction-new-solver" => settings.correction_keeps_solver = false,
             "phase1-corrections-first" => sqp.refinement.phase1_halvings_first = false,
+            "phase1-rejected-only" => {
+                let r = &mut sqp.refinement;
+                (r.phase1_correction_below_ratio, r.phase1_correction_rounds) = (0.0, 1);
+                r.phase1_stall_iterations = settings.stall_iterations;
+            }
+            "phase1-below-0.5" => sqp.refinement.phase1_correction_below_ratio = 0.5,
+            "phase1-rounds-2" => sqp.refinement.phase1_correction_rounds = 2,
+            "phase1-rounds-3" => sqp.refinement.phase1_correction_rounds = 3,
+            "phase1-stall-7" => sqp.refinement.phase1_stall_iterations = 7,
+            "phase1-stall-10" => sqp.refinement.phase1_stall_iterations = 10,
             "margin-1e-6" => settings.row_margin = 1e-6,
             "margin-1e-5" => settings.row_margin = 1e-5,
             "margin-1e-4" => settings.row_margin = 1e-4,

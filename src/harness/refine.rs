@@ -64,7 +64,8 @@ impl RefinementStage {
 
     /// The scenario's `[sqp]` solver settings for this stage: the stop at
     /// the bound (`sqp.stop_at_bound_m`) where a bound is known, phase 2's
-    /// own first trust radius and phase 1's halvings before corrections.
+    /// own first trust radius, and phase 1's halvings before corrections,
+    /// corrections of accepted steps and stall window.
     pub fn settings(self, scenario: &Scenario) -> sqp::Settings {
         let mut settings = solver_settings(scenario);
         let (bound, stop) = (
@@ -75,8 +76,12 @@ impl RefinementStage {
         if self == RefinementStage::Phase2 {
             settings.trust_radius_initial = scenario.sqp.refinement.phase2_trust_radius_initial;
         }
-        if self == RefinementStage::Phase1 && scenario.sqp.refinement.phase1_halvings_first {
-            settings.halvings_first = true;
+        if self == RefinementStage::Phase1 {
+            let refinement = &scenario.sqp.refinement;
+            settings.halvings_first |= refinement.phase1_halvings_first;
+            settings.correction_below_ratio = refinement.phase1_correction_below_ratio;
+            settings.correction_rounds = refinement.phase1_correction_rounds;
+            settings.stall_iterations = refinement.phase1_stall_iterations;
         }
         settings
     }
@@ -460,5 +465,27 @@ mod tests {
         assert_eq!(first(&scenario), [false, false, false]);
         scenario.sqp.solver.halvings_first = true;
         assert_eq!(first(&scenario), [true, true, true]);
+    }
+
+    #[test]
+    fn only_phase_1_corrects_accepted_steps_by_default() {
+        let mut scenario = static_scenario();
+        scenario.sqp.solver.stall_iterations = 12;
+        let [p1, p2, whole] = [
+            RefinementStage::Phase1,
+            RefinementStage::Phase2,
+            RefinementStage::Whole,
+        ]
+        .map(|s| s.settings(&scenario));
+        let keys = |s: &sqp::Settings| {
+            (
+                s.correction_below_ratio,
+                s.correction_rounds,
+                s.stall_iterations,
+            )
+        };
+        assert_eq!(keys(&p1), (0.75, 4, 5));
+        assert_eq!(keys(&p2), (0.0, 1, 12));
+        assert_eq!(keys(&whole), (0.0, 1, 12));
     }
 }

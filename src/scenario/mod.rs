@@ -428,6 +428,22 @@ pub struct Refinement {
     /// README).
     #[serde(default = "yes")]
     pub phase1_halvings_first: bool,
+    /// Phase 1's second-order refinement corrects steps accepted with a
+    /// merit ratio below this too (`sqp::Settings::correction_below_ratio`
+    /// for that stage; phase 2 and the whole method keep the scenario's
+    /// `sqp.correction_below_ratio`). Default 0.75 (measured on 30 seeds
+    /// of four scenarios; README, "Correcting accepted steps").
+    #[serde(default = "phase1_correction_below")]
+    pub phase1_correction_below_ratio: f64,
+    /// Phase 1's `sqp::Settings::correction_rounds`. Default 4 (README,
+    /// "Correcting accepted steps").
+    #[serde(default = "four")]
+    pub phase1_correction_rounds: usize,
+    /// Phase 1's `sqp::Settings::stall_iterations`: with its accepted
+    /// steps corrected, phase 1 needs a shorter window than the other
+    /// stages. Default 5 (README, "Correcting accepted steps").
+    #[serde(default = "five")]
+    pub phase1_stall_iterations: usize,
     /// The second-order refinement also enforces Eqs. 9, 11, 12 and 13 at
     /// the inner moments of the between-samples sub-grid
     /// (`report.subgrid_steps` sub-steps of every interval), so that the
@@ -449,7 +465,7 @@ pub struct Refinement {
 }
 
 impl Refinement {
-    const KEYS: [&'static str; 12] = [
+    const KEYS: [&'static str; 15] = [
         "constraint_rows",
         "starts",
         "chain_phase1",
@@ -460,6 +476,9 @@ impl Refinement {
         "stop_at_bound_m",
         "phase2_trust_radius_initial",
         "phase1_halvings_first",
+        "phase1_correction_below_ratio",
+        "phase1_correction_rounds",
+        "phase1_stall_iterations",
         "subgrid_safety",
         "debris_rows_in_air",
     ];
@@ -506,6 +525,18 @@ pub enum WholeContact {
 
 fn three() -> usize {
     3
+}
+
+fn four() -> usize {
+    4
+}
+
+fn five() -> usize {
+    5
+}
+
+fn phase1_correction_below() -> f64 {
+    0.75
 }
 
 fn yes() -> bool {

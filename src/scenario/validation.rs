@@ -296,6 +296,16 @@ fn transcription(s: &Scenario) -> Check {
             ),
         );
     }
+    let below = s.sqp.refinement.phase1_correction_below_ratio;
+    if !(0.0..1.0).contains(&below) {
+        return fail(
+            "sqp.phase1_correction_below_ratio",
+            format!("must lie in [0, 1), got {below}"),
+        );
+    }
+    if s.sqp.refinement.phase1_correction_rounds < 1 {
+        return fail("sqp.phase1_correction_rounds", "must be at least 1");
+    }
     for &factor in &s.sqp.refinement.whole_retime_factors {
         if !(factor.is_finite() && factor >= 1.0) {
             return fail(

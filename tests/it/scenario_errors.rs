@@ -1017,6 +1017,21 @@ fn whole_refinement_keys_are_validated() {
             &["trust_radius_min", shown],
         );
     }
+    for (bad, shown) in [("1.0", "got 1"), ("-0.5", "-0.5"), ("nan", "NaN")] {
+        let line = format!("[sqp]\nphase1_correction_below_ratio = {bad}\n");
+        let text = edit(&static_text(), "[sqp]\n", &line);
+        expect(
+            &text,
+            "sqp.phase1_correction_below_ratio",
+            &["[0, 1)", shown],
+        );
+    }
+    let text = edit(
+        &static_text(),
+        "[sqp]\n",
+        "[sqp]\nphase1_correction_rounds = 0\n",
+    );
+    expect(&text, "sqp.phase1_correction_rounds", &["at least 1"]);
     let text = edit(
         &static_text(),
         "[sqp]\n",
