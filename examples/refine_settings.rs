@@ -66,6 +66,7 @@ fn apply(variant: &str, sqp: &mut uaav_auv_bench::scenario::SqpSettings) {
             "regrow-2" => settings.regrow_delay = 2,
             "radius-0.03" => settings.trust_radius_initial = 0.03,
             "radius-0.3" => settings.trust_radius_initial = 0.3,
+            "radius-0.01" => settings.trust_radius_initial = 0.01,
             "phase2-radius-0.1" => sqp.refinement.phase2_trust_radius_initial = 0.1,
             "phase2-radius-0.01" => sqp.refinement.phase2_trust_radius_initial = 0.01,
             "stall-tol-3e-3" => settings.stall_tolerance = 3e-3,
