@@ -528,7 +528,7 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
         Ok((record, status))
     }
 
-    /// A rejected `trial` (or one accepted below
+    /// A rejected `trial` (or a full step accepted below
     /// [`Settings::correction_below_ratio`]) replaced by its second-order
     /// correction when that passes the ratio test with a higher ratio; what
     /// the correction cost.
@@ -541,8 +541,14 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
         trial: &mut Trial,
         kept: &mut Option<KeptSolver>,
     ) -> Result<Correction, Error> {
-        let below = trial.ratio < self.settings.correction_ratio();
-        if !below || !self.settings.second_order_correction {
+        // The correction is the full step's: a shortened step that passed
+        // keeps its length and its radius.
+        let threshold = if trial.shortened {
+            self.settings.ratio_reject
+        } else {
+            self.settings.correction_ratio()
+        };
+        if trial.ratio >= threshold || !self.settings.second_order_correction {
             return Ok(Correction::default());
         }
         let mut correction = self.correct(rows, d, data, predicted, kept)?;

@@ -70,8 +70,9 @@ pub struct Settings {
     /// repeated correction), while each lowers the trial's violation by at
     /// least 1 %. Default `1`.
     pub correction_rounds: usize,
-    /// Second-order solver: a step *accepted* with a merit ratio below
-    /// this gets the second-order correction too (and further rounds, up
+    /// Second-order solver: a full step *accepted* with a merit ratio below
+    /// this gets the second-order correction too (a shortened one,
+    /// [`Settings::backtracking_steps`], keeps its length) (and further rounds, up
     /// to `correction_rounds`, while the corrected ratio stays below it);
     /// the corrected point replaces the step when its ratio is higher.
     /// Along a curved active row whose curvature the model lacks, each
