@@ -16,10 +16,9 @@
 //! `φ = J + μ max(0, max_i c_i)`, the model including the quadratic term.
 //! A rejected step gets a second-order correction (the step's subproblem
 //! with its values shifted, re-solved on the step's Clarabel solver:
-//! [`Settings::correction_keeps_solver`]; a step accepted with a ratio
-//! below [`Settings::correction_below_ratio`] gets one too), then, if
-//! still rejected, is
-//! tried at fractions of its length judged by value
+//! [`Settings::correction_keeps_solver`]; a full step accepted with a
+//! ratio below [`Settings::correction_below_ratio`] gets one too), then,
+//! if still rejected, is tried at fractions of its length judged by value
 //! ([`Settings::backtracking_steps`]): a model exact up to a kink inside
 //! the step passes there, where no correction helps. The best point seen
 //! (violation beyond the feasibility tolerance first, then objective) is
@@ -727,10 +726,11 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
     /// solved again at the current point with the terms and inequality rows
     /// shifted so that the model reproduces their true values at the
     /// rejected step `d` (`c(x + d) − C d`, likewise for the terms). The
-    /// corrected point is judged against the first step's prediction; when
-    /// its ratio is still below the correction threshold (rejected, or below
-    /// [`Settings::correction_below_ratio`]), up to [`Settings::correction_rounds`] corrections
-    /// in all are made, each shifted to the last corrected point and its
+    /// corrected point is judged against the first step's prediction; while
+    /// its ratio stays below the correction threshold (rejected, or below
+    /// [`Settings::correction_below_ratio`]), up to
+    /// [`Settings::correction_rounds`] corrections in all are made, each
+    /// shifted to the last corrected point and its
     /// step, while each lowers the violation by [`CORRECTION_PROGRESS`].
     /// Not formed (no status) when the rows of the trial point do not
     /// match the model's; no corrected point unless its subproblem was

@@ -71,16 +71,16 @@ pub struct Settings {
     /// least 1 %. Default `1`.
     pub correction_rounds: usize,
     /// Second-order solver: a full step *accepted* with a merit ratio below
-    /// this gets the second-order correction too (a shortened one,
-    /// [`Settings::backtracking_steps`], keeps its length) (and further rounds, up
-    /// to `correction_rounds`, while the corrected ratio stays below it);
-    /// the corrected point replaces the step when its ratio is higher.
+    /// this gets the second-order correction too, repeated up to
+    /// `correction_rounds` while the corrected ratio stays below it; the
+    /// corrected point replaces the step when its ratio is higher. (A step
+    /// shortened by [`Settings::backtracking_steps`] keeps its length.)
     /// Along a curved active row whose curvature the model lacks, each
     /// step leaves a violation of the order of its square (the Maratos
     /// effect): accepted at a ratio of about 0.5, the trust radius never
     /// grows, and the refinement crawls. `0` corrects rejected steps only.
-    /// Default `0` (phase 1 has its own key in the harness; README, "Correcting
-    /// accepted steps").
+    /// Default `0` (the harness gives phase 1 its own value; README,
+    /// "Correcting accepted steps").
     pub correction_below_ratio: f64,
     /// Second-order solver: a correction subproblem, which differs from its
     /// step's only in its values (Clarabel's right-hand side), reuses that

@@ -908,7 +908,7 @@ fn halvings_first_spares_the_correction_when_a_halving_passes() {
 /// On [`Arc`], correcting the steps accepted below a ratio of 0.75
 /// (`correction_below_ratio`) lets the trust radius grow along the curved
 /// edge: the optimum in fewer iterations than with rejected steps
-/// corrected only, and the log records corrections of accepted steps.
+/// corrected only, fewer of them accepted below the growth ratio.
 #[test]
 fn correcting_accepted_steps_follows_a_curved_edge_in_fewer_iterations() {
     let p = Arc::problem();
@@ -938,11 +938,20 @@ fn correcting_accepted_steps_follows_a_curved_edge_in_fewer_iterations() {
         );
         assert!(distance(&outcome.solution.x, &Arc::SOLUTION) < 1e-3);
     }
-    assert!(
+    // Accepted below the growth ratio: steps after which the radius cannot grow.
+    let weak = |log: &[IterationRecord]| {
         log.iter()
-            .any(|r| r.accepted && r.corrections > 0 && r.backtracks == 0),
-        "{log:?}"
+            .filter(|r| r.accepted && r.ratio < Settings::default().ratio_grow)
+            .count()
+    };
+    eprintln!(
+        "accepted below the growth ratio: {} of {} iterations, without: {} of {}",
+        weak(&log),
+        log.len(),
+        weak(&plain_log),
+        plain_log.len()
     );
+    assert!(weak(&log) < weak(&plain_log), "{log:?}");
     assert!(
         log.len() < plain_log.len(),
         "{} iterations correcting accepted steps, {} without",
