@@ -20,6 +20,16 @@ fn distance(a: &[f64], b: &[f64]) -> f64 {
         .sqrt()
 }
 
+/// `outcome` within `tolerance` of `optimum`, feasible to 1e-10.
+fn assert_at_optimum(outcome: &Outcome, optimum: f64, tolerance: f64) {
+    assert!(
+        (outcome.objective - optimum).abs() < tolerance && outcome.max_violation <= 1e-10,
+        "J = {}, violation {}",
+        outcome.objective,
+        outcome.max_violation
+    );
+}
+
 fn report(name: &str, outcome: &Outcome, error: f64) {
     eprintln!(
         "{name}: status {}, {} iterations, {} problem calls, J = {:.12}, violation {:.2e}, error {error:.2e}, {:.1} ms",
@@ -737,12 +747,7 @@ fn backtracking_accepts_a_shortened_step_short_of_a_kink() {
     let (plain, plain_log) = solve(0);
     let (shortened, log) = solve(2);
     for outcome in [&plain, &shortened] {
-        assert!(
-            (outcome.objective - Kinked::OPTIMUM).abs() < 1e-5 && outcome.max_violation <= 1e-10,
-            "J = {}, violation {}",
-            outcome.objective,
-            outcome.max_violation
-        );
+        assert_at_optimum(outcome, Kinked::OPTIMUM, 1e-5);
     }
     assert!(plain_log.iter().all(|r| r.backtracks == 0));
     assert!(
@@ -767,12 +772,7 @@ fn hs71_logged(settings: &Settings) -> (Outcome, Vec<IterationRecord>) {
 /// [`hs71_logged`], checked to reach the optimum to 1e-6 feasibly.
 fn hs71_at_the_optimum(settings: &Settings) -> Vec<IterationRecord> {
     let (outcome, log) = hs71_logged(settings);
-    assert!(
-        (outcome.objective - Hs71::OPTIMUM).abs() < 1e-6 && outcome.max_violation <= 1e-10,
-        "J = {}, violation {}",
-        outcome.objective,
-        outcome.max_violation
-    );
+    assert_at_optimum(&outcome, Hs71::OPTIMUM, 1e-6);
     log
 }
 
@@ -930,12 +930,7 @@ fn correcting_accepted_steps_follows_a_curved_edge_in_fewer_iterations() {
     let (rejected_only, plain_log) = solve(0.0, 1);
     let (corrected, log) = solve(0.75, 4);
     for outcome in [&rejected_only, &corrected] {
-        assert!(
-            (outcome.objective - Arc::OPTIMUM).abs() < 1e-6 && outcome.max_violation <= 1e-10,
-            "J = {}, violation {}",
-            outcome.objective,
-            outcome.max_violation
-        );
+        assert_at_optimum(outcome, Arc::OPTIMUM, 1e-6);
         assert!(distance(&outcome.solution.x, &Arc::SOLUTION) < 1e-3);
     }
     // Accepted below the growth ratio: steps after which the radius cannot grow.
