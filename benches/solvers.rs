@@ -231,6 +231,9 @@ fn bench_sqp(c: &mut Criterion) {
     let phase2_settings = RefinementStage::Phase2.settings(&scenario);
     let whole_settings = RefinementStage::Whole.settings(&scenario);
     let sqp_settings = RefinementStage::Phase1.settings(&scenario);
+    // The first-order solver takes the scenario's `[sqp]` as it is, as the
+    // harness's `refine_first_order` does.
+    let first_order_settings = scenario.sqp.solver.clone();
     let out = sqp::solve_lifted(&phase2, &x0, &phase2_settings, &mut nlp::NoObserver)
         .expect("sqp solves");
     describe_refinement("phase2", &out);
@@ -289,7 +292,7 @@ fn bench_sqp(c: &mut Criterion) {
             sqp::solve(
                 black_box(&phase2),
                 black_box(&x0),
-                &sqp_settings,
+                &first_order_settings,
                 &mut nlp::NoObserver,
             )
             .unwrap()
