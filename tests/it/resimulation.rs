@@ -10,7 +10,8 @@
 //!
 //! Checks, per run (every bundled scenario × a few seeds × both methods):
 //! 1. re-simulating each vehicle of each phase from its first row with the
-//!    rows' controls reproduces every following row's state (1e-6);
+//!    rows' controls reproduces every following row's state (1e-9; the
+//!    worst seen is about 5e-12);
 //! 2. phase 2 starts exactly where phase 1 ended; the AUV is static in
 //!    phase 1 and, in the whole method, up to the contact moment tf1;
 //! 3. J2 recomputed against the TRUE target equals `outcome.j2` (1e-6);
@@ -26,7 +27,8 @@ use crate::support::{bundled, scenario_files};
 use std::f64::consts::PI;
 use std::fmt::Write as _;
 use uaav_auv_bench::harness::{
-    run_two_phase, run_whole, MissionOutcome, Overrides, RunRecord, RunSettings,
+    refine_two_phase, refine_whole, run_two_phase, run_whole, MissionOutcome, Overrides, RunRecord,
+    RunSettings, Solver,
 };
 // `Family` only names the record's verdict families; nothing of the model
 // is called to simulate or to check.
@@ -40,8 +42,11 @@ const SWARM: usize = 30;
 const ITERATIONS: usize = 30;
 const SEEDS: std::ops::Range<u64> = 0..10;
 
-/// Re-simulation and J2 agreement (m, m/s, rad).
+/// J2 and terminal-state agreement (m, m/s, rad).
 const STATE_TOL: f64 = 1e-6;
+/// One re-simulated RK4 step against the next row (m, m/s, rad): issue
+/// 12's bound for the carried-attitude integrator against textbook RK4.
+const RESIM_TOL: f64 = 1e-9;
 /// A constraint is violated when its signed value exceeds this.
 const CONSTRAINT_TOL: f64 = 1e-9;
 /// Sampling times agree to this (s).
@@ -267,11 +272,20 @@ fn environment(sc: &Scenario, w: &mut Worst, s: &St, at: &dyn Fn() -> String) {
 /// Everything the independent checks conclude about one run.
 struct Verdict {
     worst: Worst,
-    /// The contact moment found here (first row at which Eq. 7 holds).
+    /// The contact moment found here (first row at which Eq. 7 holds, or
+    /// the row at the given contact time).
     contact: Option<f64>,
 }
 
-fn check_constraints(sc: &Scenario, phases: &[Phase], whole: bool) -> Verdict {
+/// The independent verdict of `phases`. Eq. 7 binds at `contact_at` when
+/// given (a refined run's continuous contact time: that row must exist),
+/// otherwise at the first row at which it holds (SPEC §4).
+fn check_constraints(
+    sc: &Scenario,
+    phases: &[Phase],
+    whole: bool,
+    contact_at: Option<f64>,
+) -> Verdict {
     let mut w = Worst::default();
     let margin = sc.mission.strict_margin_m;
     let (air, water, auv) = (&sc.uaav.air, &sc.uaav.water, &sc.auv.limits);
@@ -285,7 +299,10 @@ fn check_constraints(sc: &Scenario, phases: &[Phase], whole: bool) -> Verdict {
         let pair_from = if ph.label == "2" {
             Some(0)
         } else {
-            let first = (0..n).find(|&k| contact_value(sc, &ph.uaav[k].s, &ph.auv[k].s) <= 0.0);
+            let first = match contact_at {
+                Some(tc) => (0..n).find(|&k| ph.uaav[k].t == tc),
+                None => (0..n).find(|&k| contact_value(sc, &ph.uaav[k].s, &ph.auv[k].s) <= 0.0),
+            };
             match first {
                 Some(k) => {
                     let v = contact_value(sc, &ph.uaav[k].s, &ph.auv[k].s);
@@ -462,6 +479,21 @@ struct Run<'a> {
 }
 
 impl Run<'_> {
+    /// A run refined by the SQP: its contact time is continuous (phase 1
+    /// ends off the Δt grid; the whole method gains a row at the contact).
+    fn refined(&self) -> bool {
+        matches!(
+            self.record.solver,
+            Solver::PsoSqp | Solver::PsoSqpSubgrid | Solver::PsoSqpClosedLoop
+        )
+    }
+    /// The contact time Eq. 7 is checked at: the record's, for a refined run.
+    fn contact_at(&self) -> Option<f64> {
+        self.refined().then_some(self.out().tf1).flatten()
+    }
+}
+
+impl Run<'_> {
     fn out(&self) -> &MissionOutcome {
         &self.record.outcome
     }
@@ -577,11 +609,23 @@ fn check_sampling_times(run: &Run, f: &mut Findings) {
                 ));
             }
         }
-        let n = ph.uaav.len();
+        // A refined whole run's row at its contact time lies between two
+        // grid moments; the grid is checked without it.
+        let contact = run.contact_at().filter(|_| ph.label == "whole");
+        let times: Vec<f64> = ph
+            .uaav
+            .iter()
+            .map(|r| r.t)
+            .enumerate()
+            .filter(|&(k, t)| !(Some(t) == contact && k > 0 && k + 1 < ph.uaav.len()))
+            .map(|(_, t)| t)
+            .collect();
+        let n = times.len();
+        let short_last = ph.label != "1" || run.refined();
         for k in 1..n {
-            let h = ph.uaav[k].t - ph.uaav[k - 1].t;
+            let h = times[k] - times[k - 1];
             let last = k + 1 == n;
-            let ok = if last && ph.label != "1" {
+            let ok = if last && short_last {
                 h > 0.0 && h <= dt + TIME_TOL
             } else {
                 (h - dt).abs() <= TIME_TOL
@@ -590,8 +634,8 @@ fn check_sampling_times(run: &Run, f: &mut Findings) {
                 f.fail(format!(
                     "phase {}: interval {} -> {} is {h} s (Δt = {dt})",
                     ph.label,
-                    ph.uaav[k - 1].t,
-                    ph.uaav[k].t
+                    times[k - 1],
+                    times[k]
                 ));
             }
         }
@@ -641,7 +685,7 @@ fn check_resimulation(run: &Run, f: &mut Findings) -> f64 {
                 s = rk4(&s, &rows[k - 1].u, h);
                 let d = state_close(&s, &rows[k].s, 0.0).map_or(0.0, |x| x.1);
                 worst_resim = worst_resim.max(d);
-                if let Some((i, d)) = state_close(&s, &rows[k].s, STATE_TOL) {
+                if let Some((i, d)) = state_close(&s, &rows[k].s, RESIM_TOL) {
                     f.fail(format!(
                         "re-simulation: phase {} {vehicle} t={}: {} differs by {d:.3e} \
                          (re-simulated {:?}, CSV {:?})",
@@ -704,7 +748,7 @@ fn check_continuity(run: &Run, f: &mut Findings) {
 /// the contact moment and feasible iff nothing is violated.
 fn check_constraint_verdict(run: &Run, f: &mut Findings) -> Verdict {
     let out = run.out();
-    let verdict = check_constraints(run.sc, run.phases, run.whole);
+    let verdict = check_constraints(run.sc, run.phases, run.whole, run.contact_at());
     if verdict.contact != out.tf1 {
         f.fail(format!(
             "first sampling moment with Eq. 7 here: {:?}; outcome.tf1: {:?}",
@@ -902,6 +946,50 @@ fn small_run(sc: &Scenario, seed: u64, whole: bool) -> RunRecord {
     .expect("run")
 }
 
+/// A small run refined by the SQP (`pso+sqp`), as the harness refines it.
+fn small_refined_run(sc: &Scenario, seed: u64, whole: bool) -> RunRecord {
+    let settings = small_settings(sc, seed);
+    let pso = small_run(sc, seed, whole);
+    if whole {
+        refine_whole(sc, &settings, &pso)
+    } else {
+        refine_two_phase(sc, &settings, &pso)
+    }
+    .expect("refinement")
+}
+
+/// The refined trajectories (continuous tf1, the whole method's free
+/// contact time, phase 2 chained to the refined phase 1) pass the same
+/// independent checks: re-simulation to 1e-9, the verdict family by
+/// family, J2 against the true target.
+#[test]
+fn refined_trajectories_resimulate_and_verdicts_hold() {
+    let mut findings: Vec<String> = Vec::new();
+    let mut feasible = [0usize; 2];
+    for file in scenario_files() {
+        let sc = Scenario::load(&file).expect("bundled scenario");
+        for seed in 0..2 {
+            for whole in [false, true] {
+                let record = small_refined_run(&sc, seed, whole);
+                let summary = check_run(&sc, &record, whole);
+                eprintln!("{}", summary.summary);
+                feasible[usize::from(whole)] += usize::from(summary.feasible_record);
+                findings.extend(summary.findings);
+            }
+        }
+    }
+    assert!(
+        findings.is_empty(),
+        "{} discrepancies:\n{}",
+        findings.len(),
+        findings.join("\n")
+    );
+    assert!(
+        feasible.iter().all(|&n| n >= 1),
+        "feasible refined runs (two-phase, whole): {feasible:?}: the checks were vacuous"
+    );
+}
+
 #[test]
 fn independent_checks_catch_the_surface_loophole() {
     // Two samples 15 m either side of the surface at 80 m/s: no sample is
@@ -923,7 +1011,7 @@ fn independent_checks_catch_the_surface_loophole() {
         uaav: vec![row(0.0, -15.0, 80.0), row(1.0, 15.0, 80.0)],
         auv: vec![still(0.0), still(1.0)],
     };
-    let verdict = check_constraints(&sc, &[phase], false);
+    let verdict = check_constraints(&sc, &[phase], false, None);
     let violated = verdict.worst.violated();
     assert!(
         violated
