@@ -1028,6 +1028,59 @@ fn independent_checks_catch_the_surface_loophole() {
     assert_eq!(verdict.contact, Some(1.0), "z = 15 m, 5 m from the AUV");
 }
 
+/// The refined runs' contact rule is checked, not assumed: a refined whole
+/// run whose contact row is moved, dropped, or whose AUV starts before it
+/// is caught.
+#[test]
+fn corrupted_refined_contacts_are_caught() {
+    let sc = bundled("static");
+    let record = small_refined_run(&sc, 0, true);
+    assert!(
+        record.outcome.feasible,
+        "static whole seed 0, refined, was feasible"
+    );
+    let tc = record.outcome.tf1.expect("a contact time");
+    assert!(
+        tc.fract() != 0.0,
+        "the refined contact {tc} s lies between samples"
+    );
+    let phases = parse_csv(&trajectory_csv(&record).unwrap()).unwrap();
+    assert!(check_phases(&sc, &record, true, &phases)
+        .findings
+        .is_empty());
+    let c = phases[0]
+        .uaav
+        .iter()
+        .position(|r| r.t == tc)
+        .expect("a row at the contact");
+    let found = |edit: &dyn Fn(&mut Vec<Phase>)| {
+        let mut edited = phases.clone();
+        edit(&mut edited);
+        check_phases(&sc, &record, true, &edited).findings
+    };
+    let shifted = found(&|p| {
+        p[0].uaav[c].t += 0.01;
+        p[0].auv[c].t += 0.01;
+    });
+    assert!(
+        shifted.iter().any(|f| f.contains("Eq. 7 here: None")),
+        "{shifted:?}"
+    );
+    let dropped = found(&|p| {
+        p[0].uaav.remove(c);
+        p[0].auv.remove(c);
+    });
+    assert!(
+        dropped.iter().any(|f| f.contains("Eq. 7 here: None")),
+        "{dropped:?}"
+    );
+    let early = found(&|p| p[0].auv[c - 1].s[3] = 0.5);
+    assert!(
+        early.iter().any(|f| f.contains("AUV moves before contact")),
+        "{early:?}"
+    );
+}
+
 #[test]
 fn corrupted_trajectories_are_caught() {
     // A feasible two-phase run, then one state or one control changed.
