@@ -946,6 +946,16 @@ fn small_run(sc: &Scenario, seed: u64, whole: bool) -> RunRecord {
     .expect("run")
 }
 
+/// Fails with every finding listed.
+fn assert_no_findings(findings: &[String]) {
+    assert!(
+        findings.is_empty(),
+        "{} discrepancies:\n{}",
+        findings.len(),
+        findings.join("\n")
+    );
+}
+
 /// A small run refined by the SQP (`pso+sqp`), as the harness refines it.
 fn small_refined_run(sc: &Scenario, seed: u64, whole: bool) -> RunRecord {
     let settings = small_settings(sc, seed);
@@ -978,12 +988,7 @@ fn refined_trajectories_resimulate_and_verdicts_hold() {
             }
         }
     }
-    assert!(
-        findings.is_empty(),
-        "{} discrepancies:\n{}",
-        findings.len(),
-        findings.join("\n")
-    );
+    assert_no_findings(&findings);
     assert!(
         feasible.iter().all(|&n| n >= 1),
         "feasible refined runs (two-phase, whole): {feasible:?}: the checks were vacuous"
@@ -1167,12 +1172,7 @@ fn trajectories_resimulate_and_verdicts_hold() {
          {feasible_whole} whole; feasible per the independent checks: {feasible_independent}",
         started.elapsed().as_secs_f64()
     );
-    assert!(
-        findings.is_empty(),
-        "{} discrepancies:\n{}",
-        findings.len(),
-        findings.join("\n")
-    );
+    assert_no_findings(&findings);
     assert!(
         feasible_two_phase >= 1,
         "no feasible two-phase run among {runs}: the verdict checks were vacuous"
@@ -1195,5 +1195,5 @@ fn closed_loop_trajectories_resimulate_and_verdicts_hold() {
         findings.extend(check_run(&sc, &closed, false).findings);
     }
     assert!(checked >= 1, "no seed reached phase 2: nothing checked");
-    assert!(findings.is_empty(), "{}", findings.join("\n"));
+    assert_no_findings(&findings);
 }
