@@ -1181,19 +1181,32 @@ fn trajectories_resimulate_and_verdicts_hold() {
 
 /// The closed loop's executed trajectory (issue 13) passes the same
 /// independent checks: it re-simulates from its own rows, its verdict
-/// holds, and its J2 is against the true target.
+/// holds, and its J2 is against the true target; for the PSO's replans
+/// from a `pso` run and for the SQP's from a refined one (its phase 1
+/// ending on the refined, continuous tf1).
 #[test]
 fn closed_loop_trajectories_resimulate_and_verdicts_hold() {
     let sc = bundled("moving-kalman");
     let mut findings = Vec::new();
-    let mut checked = 0;
+    let mut checked = [0; 2];
     for seed in 0..3 {
-        let open = small_run(&sc, seed, false);
-        let settings = small_settings(&sc, seed);
-        let closed = uaav_auv_bench::harness::run_closed_loop(&sc, &settings, &open).unwrap();
-        checked += usize::from(closed.closed_loop.is_some());
-        findings.extend(check_run(&sc, &closed, false).findings);
+        for refined in [false, true] {
+            let open = if refined {
+                small_refined_run(&sc, seed, false)
+            } else {
+                small_run(&sc, seed, false)
+            };
+            let settings = small_settings(&sc, seed);
+            let closed = uaav_auv_bench::harness::run_closed_loop(&sc, &settings, &open).unwrap();
+            let solver = [Solver::PsoClosedLoop, Solver::PsoSqpClosedLoop][usize::from(refined)];
+            assert_eq!(closed.solver, solver);
+            checked[usize::from(refined)] += usize::from(closed.closed_loop.is_some());
+            findings.extend(check_run(&sc, &closed, false).findings);
+        }
     }
-    assert!(checked >= 1, "no seed reached phase 2: nothing checked");
+    assert!(
+        checked.iter().all(|&n| n >= 1),
+        "closed loops checked (pso, pso+sqp): {checked:?}"
+    );
     assert_no_findings(&findings);
 }
