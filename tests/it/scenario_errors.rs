@@ -83,6 +83,19 @@ fn bundled_scenarios_load() {
     }
 }
 
+/// The scenario files kept beside the bundled ones (not run by the main
+/// job or the study, measured in the README) still load and validate.
+#[test]
+fn scenarios_beside_the_bundled_ones_load() {
+    for (file, name) in [
+        ("scenarios/reference/numpy.toml", "numpy-reference"),
+        ("scenarios/extra/south.toml", "south"),
+    ] {
+        let s = Scenario::load(&manifest(file)).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(s.name, name, "{file}");
+    }
+}
+
 #[test]
 fn parse_of_unedited_text_succeeds() {
     let s = Scenario::parse(&static_text(), Path::new(FILE)).expect("static parses");
