@@ -8,7 +8,8 @@
 //! called: the crate is used only to load scenarios, run the harness and
 //! write the CSV, and the scenario is read as plain numbers.
 //!
-//! Checks, per run (every bundled scenario × a few seeds × both methods):
+//! Checks, per run (every bundled scenario × a few seeds × both methods,
+//! for `pso` and refined `pso+sqp` runs, and closed loops of both):
 //! 1. re-simulating each vehicle of each phase from its first row with the
 //!    rows' controls reproduces every following row's state (1e-9; the
 //!    worst seen is about 5e-12);
@@ -18,7 +19,9 @@
 //! 4. the record says feasible iff the independent checks of Eqs. 2–14
 //!    find no violation (tolerance 1e-9);
 //! 5. one row per sampling moment, Δt apart except a shorter final
-//!    interval, the final time being `outcome.strike_time`.
+//!    interval, the final time being `outcome.strike_time`; a refined run
+//!    ends phase 1 on its continuous tf1, and its whole mission has one
+//!    more row, at its continuous contact time, where Eq. 7 is checked.
 
 // `!(x <= tol)` is deliberate throughout: a NaN counts as a violation.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -491,9 +494,6 @@ impl Run<'_> {
     fn contact_at(&self) -> Option<f64> {
         self.refined().then_some(self.out().tf1).flatten()
     }
-}
-
-impl Run<'_> {
     fn out(&self) -> &MissionOutcome {
         &self.record.outcome
     }
