@@ -46,6 +46,10 @@ impl<P: Problem + ?Sized> Problem for Counted<'_, P> {
         self.evaluations.fetch_add(1, Ordering::Relaxed);
         self.inner.evaluate_within(x, budget)
     }
+    fn evaluate_many(&self, xs: &[f64], budgets: &[f64], out: &mut [Evaluation]) {
+        self.evaluations.fetch_add(budgets.len(), Ordering::Relaxed);
+        self.inner.evaluate_many(xs, budgets, out)
+    }
 }
 
 impl<P: Smooth + ?Sized> Smooth for Counted<'_, P> {
@@ -118,5 +122,14 @@ mod tests {
         assert_eq!(c.evaluations(), 2);
         assert!((e.objective - 0.5).abs() < 1e-15);
         assert_eq!(c.dim(), 2);
+        let unset = Evaluation {
+            objective: f64::NAN,
+            violation: f64::NAN,
+        };
+        let mut out = [unset; 3];
+        c.evaluate_many(&[0.5, 0.5, 0.0, 1.0, -1.0, 0.25], &[0.0; 3], &mut out);
+        assert_eq!(c.evaluations(), 5);
+        let objectives = out.map(|e| e.objective);
+        assert_eq!(objectives, [0.5, 1.0, 1.0625]);
     }
 }

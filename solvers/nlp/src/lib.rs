@@ -77,6 +77,19 @@ pub trait Problem: Sync {
         let _ = budget;
         self.evaluate(x)
     }
+    /// [`Problem::evaluate_within`] of several points at once, so that a
+    /// problem can simulate them side by side: `xs` holds `budgets.len()`
+    /// points of `dim()` values one after another, and `out[i]` must be
+    /// exactly `evaluate_within` of point `i` within `budgets[i]` (a
+    /// budget of `∞` asks for `evaluate`), so that a solver's results do
+    /// not depend on how it groups its points. The default evaluates them
+    /// one by one.
+    fn evaluate_many(&self, xs: &[f64], budgets: &[f64], out: &mut [Evaluation]) {
+        let points = xs.chunks_exact(self.dim()).zip(budgets);
+        for ((x, &budget), e) in points.zip(out) {
+            *e = self.evaluate_within(x, budget);
+        }
+    }
 }
 
 /// First-order model of a problem whose objective is a maximum of
