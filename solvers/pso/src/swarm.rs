@@ -12,6 +12,13 @@ pub(crate) fn improves(a: f64, b: f64) -> bool {
     a < b || (b.is_nan() && !a.is_nan())
 }
 
+/// Particles per [`Problem::evaluate_many`] call: two batches per thread,
+/// so that a problem simulating several points side by side keeps its
+/// lanes full while the threads still share the work.
+fn batch_size(particles: usize, threads: usize) -> usize {
+    particles.div_ceil(2 * threads.max(1)).max(1)
+}
+
 pub(crate) struct Swarm<'a> {
     dim: usize,
     lower: &'a [f64],
@@ -83,13 +90,12 @@ impl<'a> Swarm<'a> {
         }
     }
 
-    /// Evaluates every particle in parallel. Each result lands in its own
-    /// slot, so the outcome does not depend on the thread count.
+    /// Evaluates every particle in parallel, in batches
+    /// ([`Problem::evaluate_many`], [`batch_size`]). Each result lands in
+    /// its own slot and does not depend on its batch, so the outcome does
+    /// not depend on the thread count.
     pub(crate) fn evaluate<P: Problem + ?Sized>(&mut self, problem: &P) {
-        self.evaluations
-            .par_iter_mut()
-            .zip(self.positions.par_chunks_exact(self.dim))
-            .for_each(|(e, x)| *e = problem.evaluate(x));
+        self.evaluate_batches(problem, |_| f64::INFINITY);
     }
 
     /// [`Swarm::evaluate`], each particle within the violation beyond
@@ -107,12 +113,24 @@ impl<'a> Swarm<'a> {
         if full {
             return self.evaluate(problem);
         }
+        self.evaluate_batches(problem, |best| crate::violation_budget(best, settings));
+    }
+
+    /// Evaluates the particles in batches, particle `i` within
+    /// `budget(its best fitness)`.
+    fn evaluate_batches<P: Problem + ?Sized>(
+        &mut self,
+        problem: &P,
+        budget: impl Fn(f64) -> f64 + Sync,
+    ) {
+        let batch = batch_size(self.evaluations.len(), rayon::current_num_threads());
         self.evaluations
-            .par_iter_mut()
-            .zip(self.positions.par_chunks_exact(self.dim))
-            .zip(self.best_fitness.par_iter())
-            .for_each(|((e, x), &best)| {
-                *e = problem.evaluate_within(x, crate::violation_budget(best, settings))
+            .par_chunks_mut(batch)
+            .zip(self.positions.par_chunks(batch * self.dim))
+            .zip(self.best_fitness.par_chunks(batch))
+            .for_each(|((out, xs), best)| {
+                let budgets: Vec<f64> = best.iter().map(|&f| budget(f)).collect();
+                problem.evaluate_many(xs, &budgets, out);
             });
     }
 
