@@ -331,11 +331,7 @@ pub fn surface_speed<T: Real>(from: &State<T>, to: &State<T>, v_cri: f64, z_cri:
     let d = (lo - z_cri).max(-hi - z_cri);
     let end = |v: T| {
         let excess = v - v_cri;
-        if d.re() <= 0.0 {
-            excess
-        } else {
-            excess.min(-d)
-        }
+        d.if_nonpositive(excess, excess.min(-d))
     };
     (end(from.speed), end(to.speed))
 }

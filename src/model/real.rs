@@ -51,6 +51,15 @@ pub trait Real:
         (a.sin_cos_small(), b.sin_cos_small())
     }
 
+    /// `then` where `self ≤ 0`, `otherwise` elsewhere (NaN included),
+    /// decided on the real part.
+    fn if_nonpositive(self, then: Self, otherwise: Self) -> Self {
+        if self.re() <= 0.0 {
+            then
+        } else {
+            otherwise
+        }
+    }
     /// Absolute value (derivative sign taken from the real part).
     fn abs(self) -> Self {
         if self.re() < 0.0 {
@@ -128,7 +137,7 @@ pub const SMALL_ANGLE_RAD: f64 = 0.25;
 
 /// `(−1)^k / (2k + 1)!`, k = 0..5: the sine's Taylor series divided by x,
 /// in powers of x².
-const SIN_TAYLOR: [f64; 6] = [
+pub(super) const SIN_TAYLOR: [f64; 6] = [
     1.0,
     -1.0 / 6.0,
     1.0 / 120.0,
