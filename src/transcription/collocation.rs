@@ -95,6 +95,28 @@ impl Collocation {
         }
     }
 
+    /// [`Collocation::locate`] of a plain `u` no smaller than the `u` of
+    /// the previous call with the same `below` (start it at 0): `below`
+    /// keeps how many nodes lay at or below that `u`, and the count walks
+    /// on from there instead of starting over (the swarm's lanes, whose
+    /// sampling moments only move forward).
+    #[inline(always)]
+    pub fn locate_onward(&self, below: &mut usize, u: f64) -> Segment<f64> {
+        while *below < self.nodes.len() && self.nodes[*below] <= u {
+            *below += 1;
+        }
+        if u <= 0.0 || u.is_nan() || u >= 1.0 {
+            return self.locate(u);
+        }
+        let right = (*below).min(self.nodes.len() - 1);
+        let index = right - 1;
+        let width = self.nodes[right] - self.nodes[index];
+        Segment {
+            index,
+            weight: (u - self.nodes[index]) / width,
+        }
+    }
+
     /// Like [`Collocation::locate`], but on segment `index`, chosen
     /// beforehand from the plain value of `u`: a dual number's division can
     /// round its real part one unit away from the plain one, and a block of
@@ -179,6 +201,24 @@ mod tests {
             for &node in c.nodes() {
                 let expected = c.nodes().partition_point(|&n| n <= node);
                 assert_eq!(c.nodes_at_or_below(node), expected);
+            }
+        }
+    }
+
+    #[test]
+    fn locating_onward_agrees_with_locating_afresh() {
+        for points in [2, 5, 20, 70] {
+            let c = Collocation::new(points);
+            let mut below = 0;
+            let mut moments: Vec<f64> = (0..=130).map(|k| k as f64 / 113.0 - 0.05).collect();
+            moments.extend(c.nodes());
+            moments.sort_by(f64::total_cmp);
+            for u in moments {
+                assert_eq!(
+                    c.locate_onward(&mut below, u),
+                    c.locate(u),
+                    "D = {points}, u = {u}"
+                );
             }
         }
     }

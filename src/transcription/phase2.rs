@@ -4,6 +4,8 @@
 //! time over [0, tf2], then tf2 itself (6D + 1 values).
 //! J2 = max(‖p_U − p_T‖, ‖p_A − p_T‖) at tf2 (Eq. 16, choice).
 
+mod lanes;
+
 use super::derivatives::linearize_with;
 use super::lifted::{local_state, Block, BlockOut};
 use super::{
@@ -228,6 +230,10 @@ impl nlp::Problem for Phase2 {
     }
     fn evaluate_within(&self, x: &[f64], budget: f64) -> nlp::Evaluation {
         self.evaluation_within(x, budget)
+    }
+    /// [`crate::model::LANES`] points side by side ([`lanes`]).
+    fn evaluate_many(&self, xs: &[f64], budgets: &[f64], out: &mut [nlp::Evaluation]) {
+        self.evaluate_in_lanes(xs, budgets, out);
     }
 }
 

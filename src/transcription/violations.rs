@@ -1,7 +1,7 @@
 //! Worst value per constraint family, and the normalised measure of
 //! infeasibility that the `graded` constraint handling scores (SPEC §6).
 
-use crate::model::{Control, Family, Real, Sink, State, FAMILY_COUNT};
+use crate::model::{Control, Family, Lanes, Mask, Real, Sink, State, FAMILY_COUNT, LANES};
 
 /// Worst (largest) signed violation of every family over a trajectory;
 /// `-∞` for a family that never applied.
@@ -142,6 +142,76 @@ impl<T: Real> Sink<T> for Budgeted {
     }
     fn exhausted(&self) -> bool {
         self.exhausted
+    }
+}
+
+/// [`Budgeted`] of [`LANES`] particles simulated at once: each lane folds
+/// the rows of its own particle while it is active, and is exhausted at
+/// the same sampling moment as that particle's [`Budgeted`] would be.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct BudgetedLanes {
+    worst: [[f64; LANES]; FAMILY_COUNT],
+    budget: [f64; LANES],
+    /// A family's worst value rose above zero (or became NaN) since the
+    /// last [`BudgetedLanes::exhausted`]: the graded measure may have grown.
+    rose: Mask,
+    exhausted: Mask,
+}
+
+impl BudgetedLanes {
+    /// Nothing seen yet; lane `i` exhausted once its graded measure
+    /// exceeds `budget[i]`.
+    pub(crate) fn new(budget: [f64; LANES]) -> Self {
+        BudgetedLanes {
+            worst: [[f64::NEG_INFINITY; LANES]; FAMILY_COUNT],
+            budget,
+            rose: [false; LANES],
+            exhausted: [false; LANES],
+        }
+    }
+
+    /// Lane `i` starts afresh, exhausted once past `budget`.
+    pub(crate) fn reset(&mut self, i: usize, budget: f64) {
+        for family in &mut self.worst {
+            family[i] = f64::NEG_INFINITY;
+        }
+        (self.budget[i], self.rose[i], self.exhausted[i]) = (budget, false, false);
+    }
+
+    /// Folds one row of every lane marked in `active` into its family
+    /// ([`Violations::record`] lane by lane).
+    #[inline(always)]
+    pub(crate) fn record(&mut self, family: Family, value: Lanes, active: Mask) {
+        let worst = &mut self.worst[family.index()];
+        for i in 0..LANES {
+            let (v, w) = (value.0[i], worst[i]);
+            let take = active[i] & ((v > w) | v.is_nan());
+            self.rose[i] |= take & ((v > 0.0) | v.is_nan());
+            worst[i] = if take { v } else { w };
+        }
+    }
+
+    /// Which lanes are exhausted. [`Budgeted`] decides at each row that
+    /// raises a family above zero; its graded measure changes only at
+    /// those rows and never falls, so deciding here, for the lanes whose
+    /// families rose since the last call, gives the same verdict at every
+    /// sampling moment.
+    #[inline(always)]
+    pub(crate) fn exhausted(&mut self) -> Mask {
+        for i in 0..LANES {
+            if self.rose[i] && !self.exhausted[i] && self.budget[i] < f64::INFINITY {
+                self.exhausted[i] = self.lane(i).graded_measure() > self.budget[i];
+            }
+        }
+        self.rose = [false; LANES];
+        self.exhausted
+    }
+
+    /// The worst values of lane `i`.
+    pub(crate) fn lane(&self, i: usize) -> Violations {
+        Violations {
+            worst: std::array::from_fn(|f| self.worst[f][i]),
+        }
     }
 }
 

@@ -283,8 +283,8 @@ impl<P: Problem + ?Sized> Problem for FullOnly<'_, P> {
 /// Issue 12's early exit: a simulation stopped once its violation is past
 /// the budget returns a violation above it and no larger than the full
 /// one; a point within the budget is evaluated in full; and the PSO of
-/// phase 1 and of the whole method chooses exactly as with full
-/// evaluations.
+/// phase 1, of phase 2 (four particles at a time) and of the whole method
+/// chooses exactly as with full evaluations one at a time.
 #[test]
 fn early_exit_changes_no_choice_of_the_swarm() {
     let s = bundled("static");
@@ -307,11 +307,99 @@ fn early_exit_changes_no_choice_of_the_swarm() {
         ..s.pso.solver.clone()
     };
     let w = Whole::new(&s, D, s.true_track()).with_rows(row_budget(&s));
-    for problem in [&p1 as &dyn Problem, &w] {
+    let (p2, _) = phase2_from_start(30.0);
+    for problem in [&p1 as &dyn Problem, &w, &p2] {
         let a = pso::solve(problem, &settings, &mut nlp::NoObserver).unwrap();
         let b = pso::solve(&FullOnly(problem), &settings, &mut nlp::NoObserver).unwrap();
         assert_eq!(a.solution.x, b.solution.x);
         assert_eq!(a.solution.evaluation, b.solution.evaluation);
         assert_eq!(a.final_evaluations, b.final_evaluations);
     }
+}
+
+/// Issue 12's structure-of-arrays fitness: phase 2 evaluating its points
+/// four at a time (`evaluate_many`) gives each point's `evaluate_within`
+/// to the bit, over random points in and beyond the box (half-step turns
+/// past the small-angle polynomial, a UAAV starting in air, with other
+/// limits than in water, across the surface band or staying in air, the
+/// debris spheres), tf2 on and off the sampling grid,
+/// budgets that cut some simulations short and leave others whole, and
+/// groups of one to nine points and of 23 (lanes taking new points as
+/// theirs end).
+#[test]
+fn phase2_in_lanes_evaluates_every_point_as_alone() {
+    use rand::{Rng, SeedableRng};
+    let s = edited(
+        "moving-known",
+        &[(
+            "water = { q_max = 0.1, r_max = 0.2, a_max = 10.0, v_max = 100.0 }",
+            "water = { q_max = 0.05, r_max = 0.1, a_max = 4.0, v_max = 30.0 }",
+        )],
+    );
+    let starts = [
+        [-1000.0, 130.0, 25.0],
+        [-1040.0, 120.0, -3.0],
+        [-1040.0, 120.0, -40.0],
+        [-500.0, 900.0, 60.0],
+    ];
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
+    let (mut checked, mut cut) = (0, 0);
+    for start in starts {
+        let uaav = uaav_auv_bench::model::State {
+            position: start,
+            speed: 20.0,
+            theta: if start[2] < -10.0 { -0.1 } else { 0.2 },
+            phi: 0.4,
+        };
+        let p = Phase2::new(&s, D, (uaav, s.auv.start.state()), 17.0, s.true_track());
+        let n = p.dim();
+        for group in (1..=9).chain([23]) {
+            let mut xs = Vec::with_capacity(group * n);
+            let mut budgets = Vec::with_capacity(group);
+            for k in 0..group {
+                let widen = if k % 3 == 0 { 6.0 } else { 1.0 };
+                xs.extend((0..n).map(|j| {
+                    let (lo, hi) = (p.lower()[j], p.upper()[j]);
+                    let mid = 0.5 * (lo + hi);
+                    mid + widen * (rng.random::<f64>() - 0.5) * (hi - lo)
+                }));
+                let tf = xs.last_mut().unwrap();
+                *tf = match k % 4 {
+                    0 => tf.round().max(1.0),
+                    _ => tf.clamp(p.lower()[n - 1], 3.0 * p.upper()[n - 1]),
+                };
+                budgets.push(match k % 4 {
+                    0 => f64::INFINITY,
+                    1 => 0.0,
+                    _ => rng.random::<f64>() * 20.0,
+                });
+            }
+            let mut together = vec![
+                nlp::Evaluation {
+                    objective: 0.0,
+                    violation: 0.0
+                };
+                group
+            ];
+            p.evaluate_many(&xs, &budgets, &mut together);
+            for (k, e) in together.iter().enumerate() {
+                let alone = p.evaluate_within(&xs[k * n..(k + 1) * n], budgets[k]);
+                let full = p.evaluate(&xs[k * n..(k + 1) * n]);
+                assert_eq!(
+                    e.objective.to_bits(),
+                    alone.objective.to_bits(),
+                    "group {group}, point {k}"
+                );
+                assert_eq!(
+                    e.violation.to_bits(),
+                    alone.violation.to_bits(),
+                    "group {group}, point {k}"
+                );
+                checked += 1;
+                cut += usize::from(alone != full);
+            }
+        }
+    }
+    assert_eq!(checked, 4 * (45 + 23));
+    assert!(cut >= 10, "only {cut} simulations were cut short");
 }
