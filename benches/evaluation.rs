@@ -24,7 +24,7 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use nlp::Problem;
+use nlp::{Evaluation, Problem};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use uaav_auv_bench::harness::planner_track;
@@ -194,7 +194,24 @@ fn bench_phase2(c: &mut Criterion) {
             }
         })
     });
+    let (flat, budgets) = flattened(&swarm);
+    let mut out = vec![
+        Evaluation {
+            objective: 0.0,
+            violation: 0.0
+        };
+        SWARM
+    ];
+    group.bench_function(format!("{SWARM} evaluations, four at a time"), |b| {
+        b.iter(|| phase2.evaluate_many(black_box(&flat), &budgets, black_box(&mut out)))
+    });
     group.finish();
+}
+
+/// The points one after another, and an unlimited budget for each
+/// (`Problem::evaluate_many`'s arguments).
+fn flattened(points: &[Vec<f64>]) -> (Vec<f64>, Vec<f64>) {
+    (points.concat(), vec![f64::INFINITY; points.len()])
 }
 
 /// RK4 vehicle-steps of one whole-method evaluation: the UAAV's every
@@ -332,6 +349,18 @@ fn quiet_core(_c: &mut Criterion) {
         })
     });
     report("phase2_evaluate_swarm", steps_swarm, t);
+    let (flat, budgets) = flattened(&swarm);
+    let mut out = vec![
+        Evaluation {
+            objective: 0.0,
+            violation: 0.0
+        };
+        SWARM
+    ];
+    let t = fastest(REPETITIONS / 10, || {
+        phase2.evaluate_many(black_box(&flat), &budgets, black_box(&mut out));
+    });
+    report("phase2_evaluate_swarm, four at a time", steps_swarm, t);
     let steps3: u64 = xs3.iter().map(|x| whole_steps(&whole, x)).sum();
     let t = fastest(REPETITIONS, || {
         xs3.iter().for_each(|x| {
