@@ -9,8 +9,11 @@
 //! ```
 //!
 //! A variant is `default` or `+`-joined changes of the scenario's `[sqp]`
-//! settings (see [`apply`]).
+//! settings (see [`apply`]). With `--whole` before the scenario, the
+//! whole method's `pso+sqp` refinement instead (its PSO once per seed,
+//! every variant refining the same PSO runs).
 use uaav_auv_bench::harness::{refine_two_phase, run_two_phase, Overrides, RunSettings};
+use uaav_auv_bench::harness::{refine_whole, run_whole};
 use uaav_auv_bench::harness::{Refinement, RunRecord};
 use uaav_auv_bench::model::Family;
 use uaav_auv_bench::scenario::Scenario;
@@ -92,6 +95,8 @@ struct Phase {
     objective: Vec<f64>,
     interior_point: Vec<f64>,
     corrections: Vec<f64>,
+    /// Clarabel's solve time and interior-point iterations, summed.
+    clarabel: (f64, u32),
     model_share: Vec<f64>,
     setup_share: Vec<f64>,
     solve_share: Vec<f64>,
@@ -106,6 +111,8 @@ impl Phase {
         let qps: u32 = r.log.iter().map(|l| l.subproblem_iterations).sum();
         self.interior_point
             .push(qps as f64 / r.log.len().max(1) as f64);
+        self.clarabel.0 += r.log.iter().map(|l| l.subproblem_time_s).sum::<f64>();
+        self.clarabel.1 += qps;
         let corrections: usize = r.log.iter().map(|l| l.corrections).sum();
         self.corrections.push(corrections as f64);
         self.model_share.push(t.model_s / r.wall_time_s);
@@ -118,13 +125,14 @@ impl Phase {
         let total: f64 = self.wall.iter().sum();
         format!(
             "total {:.0} ms, median {:.0} ms, p95 {:.0} ms, {:.0} iterations, {:.0} corrections, {:.1} Clarabel \
-             iterations per subproblem; time: model {:.0}%, Clarabel set-up {:.0}%, solve {:.0}%; median J {:.4}",
+             iterations per subproblem of {:.0} µs each; time: model {:.0}%, Clarabel set-up {:.0}%, solve {:.0}%; median J {:.4}",
             1e3 * total,
             1e3 * median,
             1e3 * p95,
             quantiles(self.iterations.clone()).0,
             quantiles(self.corrections.clone()).0,
             quantiles(self.interior_point.clone()).0,
+            1e6 * self.clarabel.0 / f64::from(self.clarabel.1.max(1)),
             100.0 * quantiles(self.model_share.clone()).0,
             100.0 * quantiles(self.setup_share.clone()).0,
             100.0 * quantiles(self.solve_share.clone()).0,
@@ -141,7 +149,8 @@ const BETWEEN: [Family; 4] = [
     Family::Separation,
 ];
 
-fn pso_runs(scenario: &Scenario, seeds: u64) -> Vec<(RunSettings, RunRecord)> {
+/// The PSO runs of seeds `0..seeds`, of the whole method or the two-phase one.
+fn pso_runs(scenario: &Scenario, seeds: u64, whole: bool) -> Vec<(RunSettings, RunRecord)> {
     (0..seeds)
         .map(|seed| {
             let overrides = Overrides {
@@ -149,27 +158,40 @@ fn pso_runs(scenario: &Scenario, seeds: u64) -> Vec<(RunSettings, RunRecord)> {
                 ..Overrides::default()
             };
             let run = RunSettings::new(scenario, &overrides);
-            let record = run_two_phase(scenario, &run).expect("the PSO runs");
-            (run, record)
+            let record = if whole {
+                run_whole(scenario, &run)
+            } else {
+                run_two_phase(scenario, &run)
+            };
+            (run, record.expect("the PSO runs"))
         })
         .collect()
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let whole = args.first().is_some_and(|a| a == "--whole");
+    if whole {
+        args.remove(0);
+    }
     let [path, seeds, variants @ ..] = &args[..] else {
-        panic!("usage: refine_settings SCENARIO SEEDS VARIANT...");
+        panic!("usage: refine_settings [--whole] SCENARIO SEEDS VARIANT...");
     };
     let scenario = Scenario::load(path.as_ref()).expect("a valid scenario");
     let seeds: u64 = seeds.parse().expect("a seed count");
-    let runs = pso_runs(&scenario, seeds);
+    let runs = pso_runs(&scenario, seeds, whole);
     for variant in variants {
         let mut edited = scenario.clone();
         apply(variant, &mut edited.sqp);
         let (mut phase1, mut phase2, mut at_bound) = (Phase::default(), Phase::default(), 0);
         let mut between = [0.0_f64; 4];
         for (run, pso) in &runs {
-            let record = refine_two_phase(&edited, run, pso).expect("the refinement runs");
+            let record = if whole {
+                refine_whole(&edited, run, pso)
+            } else {
+                refine_two_phase(&edited, run, pso)
+            };
+            let record = record.expect("the refinement runs");
             let o = &record.outcome;
             let gap = o.j2_planned.or(o.j2).map(|j| j - scenario.lower_bound_m());
             at_bound += usize::from(o.feasible && gap.is_some_and(|g| g <= 1e-3));
@@ -186,7 +208,11 @@ fn main() {
              Eq. 9 {:.3}, Eq. 11 {:.3}, Eq. 12 {:.3}, Eq. 13 {:.3} m",
             scenario.name, between[0], between[1], between[2], between[3]
         );
-        println!("  phase 2: {}", phase2.describe());
-        println!("  phase 1: {}", phase1.describe());
+        if whole {
+            println!("  whole: {}", phase1.describe());
+        } else {
+            println!("  phase 2: {}", phase2.describe());
+            println!("  phase 1: {}", phase1.describe());
+        }
     }
 }
