@@ -10,7 +10,9 @@
 //! [`Real::re`], must not see lanes: a caller decides them per lane
 //! ([`Lanes::select`]); `re` is defined only for equal lanes.
 
+use super::dynamics::Attitude;
 use super::real::{Real, SMALL_ANGLE_RAD};
+use super::vehicle::State;
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
 /// Particles simulated at once.
@@ -159,6 +161,65 @@ impl Real for Lanes {
     #[inline(always)]
     fn min(self, other: Self) -> Self {
         self.zip(other, |a, b| if b < a { b } else { a })
+    }
+}
+
+impl State<Lanes> {
+    /// Lane `i` as a plain state.
+    #[inline(always)]
+    pub fn lane(&self, i: usize) -> State<f64> {
+        State {
+            position: self.position.map(|p| p.0[i]),
+            speed: self.speed.0[i],
+            theta: self.theta.0[i],
+            phi: self.phi.0[i],
+        }
+    }
+
+    /// Puts `s` into lane `i`.
+    #[inline(always)]
+    pub fn set_lane(&mut self, i: usize, s: &State<f64>) {
+        for k in 0..3 {
+            self.position[k].0[i] = s.position[k];
+        }
+        (self.speed.0[i], self.theta.0[i], self.phi.0[i]) = (s.speed, s.theta, s.phi);
+    }
+
+    /// `this` in the lanes marked in `mask`, `other` elsewhere.
+    #[inline(always)]
+    pub fn select(mask: Mask, this: &Self, other: &Self) -> Self {
+        let pick = |a: Lanes, b: Lanes| Lanes::select(mask, a, b);
+        State {
+            position: [
+                pick(this.position[0], other.position[0]),
+                pick(this.position[1], other.position[1]),
+                pick(this.position[2], other.position[2]),
+            ],
+            speed: pick(this.speed, other.speed),
+            theta: pick(this.theta, other.theta),
+            phi: pick(this.phi, other.phi),
+        }
+    }
+}
+
+impl Attitude<Lanes> {
+    /// Puts `a` into lane `i`.
+    #[inline(always)]
+    pub fn set_lane(&mut self, i: usize, a: &Attitude<f64>) {
+        (self.sin_theta.0[i], self.cos_theta.0[i]) = (a.sin_theta, a.cos_theta);
+        (self.sin_phi.0[i], self.cos_phi.0[i]) = (a.sin_phi, a.cos_phi);
+    }
+
+    /// `this` in the lanes marked in `mask`, `other` elsewhere.
+    #[inline(always)]
+    pub fn select(mask: Mask, this: &Self, other: &Self) -> Self {
+        let pick = |a: Lanes, b: Lanes| Lanes::select(mask, a, b);
+        Attitude {
+            sin_theta: pick(this.sin_theta, other.sin_theta),
+            cos_theta: pick(this.cos_theta, other.cos_theta),
+            sin_phi: pick(this.sin_phi, other.sin_phi),
+            cos_phi: pick(this.cos_phi, other.cos_phi),
+        }
     }
 }
 

@@ -16,8 +16,8 @@
 //! phase-2 swarm in 35 ms instead of 55 ms on one core.
 
 use super::{control_at, split_final_time, Phase2, Strike};
-use crate::model::constraints::{control_ratio, debris, seabed, speed, surface_speed};
-use crate::model::{rk4_step_from, Attitude, Control, Family, Lanes, Limits, Mask, State, LANES};
+use crate::model::{rk4_step_from, Attitude, Control, Lanes, Mask, State, LANES};
+use crate::transcription::lanes::{pair_rows, surface_rows, vehicle_rows, Vehicle};
 use crate::transcription::violations::BudgetedLanes;
 use crate::transcription::Transcription;
 
@@ -128,9 +128,17 @@ impl Phase2 {
     ) {
         let (uu, ua) = self.controls(&mut flight.slots, self.dt, point);
         let f = &mut *flight;
-        self.vehicle_rows(&mut f.sink, &f.uaav, &uu, active, true);
-        self.vehicle_rows(&mut f.sink, &f.auv, &ua, active, false);
-        self.pair_rows(&mut f.sink, &f.uaav, &f.auv, active);
+        let c = &self.constraints;
+        vehicle_rows(
+            c,
+            &mut f.sink,
+            Vehicle::Uaav,
+            (&f.uaav, &uu),
+            active,
+            active,
+        );
+        vehicle_rows(c, &mut f.sink, Vehicle::Auv, (&f.auv, &ua), active, active);
+        pair_rows(c, &mut f.sink, &f.uaav, &f.auv, active);
         let h = Lanes::from_fn(|i| {
             let slot = &f.slots[i];
             if slot.k == slot.whole {
@@ -140,13 +148,12 @@ impl Phase2 {
             }
         });
         let (next, attitude) = rk4_step_from(&f.uaav, &f.uaav_attitude, &uu, h);
-        let c = &self.constraints;
-        let (a, b) = surface_speed(&f.uaav, &next, c.v_cri_mps, c.z_cri_m);
-        f.sink.record(Family::SurfaceSpeed, a, active);
-        f.sink.record(Family::SurfaceSpeed, b, active);
-        (f.uaav, f.uaav_attitude) = kept(active, (next, attitude), (f.uaav, f.uaav_attitude));
-        let next = rk4_step_from(&f.auv, &f.auv_attitude, &ua, h);
-        (f.auv, f.auv_attitude) = kept(active, next, (f.auv, f.auv_attitude));
+        surface_rows(c, &mut f.sink, &f.uaav, &next, active);
+        f.uaav = State::select(active, &next, &f.uaav);
+        f.uaav_attitude = Attitude::select(active, &attitude, &f.uaav_attitude);
+        let (next, attitude) = rk4_step_from(&f.auv, &f.auv_attitude, &ua, h);
+        f.auv = State::select(active, &next, &f.auv);
+        f.auv_attitude = Attitude::select(active, &attitude, &f.auv_attitude);
     }
 
     /// Both vehicles' controls at each lane's sampling moment (Eq. 19), on
@@ -181,78 +188,6 @@ impl Phase2 {
             a: Lanes(c[2]),
         };
         (control(&channels[..3]), control(&channels[3..]))
-    }
-
-    /// One vehicle's rows at a sampling moment with its control applied
-    /// ([`crate::model::ConstraintSet::uaav_sample`] or `auv_sample`):
-    /// Eqs. 2–5 or 4 and 10, then 11 under water and 12.
-    #[inline(always)]
-    fn vehicle_rows(
-        &self,
-        sink: &mut BudgetedLanes,
-        s: &State<Lanes>,
-        u: &Control<Lanes>,
-        active: Mask,
-        is_uaav: bool,
-    ) {
-        let c = &self.constraints;
-        let water = s.position[2].test(|z| z >= 0.0);
-        let (control, speed_family) = if is_uaav {
-            (Family::ControlUaav, Family::SpeedUaav)
-        } else {
-            (Family::ControlAuv, Family::SpeedAuv)
-        };
-        let rows = |limits: &Limits| (control_ratio(u, limits), speed(s.speed, limits.v_max));
-        let (ratio, v) = if !is_uaav {
-            rows(&c.auv)
-        } else if water.iter().all(|&w| w) {
-            rows(&c.uaav_water)
-        } else if !water.contains(&true) {
-            rows(&c.uaav_air)
-        } else {
-            let (in_water, in_air) = (rows(&c.uaav_water), rows(&c.uaav_air));
-            (
-                Lanes::select(water, in_water.0, in_air.0),
-                Lanes::select(water, in_water.1, in_air.1),
-            )
-        };
-        sink.record(control, ratio, active);
-        sink.record(speed_family, v, active);
-        let under_water: Mask = std::array::from_fn(|i| active[i] && water[i]);
-        if under_water.contains(&true) {
-            for sphere in &c.debris {
-                sink.record(Family::Debris, debris(s.position, sphere), under_water);
-            }
-        }
-        sink.record(Family::Seabed, seabed(s.position, &c.seabed), active);
-    }
-
-    /// The pair's rows at a sampling moment (Eqs. 9, 13).
-    #[inline(always)]
-    fn pair_rows(
-        &self,
-        sink: &mut BudgetedLanes,
-        uaav: &State<Lanes>,
-        auv: &State<Lanes>,
-        active: Mask,
-    ) {
-        use crate::model::constraints::{separation, submerged};
-        let c = &self.constraints;
-        sink.record(
-            Family::Submerged,
-            submerged(uaav.position[2], c.strict_margin_m),
-            active,
-        );
-        sink.record(
-            Family::Submerged,
-            submerged(auv.position[2], c.strict_margin_m),
-            active,
-        );
-        sink.record(
-            Family::Separation,
-            separation(uaav, auv, c.d_safe_m),
-            active,
-        );
     }
 }
 
@@ -294,17 +229,10 @@ impl Flight {
         let (whole, last_step) = split_final_time(tf, phase.dt);
         (slot.k, slot.below, slot.tf) = (0, 0, tf);
         (slot.whole, slot.last_step) = (whole, last_step);
-        let start = |s: &mut State<Lanes>, a: &mut Attitude<Lanes>, s0: &State<f64>| {
-            let a0 = Attitude::of(s0);
-            for k in 0..3 {
-                s.position[k].0[i] = s0.position[k];
-            }
-            (s.speed.0[i], s.theta.0[i], s.phi.0[i]) = (s0.speed, s0.theta, s0.phi);
-            (a.sin_theta.0[i], a.cos_theta.0[i]) = (a0.sin_theta, a0.cos_theta);
-            (a.sin_phi.0[i], a.cos_phi.0[i]) = (a0.sin_phi, a0.cos_phi);
-        };
-        start(&mut self.uaav, &mut self.uaav_attitude, &phase.uaav0);
-        start(&mut self.auv, &mut self.auv_attitude, &phase.auv0);
+        self.uaav.set_lane(i, &phase.uaav0);
+        self.uaav_attitude.set_lane(i, &Attitude::of(&phase.uaav0));
+        self.auv.set_lane(i, &phase.auv0);
+        self.auv_attitude.set_lane(i, &Attitude::of(&phase.auv0));
         self.sink.reset(i, budgets[p]);
     }
 
@@ -312,7 +240,7 @@ impl Flight {
     /// [`Phase2::simulate`] after its loop) and its evaluation.
     fn finish(&self, phase: &Phase2, i: usize, x: &[f64]) -> nlp::Evaluation {
         let mut violations = self.sink.lane(i);
-        let (uaav, auv) = (lane(&self.uaav, i), lane(&self.auv, i));
+        let (uaav, auv) = (self.uaav.lane(i), self.auv.lane(i));
         let c = &phase.constraints;
         c.uaav_sample(&mut violations, &uaav, None);
         c.auv_sample(&mut violations, &auv, None);
@@ -329,44 +257,5 @@ impl Flight {
             objective: phase.objective(x, &strike),
             violation: violations.graded_measure(),
         }
-    }
-}
-
-/// `next` in the lanes marked in `active`, `old` elsewhere.
-#[inline(always)]
-fn kept(
-    active: Mask,
-    next: (State<Lanes>, Attitude<Lanes>),
-    old: (State<Lanes>, Attitude<Lanes>),
-) -> (State<Lanes>, Attitude<Lanes>) {
-    let pick = |a: Lanes, b: Lanes| Lanes::select(active, a, b);
-    let ((s, a), (s0, a0)) = (next, old);
-    (
-        State {
-            position: [
-                pick(s.position[0], s0.position[0]),
-                pick(s.position[1], s0.position[1]),
-                pick(s.position[2], s0.position[2]),
-            ],
-            speed: pick(s.speed, s0.speed),
-            theta: pick(s.theta, s0.theta),
-            phi: pick(s.phi, s0.phi),
-        },
-        Attitude {
-            sin_theta: pick(a.sin_theta, a0.sin_theta),
-            cos_theta: pick(a.cos_theta, a0.cos_theta),
-            sin_phi: pick(a.sin_phi, a0.sin_phi),
-            cos_phi: pick(a.cos_phi, a0.cos_phi),
-        },
-    )
-}
-
-/// Lane `i` of a state.
-fn lane(s: &State<Lanes>, i: usize) -> State<f64> {
-    State {
-        position: s.position.map(|p| p.0[i]),
-        speed: s.speed.0[i],
-        theta: s.theta.0[i],
-        phi: s.phi.0[i],
     }
 }

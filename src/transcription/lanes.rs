@@ -1,0 +1,105 @@
+//! The constraint rows of one sampling moment for [`LANES`] particles at
+//! once (the swarm's fitness in lanes, [`super::phase1`] and
+//! [`super::phase2`]): [`ConstraintSet::uaav_sample`], `auv_sample`,
+//! `pair_sample` and `surface_interval` into a [`BudgetedLanes`], with
+//! what those decide by branching (the UAAV's medium, Eq. 11 under water
+//! only) decided per lane.
+
+use super::violations::BudgetedLanes;
+use crate::model::constraints::{
+    control_ratio, debris, seabed, separation, speed, submerged, surface_speed,
+};
+use crate::model::{ConstraintSet, Control, Family, Lanes, Limits, Mask, State, LANES};
+
+/// Which vehicle's rows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Vehicle {
+    Uaav,
+    Auv,
+}
+
+/// One vehicle's rows at a sampling moment: Eqs. 2–4 for the lanes in
+/// `controlled` (those whose control applies from this moment), 5 or 10,
+/// then 11 under water and 12 for the lanes in `active`.
+#[inline(always)]
+pub(super) fn vehicle_rows(
+    c: &ConstraintSet,
+    sink: &mut BudgetedLanes,
+    vehicle: Vehicle,
+    (s, u): (&State<Lanes>, &Control<Lanes>),
+    controlled: Mask,
+    active: Mask,
+) {
+    let water = s.position[2].test(|z| z >= 0.0);
+    let (control, speed_family) = match vehicle {
+        Vehicle::Uaav => (Family::ControlUaav, Family::SpeedUaav),
+        Vehicle::Auv => (Family::ControlAuv, Family::SpeedAuv),
+    };
+    let rows = |limits: &Limits| (control_ratio(u, limits), speed(s.speed, limits.v_max));
+    let (ratio, v) = if vehicle == Vehicle::Auv {
+        rows(&c.auv)
+    } else if water.iter().all(|&w| w) {
+        rows(&c.uaav_water)
+    } else if !water.contains(&true) {
+        rows(&c.uaav_air)
+    } else {
+        let (in_water, in_air) = (rows(&c.uaav_water), rows(&c.uaav_air));
+        (
+            Lanes::select(water, in_water.0, in_air.0),
+            Lanes::select(water, in_water.1, in_air.1),
+        )
+    };
+    sink.record(control, ratio, controlled);
+    sink.record(speed_family, v, active);
+    let mut under_water = [false; LANES];
+    for i in 0..LANES {
+        under_water[i] = active[i] & water[i];
+    }
+    if under_water.contains(&true) {
+        for sphere in &c.debris {
+            sink.record(Family::Debris, debris(s.position, sphere), under_water);
+        }
+    }
+    sink.record(Family::Seabed, seabed(s.position, &c.seabed), active);
+}
+
+/// The pair's rows at a sampling moment (Eqs. 9, 13).
+#[inline(always)]
+pub(super) fn pair_rows(
+    c: &ConstraintSet,
+    sink: &mut BudgetedLanes,
+    uaav: &State<Lanes>,
+    auv: &State<Lanes>,
+    active: Mask,
+) {
+    let margin = c.strict_margin_m;
+    sink.record(
+        Family::Submerged,
+        submerged(uaav.position[2], margin),
+        active,
+    );
+    sink.record(
+        Family::Submerged,
+        submerged(auv.position[2], margin),
+        active,
+    );
+    sink.record(
+        Family::Separation,
+        separation(uaav, auv, c.d_safe_m),
+        active,
+    );
+}
+
+/// Eq. 6 over the UAAV's sampling interval from `from` to `to`.
+#[inline(always)]
+pub(super) fn surface_rows(
+    c: &ConstraintSet,
+    sink: &mut BudgetedLanes,
+    from: &State<Lanes>,
+    to: &State<Lanes>,
+    active: Mask,
+) {
+    let (a, b) = surface_speed(from, to, c.v_cri_mps, c.z_cri_m);
+    sink.record(Family::SurfaceSpeed, a, active);
+    sink.record(Family::SurfaceSpeed, b, active);
+}
