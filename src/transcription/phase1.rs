@@ -3,6 +3,8 @@
 //! over [z_U(t0), z_end] (Eqs. 17–19); J1 = tf1 (Eq. 15), the first
 //! sampling moment at which Eq. 7 holds.
 
+mod lanes;
+
 use super::{control_at, envelope, split_final_time, Collocation, DecisionBox, Transcription};
 use crate::model::{ConstraintSet, Control, Family, Integrator, Real, Sink, State};
 use crate::scenario::Scenario;
@@ -168,5 +170,9 @@ impl nlp::Problem for Phase1 {
     }
     fn evaluate_within(&self, x: &[f64], budget: f64) -> nlp::Evaluation {
         self.evaluation_within(x, budget)
+    }
+    /// [`crate::model::LANES`] points side by side ([`lanes`]).
+    fn evaluate_many(&self, xs: &[f64], budgets: &[f64], out: &mut [nlp::Evaluation]) {
+        self.evaluate_in_lanes(xs, budgets, out);
     }
 }

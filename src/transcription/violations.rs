@@ -172,10 +172,18 @@ impl BudgetedLanes {
 
     /// Lane `i` starts afresh, exhausted once past `budget`.
     pub(crate) fn reset(&mut self, i: usize, budget: f64) {
-        for family in &mut self.worst {
-            family[i] = f64::NEG_INFINITY;
+        self.reset_to(i, budget, &Violations::default());
+    }
+
+    /// Lane `i` starts from the rows already folded into `seen`, as a
+    /// [`Budgeted`] that has seen them (their rise above zero decides at
+    /// the next [`BudgetedLanes::exhausted`]).
+    pub(crate) fn reset_to(&mut self, i: usize, budget: f64, seen: &Violations) {
+        for (family, &w) in self.worst.iter_mut().zip(&seen.worst) {
+            family[i] = w;
         }
-        (self.budget[i], self.rose[i], self.exhausted[i]) = (budget, false, false);
+        let rose = seen.worst.iter().any(|&w| w > 0.0 || w.is_nan());
+        (self.budget[i], self.rose[i], self.exhausted[i]) = (budget, rose, false);
     }
 
     /// Folds one row of every lane marked in `active` into its family

@@ -317,34 +317,93 @@ fn early_exit_changes_no_choice_of_the_swarm() {
     }
 }
 
-/// Issue 12's structure-of-arrays fitness: phase 2 evaluating its points
-/// four at a time (`evaluate_many`) gives each point's `evaluate_within`
-/// to the bit, over random points in and beyond the box (half-step turns
-/// past the small-angle polynomial, a UAAV starting in air, with other
-/// limits than in water, across the surface band or staying in air, the
-/// debris spheres), tf2 on and off the sampling grid,
-/// budgets that cut some simulations short and leave others whole, and
-/// groups of one to nine points and of 23 (lanes taking new points as
-/// theirs end).
-#[test]
-fn phase2_in_lanes_evaluates_every_point_as_alone() {
+/// Evaluates groups of random points of `p` (in and beyond the box, a
+/// third of them with every range six times wider; tf, when `final_time`,
+/// on whole seconds for a quarter) with `evaluate_many`, and asserts that
+/// each result is the point's `evaluate_within` to the bit. Returns how
+/// many points were checked and how many of them the budget cut short.
+fn assert_lanes_match(p: &dyn Problem, seed: u64, final_time: bool) -> (usize, usize) {
     use rand::{Rng, SeedableRng};
-    let s = edited(
-        "moving-known",
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let n = p.dim();
+    let (mut checked, mut cut) = (0, 0);
+    for group in (1..=9).chain([23]) {
+        let mut xs = Vec::with_capacity(group * n);
+        let mut budgets = Vec::with_capacity(group);
+        for k in 0..group {
+            let widen = if k % 3 == 0 { 6.0 } else { 1.0 };
+            xs.extend((0..n).map(|j| {
+                let (lo, hi) = (p.lower()[j], p.upper()[j]);
+                0.5 * (lo + hi) + widen * (rng.random::<f64>() - 0.5) * (hi - lo)
+            }));
+            if final_time {
+                let tf = xs.last_mut().unwrap();
+                *tf = match k % 4 {
+                    0 => tf.round().max(1.0),
+                    _ => tf.clamp(p.lower()[n - 1], 3.0 * p.upper()[n - 1]),
+                };
+            }
+            budgets.push(match k % 4 {
+                0 => f64::INFINITY,
+                1 => 0.0,
+                _ => rng.random::<f64>() * 20.0,
+            });
+        }
+        let unset = nlp::Evaluation {
+            objective: f64::NAN,
+            violation: f64::NAN,
+        };
+        let mut together = vec![unset; group];
+        p.evaluate_many(&xs, &budgets, &mut together);
+        for (k, e) in together.iter().enumerate() {
+            let x = &xs[k * n..(k + 1) * n];
+            let alone = p.evaluate_within(x, budgets[k]);
+            let bits = |e: &nlp::Evaluation| (e.objective.to_bits(), e.violation.to_bits());
+            assert_eq!(
+                bits(e),
+                bits(&alone),
+                "group {group}, point {k}: {e:?} {alone:?}"
+            );
+            checked += 1;
+            cut += usize::from(alone != p.evaluate(x));
+        }
+    }
+    (checked, cut)
+}
+
+/// Scenario `name` with the UAAV's limits in water other than in air, so
+/// that choosing a lane's medium matters.
+fn water_limits_apart(name: &str) -> uaav_auv_bench::scenario::Scenario {
+    edited(
+        name,
         &[(
             "water = { q_max = 0.1, r_max = 0.2, a_max = 10.0, v_max = 100.0 }",
             "water = { q_max = 0.05, r_max = 0.1, a_max = 4.0, v_max = 30.0 }",
         )],
-    );
-    let starts = [
+    )
+}
+
+/// Issue 12's structure-of-arrays fitness: phase 2 evaluating its points
+/// side by side (`evaluate_many`) gives each point's `evaluate_within` to
+/// the bit, over random points in and beyond the box (half-step turns
+/// past the small-angle polynomial, a UAAV starting in air, with other
+/// limits than in water, across the surface band or staying in air, the
+/// debris spheres), tf2 on and off the sampling grid, budgets that cut
+/// some simulations short and leave others whole, and groups of one to
+/// nine points and of 23 (lanes taking new points as theirs end).
+#[test]
+fn phase2_in_lanes_evaluates_every_point_as_alone() {
+    let s = water_limits_apart("moving-known");
+    let (mut checked, mut cut) = (0, 0);
+    for (seed, start) in [
         [-1000.0, 130.0, 25.0],
         [-1040.0, 120.0, -3.0],
         [-1040.0, 120.0, -40.0],
         [-500.0, 900.0, 60.0],
-    ];
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
-    let (mut checked, mut cut) = (0, 0);
-    for start in starts {
+    ]
+    .into_iter()
+    .enumerate()
+    {
         let uaav = uaav_auv_bench::model::State {
             position: start,
             speed: 20.0,
@@ -352,54 +411,36 @@ fn phase2_in_lanes_evaluates_every_point_as_alone() {
             phi: 0.4,
         };
         let p = Phase2::new(&s, D, (uaav, s.auv.start.state()), 17.0, s.true_track());
-        let n = p.dim();
-        for group in (1..=9).chain([23]) {
-            let mut xs = Vec::with_capacity(group * n);
-            let mut budgets = Vec::with_capacity(group);
-            for k in 0..group {
-                let widen = if k % 3 == 0 { 6.0 } else { 1.0 };
-                xs.extend((0..n).map(|j| {
-                    let (lo, hi) = (p.lower()[j], p.upper()[j]);
-                    let mid = 0.5 * (lo + hi);
-                    mid + widen * (rng.random::<f64>() - 0.5) * (hi - lo)
-                }));
-                let tf = xs.last_mut().unwrap();
-                *tf = match k % 4 {
-                    0 => tf.round().max(1.0),
-                    _ => tf.clamp(p.lower()[n - 1], 3.0 * p.upper()[n - 1]),
-                };
-                budgets.push(match k % 4 {
-                    0 => f64::INFINITY,
-                    1 => 0.0,
-                    _ => rng.random::<f64>() * 20.0,
-                });
-            }
-            let mut together = vec![
-                nlp::Evaluation {
-                    objective: 0.0,
-                    violation: 0.0
-                };
-                group
-            ];
-            p.evaluate_many(&xs, &budgets, &mut together);
-            for (k, e) in together.iter().enumerate() {
-                let alone = p.evaluate_within(&xs[k * n..(k + 1) * n], budgets[k]);
-                let full = p.evaluate(&xs[k * n..(k + 1) * n]);
-                assert_eq!(
-                    e.objective.to_bits(),
-                    alone.objective.to_bits(),
-                    "group {group}, point {k}"
-                );
-                assert_eq!(
-                    e.violation.to_bits(),
-                    alone.violation.to_bits(),
-                    "group {group}, point {k}"
-                );
-                checked += 1;
-                cut += usize::from(alone != full);
-            }
-        }
+        let (c, k) = assert_lanes_match(&p, seed as u64, true);
+        (checked, cut) = (checked + c, cut + k);
     }
     assert_eq!(checked, 4 * (45 + 23));
     assert!(cut >= 10, "only {cut} simulations were cut short");
+}
+
+/// The same for phase 1: from the bundled start (no contact, every
+/// simulation to `max_time`) and from one 5 m above the water near the
+/// AUV (contact within seconds), with the UAAV's limits in water apart.
+#[test]
+fn phase1_in_lanes_evaluates_every_point_as_alone() {
+    let near = near_start();
+    let apart = water_limits_apart("static");
+    let (mut checked, mut cut, mut contacts) = (0, 0, 0);
+    for (seed, s) in [&near, &apart].into_iter().enumerate() {
+        let p = Phase1::new(s, D);
+        let (c, k) = assert_lanes_match(&p, seed as u64, false);
+        (checked, cut) = (checked + c, cut + k);
+        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(9);
+        contacts += (0..200)
+            .filter(|_| {
+                let x: Vec<f64> = (0..p.dim())
+                    .map(|j| rand::Rng::random_range(&mut rng, p.lower()[j]..=p.upper()[j]))
+                    .collect();
+                p.evaluate(&x).objective < s.phase1.max_time_s
+            })
+            .count();
+    }
+    assert_eq!(checked, 2 * (45 + 23));
+    assert!(cut >= 10, "only {cut} simulations were cut short");
+    assert!(contacts >= 10, "only {contacts} contacts");
 }

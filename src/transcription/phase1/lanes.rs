@@ -1,0 +1,219 @@
+//! Phase 1's fitness for [`LANES`] particles at once, in
+//! structure-of-arrays form (issue 12): the swarm's
+//! [`nlp::Problem::evaluate_many`].
+//!
+//! It is [`Phase1`]'s `simulate` into a [`super::super::Budgeted`] sink,
+//! lane by lane to the bit (as phase 2's lanes are): the same RK4 step and
+//! constraint equations on [`Lanes`], with each lane's height segment,
+//! medium, contact and early exit decided per lane. A lane whose
+//! simulation ends takes the batch's next point.
+
+// A lane's loop reads and writes the same lane of several arrays.
+#![allow(clippy::needless_range_loop)]
+
+use super::{control_at, Phase1};
+use crate::model::{rk4_step_from, Attitude, Control, Family, Lanes, Mask, State, LANES};
+use crate::transcription::lanes::{surface_rows, vehicle_rows, Vehicle};
+use crate::transcription::violations::{BudgetedLanes, Violations};
+
+/// The lanes' UAAV states, what each lane holds, and the AUV's rows at
+/// the phase's start (the same for every point).
+struct Flight {
+    uaav: State<Lanes>,
+    attitude: Attitude<Lanes>,
+    sink: BudgetedLanes,
+    /// The point each lane holds (`None`: idle), its sampling moment and
+    /// its closest approach so far (Eq. 7's value, m).
+    point: [Option<usize>; LANES],
+    k: [usize; LANES],
+    miss: [f64; LANES],
+    auv_rows: Violations,
+}
+
+/// Which lanes do what at one sampling moment.
+struct Moment {
+    /// Lanes holding a point.
+    active: Mask,
+    /// Eq. 7 holds: contact, the lane's last moment.
+    hit: Mask,
+    /// The lane's last moment (contact, or `max_time` reached).
+    last: Mask,
+    /// The lane steps on to its next moment.
+    continuing: Mask,
+}
+
+impl Phase1 {
+    /// `out[i] = evaluate_within(point i of xs, budgets[i])` for every
+    /// point, [`LANES`] simulated side by side.
+    pub(super) fn evaluate_in_lanes(
+        &self,
+        xs: &[f64],
+        budgets: &[f64],
+        out: &mut [nlp::Evaluation],
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor has AVX2, checked just above.
+            return unsafe { self.evaluate_in_lanes_avx2(xs, budgets, out) };
+        }
+        self.lanes_body(xs, budgets, out)
+    }
+
+    /// [`Phase1::evaluate_in_lanes`] compiled for AVX2 (the same results
+    /// to the bit: IEEE arithmetic, no fused multiply-add).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn evaluate_in_lanes_avx2(
+        &self,
+        xs: &[f64],
+        budgets: &[f64],
+        out: &mut [nlp::Evaluation],
+    ) {
+        self.lanes_body(xs, budgets, out)
+    }
+
+    #[inline(always)]
+    fn lanes_body(&self, xs: &[f64], budgets: &[f64], out: &mut [nlp::Evaluation]) {
+        let n = 3 * self.collocation.points();
+        let point = |p: usize| &xs[p * n..(p + 1) * n];
+        let mut flight = Flight::new(self);
+        let mut queued = 0..budgets.len();
+        for i in 0..LANES {
+            flight.load(self, i, queued.next(), budgets);
+        }
+        loop {
+            let exhausted = flight.sink.exhausted();
+            for i in (0..LANES).filter(|&i| exhausted[i]) {
+                if let Some(p) = flight.point[i] {
+                    out[p] = flight.evaluation(i, self.max_time);
+                    flight.load(self, i, queued.next(), budgets);
+                }
+            }
+            if !flight.point.iter().any(Option::is_some) {
+                break;
+            }
+            let moment = self.step_lanes(&mut flight, point);
+            for i in 0..LANES {
+                if let (Some(p), true) = (flight.point[i], moment.last[i]) {
+                    let tf1 = if moment.hit[i] {
+                        flight.k[i] as f64 * self.dt
+                    } else {
+                        self.max_time
+                    };
+                    out[p] = flight.evaluation(i, tf1);
+                    flight.load(self, i, queued.next(), budgets);
+                } else if moment.continuing[i] {
+                    flight.k[i] += 1;
+                }
+            }
+        }
+    }
+
+    /// One sampling moment of every lane holding a point: its rows (Eqs.
+    /// 2–3, 5, 11–12, and Eq. 7 when it is the last), then its RK4 step and
+    /// Eq. 6 over the interval where the simulation goes on.
+    #[inline(always)]
+    fn step_lanes<'a>(&self, f: &mut Flight, point: impl Fn(usize) -> &'a [f64]) -> Moment {
+        let active: Mask = f.point.map(|p| p.is_some());
+        let u = self.controls(f, active, point);
+        let contact = self
+            .constraints
+            .contact(&f.uaav, &self.auv0.lift::<Lanes>());
+        let mut m = Moment {
+            active,
+            hit: [false; LANES],
+            last: [false; LANES],
+            continuing: [false; LANES],
+        };
+        for i in 0..LANES {
+            let t = f.k[i] as f64 * self.dt;
+            m.hit[i] = active[i] & (contact.0[i] <= 0.0);
+            m.last[i] = active[i] & (m.hit[i] | (t + self.dt > self.max_time + 1e-9));
+            m.continuing[i] = active[i] & !m.last[i];
+        }
+        let c = &self.constraints;
+        let uaav = (&f.uaav, &u);
+        vehicle_rows(c, &mut f.sink, Vehicle::Uaav, uaav, m.continuing, m.active);
+        f.sink.record(Family::Contact, contact, m.hit);
+        let mut missed = [false; LANES];
+        for i in 0..LANES {
+            if m.active[i] & !m.hit[i] {
+                f.miss[i] = f.miss[i].min(contact.0[i]);
+            }
+            missed[i] = m.last[i] & !m.hit[i];
+        }
+        f.sink.record(Family::Contact, Lanes(f.miss), missed);
+        let dt = Lanes::splat(self.dt);
+        let (next, attitude) = rk4_step_from(&f.uaav, &f.attitude, &u, dt);
+        surface_rows(c, &mut f.sink, &f.uaav, &next, m.continuing);
+        f.uaav = State::select(m.continuing, &next, &f.uaav);
+        f.attitude = Attitude::select(m.continuing, &attitude, &f.attitude);
+        m
+    }
+
+    /// The UAAV's control in every active lane, from its depth (Eqs.
+    /// 18–19); zero in idle lanes.
+    #[inline(always)]
+    fn controls<'a>(
+        &self,
+        f: &Flight,
+        active: Mask,
+        point: impl Fn(usize) -> &'a [f64],
+    ) -> Control<Lanes> {
+        let d = self.collocation.points();
+        let mut channels = [[0.0; LANES]; 3];
+        for i in 0..LANES {
+            let Some(p) = f.point[i].filter(|_| active[i]) else {
+                continue;
+            };
+            let segment = self.segment_at(f.uaav.position[2].0[i]);
+            let u = control_at(&segment, point(p), d, 0);
+            (channels[0][i], channels[1][i], channels[2][i]) = (u.q, u.r, u.a);
+        }
+        Control {
+            q: Lanes(channels[0]),
+            r: Lanes(channels[1]),
+            a: Lanes(channels[2]),
+        }
+    }
+}
+
+impl Flight {
+    /// Every lane idle, at the phase's start.
+    fn new(phase: &Phase1) -> Self {
+        let uaav = phase.uaav0.lift::<Lanes>();
+        let mut auv_rows = Violations::default();
+        let still = Control::zero();
+        phase
+            .constraints
+            .auv_sample(&mut auv_rows, &phase.auv0, Some(&still));
+        Flight {
+            attitude: Attitude::of(&uaav),
+            uaav,
+            sink: BudgetedLanes::new([f64::INFINITY; LANES]),
+            point: [None; LANES],
+            k: [0; LANES],
+            miss: [f64::INFINITY; LANES],
+            auv_rows,
+        }
+    }
+
+    /// Starts point `p` in lane `i` (or leaves the lane idle), its sink
+    /// holding the AUV's rows as the scalar simulation's first rows.
+    fn load(&mut self, phase: &Phase1, i: usize, p: Option<usize>, budgets: &[f64]) {
+        self.point[i] = p;
+        let Some(p) = p else { return };
+        (self.k[i], self.miss[i]) = (0, f64::INFINITY);
+        self.uaav.set_lane(i, &phase.uaav0);
+        self.attitude.set_lane(i, &Attitude::of(&phase.uaav0));
+        self.sink.reset_to(i, budgets[p], &self.auv_rows);
+    }
+
+    /// Lane `i`'s evaluation: J1 = tf1 (Eq. 15) and its graded violation.
+    fn evaluation(&self, i: usize, tf1: f64) -> nlp::Evaluation {
+        nlp::Evaluation {
+            objective: tf1,
+            violation: self.sink.lane(i).graded_measure(),
+        }
+    }
+}
