@@ -335,6 +335,18 @@ fn quiet_core(_c: &mut Criterion) {
         })
     });
     report("phase1_evaluate", steps1, t);
+    let (flat, budgets) = flattened(&xs1);
+    let mut out = vec![
+        Evaluation {
+            objective: 0.0,
+            violation: 0.0
+        };
+        xs1.len()
+    ];
+    let t = fastest(REPETITIONS, || {
+        phase1.evaluate_many(black_box(&flat), &budgets, black_box(&mut out));
+    });
+    report("phase1_evaluate, four at a time", steps1, t);
     let steps2: u64 = xs2.iter().map(|x| phase2_steps(&phase2, x)).sum();
     let t = fastest(REPETITIONS, || {
         xs2.iter().for_each(|x| {
@@ -342,6 +354,18 @@ fn quiet_core(_c: &mut Criterion) {
         })
     });
     report("phase2_evaluate", steps2, t);
+    let (flat, budgets) = flattened(&xs2);
+    let mut out = vec![
+        Evaluation {
+            objective: 0.0,
+            violation: 0.0
+        };
+        xs2.len()
+    ];
+    let t = fastest(REPETITIONS, || {
+        phase2.evaluate_many(black_box(&flat), &budgets, black_box(&mut out));
+    });
+    report("phase2_evaluate, four at a time", steps2, t);
     let steps_swarm: u64 = swarm.iter().map(|x| phase2_steps(&phase2, x)).sum();
     let t = fastest(REPETITIONS / 10, || {
         swarm.iter().for_each(|x| {
