@@ -57,27 +57,33 @@ impl Collocation {
     /// Where `u` (unit coordinate) falls: the segment `i` and the weight
     /// `w ∈ [0, 1]` of its right end. Clamped outside [0, 1].
     pub fn locate<T: Real>(&self, u: T) -> Segment<T> {
-        let last = self.nodes.len() - 1;
-        let ur = u.re();
-        if ur <= 0.0 || ur.is_nan() {
-            return Segment {
-                index: 0,
-                weight: T::cst(0.0),
-            };
-        }
-        if ur >= 1.0 {
-            return Segment {
-                index: last - 1,
-                weight: T::cst(1.0),
-            };
-        }
-        let right = self.nodes_at_or_below(ur).min(last);
-        let index = right - 1;
-        let width = self.nodes[right] - self.nodes[index];
+        let (index, end) = self.place(u.re(), self.nodes_at_or_below(u.re()));
         Segment {
             index,
-            weight: (u - self.nodes[index]) / width,
+            weight: end.map_or_else(|| self.weight(index, u), T::cst),
         }
+    }
+
+    /// The segment of a plain `u` from the count `below` of nodes at or
+    /// below it, and the weight when `u` lies outside (0, 1) (the end
+    /// value holds: 0 at or below 0 and for NaN, 1 at or above 1).
+    #[inline(always)]
+    pub(crate) fn place(&self, u: f64, below: usize) -> (usize, Option<f64>) {
+        let last = self.nodes.len() - 1;
+        if u <= 0.0 || u.is_nan() {
+            (0, Some(0.0))
+        } else if u >= 1.0 {
+            (last - 1, Some(1.0))
+        } else {
+            (below.min(last) - 1, None)
+        }
+    }
+
+    /// The weight of the right end of segment `index` at `u` (Eq. 19).
+    #[inline(always)]
+    pub(crate) fn weight<T: Real>(&self, index: usize, u: T) -> T {
+        let width = self.nodes[index + 1] - self.nodes[index];
+        (u - self.nodes[index]) / width
     }
 }
 
@@ -87,7 +93,7 @@ impl Collocation {
     /// (the compiler vectorises it; a binary search stalls on its chain of
     /// dependent loads), a binary search for long collocations.
     #[inline]
-    fn nodes_at_or_below(&self, u: f64) -> usize {
+    pub(crate) fn nodes_at_or_below(&self, u: f64) -> usize {
         if self.nodes.len() <= 64 {
             self.nodes.iter().map(|&node| usize::from(node <= u)).sum()
         } else {
@@ -95,26 +101,17 @@ impl Collocation {
         }
     }
 
-    /// [`Collocation::locate`] of a plain `u` no smaller than the `u` of
-    /// the previous call with the same `below` (start it at 0): `below`
-    /// keeps how many nodes lay at or below that `u`, and the count walks
-    /// on from there instead of starting over (the swarm's lanes, whose
-    /// sampling moments only move forward).
+    /// The count of nodes at or below a plain `u` no smaller than the `u`
+    /// of the previous call with the same `below` (start it at 0), walking
+    /// on from that call's count instead of starting over (the swarm's
+    /// lanes, whose sampling moments only move forward); for
+    /// [`Collocation::place`].
     #[inline(always)]
-    pub fn locate_onward(&self, below: &mut usize, u: f64) -> Segment<f64> {
+    pub(crate) fn count_onward(&self, below: &mut usize, u: f64) -> usize {
         while *below < self.nodes.len() && self.nodes[*below] <= u {
             *below += 1;
         }
-        if u <= 0.0 || u.is_nan() || u >= 1.0 {
-            return self.locate(u);
-        }
-        let right = (*below).min(self.nodes.len() - 1);
-        let index = right - 1;
-        let width = self.nodes[right] - self.nodes[index];
-        Segment {
-            index,
-            weight: (u - self.nodes[index]) / width,
-        }
+        *below
     }
 
     /// Like [`Collocation::locate`], but on segment `index`, chosen
@@ -126,10 +123,9 @@ impl Collocation {
         if ur <= 0.0 || ur >= 1.0 || ur.is_nan() {
             return self.locate(u);
         }
-        let width = self.nodes[index + 1] - self.nodes[index];
         Segment {
             index,
-            weight: (u - self.nodes[index]) / width,
+            weight: self.weight(index, u),
         }
     }
 }
@@ -206,7 +202,7 @@ mod tests {
     }
 
     #[test]
-    fn locating_onward_agrees_with_locating_afresh() {
+    fn counting_onward_agrees_with_counting_afresh() {
         for points in [2, 5, 20, 70] {
             let c = Collocation::new(points);
             let mut below = 0;
@@ -214,11 +210,8 @@ mod tests {
             moments.extend(c.nodes());
             moments.sort_by(f64::total_cmp);
             for u in moments {
-                assert_eq!(
-                    c.locate_onward(&mut below, u),
-                    c.locate(u),
-                    "D = {points}, u = {u}"
-                );
+                let count = c.count_onward(&mut below, u);
+                assert_eq!(count, c.nodes_at_or_below(u), "D = {points}, u = {u}");
             }
         }
     }

@@ -17,6 +17,7 @@
 
 use super::{control_at, split_final_time, Phase2, Strike};
 use crate::model::{rk4_step_from, Attitude, Control, Lanes, Mask, State, LANES};
+use crate::transcription::collocation::Segment;
 use crate::transcription::lanes::{pair_rows, surface_rows, vehicle_rows, Vehicle};
 use crate::transcription::violations::BudgetedLanes;
 use crate::transcription::Transcription;
@@ -30,7 +31,7 @@ struct Slot {
     /// The sampling moment the lane stands at.
     k: usize,
     /// Collocation points at or below the last moment's unit time
-    /// ([`crate::transcription::Collocation::locate_onward`]).
+    /// ([`crate::transcription::Collocation::count_onward`]).
     below: usize,
     /// The point's tf2, its whole sampling intervals and its last step.
     tf: f64,
@@ -165,12 +166,17 @@ impl Phase2 {
         dt: f64,
         point: impl Fn(usize) -> &'a [f64],
     ) -> (Control<Lanes>, Control<Lanes>) {
-        let d = self.collocation.points();
+        let c = &self.collocation;
+        let d = c.points();
         let mut channels = [[0.0; LANES]; 6];
         for (i, slot) in slots.iter_mut().enumerate() {
             let Some(p) = slot.point else { continue };
             let u = slot.k as f64 * dt / slot.tf;
-            let segment = self.collocation.locate_onward(&mut slot.below, u);
+            let (index, end) = c.place(u, c.count_onward(&mut slot.below, u));
+            let segment = Segment {
+                index,
+                weight: end.unwrap_or_else(|| c.weight(index, u)),
+            };
             let (uaav, auv) = (
                 control_at(&segment, point(p), d, 0),
                 control_at(&segment, point(p), d, 3),
