@@ -208,6 +208,20 @@ fn bench_phase2(c: &mut Criterion) {
     group.finish();
 }
 
+/// The fastest of `repetitions` passes of `problem.evaluate_many` over
+/// `points`, with unlimited budgets (s).
+fn fastest_together(problem: &impl Problem, points: &[Vec<f64>], repetitions: usize) -> f64 {
+    let (flat, budgets) = flattened(points);
+    let unset = Evaluation {
+        objective: 0.0,
+        violation: 0.0,
+    };
+    let mut out = vec![unset; points.len()];
+    fastest(repetitions, || {
+        problem.evaluate_many(black_box(&flat), &budgets, black_box(&mut out));
+    })
+}
+
 /// The points one after another, and an unlimited budget for each
 /// (`Problem::evaluate_many`'s arguments).
 fn flattened(points: &[Vec<f64>]) -> (Vec<f64>, Vec<f64>) {
@@ -335,17 +349,7 @@ fn quiet_core(_c: &mut Criterion) {
         })
     });
     report("phase1_evaluate", steps1, t);
-    let (flat, budgets) = flattened(&xs1);
-    let mut out = vec![
-        Evaluation {
-            objective: 0.0,
-            violation: 0.0
-        };
-        xs1.len()
-    ];
-    let t = fastest(REPETITIONS, || {
-        phase1.evaluate_many(black_box(&flat), &budgets, black_box(&mut out));
-    });
+    let t = fastest_together(&phase1, &xs1, REPETITIONS);
     report("phase1_evaluate, four at a time", steps1, t);
     let steps2: u64 = xs2.iter().map(|x| phase2_steps(&phase2, x)).sum();
     let t = fastest(REPETITIONS, || {
@@ -354,17 +358,7 @@ fn quiet_core(_c: &mut Criterion) {
         })
     });
     report("phase2_evaluate", steps2, t);
-    let (flat, budgets) = flattened(&xs2);
-    let mut out = vec![
-        Evaluation {
-            objective: 0.0,
-            violation: 0.0
-        };
-        xs2.len()
-    ];
-    let t = fastest(REPETITIONS, || {
-        phase2.evaluate_many(black_box(&flat), &budgets, black_box(&mut out));
-    });
+    let t = fastest_together(&phase2, &xs2, REPETITIONS);
     report("phase2_evaluate, four at a time", steps2, t);
     let steps_swarm: u64 = swarm.iter().map(|x| phase2_steps(&phase2, x)).sum();
     let t = fastest(REPETITIONS / 10, || {
@@ -373,17 +367,7 @@ fn quiet_core(_c: &mut Criterion) {
         })
     });
     report("phase2_evaluate_swarm", steps_swarm, t);
-    let (flat, budgets) = flattened(&swarm);
-    let mut out = vec![
-        Evaluation {
-            objective: 0.0,
-            violation: 0.0
-        };
-        SWARM
-    ];
-    let t = fastest(REPETITIONS / 10, || {
-        phase2.evaluate_many(black_box(&flat), &budgets, black_box(&mut out));
-    });
+    let t = fastest_together(&phase2, &swarm, REPETITIONS / 10);
     report("phase2_evaluate_swarm, four at a time", steps_swarm, t);
     let steps3: u64 = xs3.iter().map(|x| whole_steps(&whole, x)).sum();
     let t = fastest(REPETITIONS, || {
