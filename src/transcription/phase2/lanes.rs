@@ -70,7 +70,9 @@ impl Phase2 {
 
     /// [`Phase2::evaluate_in_lanes`] compiled for AVX2, whose registers
     /// hold four lanes each. The arithmetic is IEEE's either way (no fused
-    /// multiply-add), so the results are the same to the bit.
+    /// multiply-add), so the results are the same to the bit. (Phase 1
+    /// writes the same two functions: a generic helper taking the body as
+    /// a closure measured 23–24 against 28–31 M vehicle-steps/s.)
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn evaluate_in_lanes_avx2(
