@@ -101,15 +101,28 @@ impl Collocation {
         }
     }
 
-    /// The count of nodes at or below a plain `u` no smaller than the `u`
-    /// of the previous call with the same `below` (start it at 0), walking
-    /// on from that call's count instead of starting over (the swarm's
-    /// lanes, whose sampling moments only move forward); for
-    /// [`Collocation::place`].
+    /// [`Collocation::locate`] of a plain `u`, the count of nodes at or
+    /// below it walked from `below`, the previous call's count (start it
+    /// at 0): a lane's collocation coordinate moves by little from one
+    /// sampling moment to the next (time, or the UAAV's depth), so the walk
+    /// is a step or two instead of a count over every node.
     #[inline(always)]
-    pub(crate) fn count_onward(&self, below: &mut usize, u: f64) -> usize {
+    pub(crate) fn locate_from(&self, below: &mut usize, u: f64) -> Segment<f64> {
+        let (index, end) = self.place(u, self.count_from(below, u));
+        Segment {
+            index,
+            weight: end.unwrap_or_else(|| self.weight(index, u)),
+        }
+    }
+
+    /// The count of nodes at or below `u` ([`Collocation::locate_from`]).
+    #[inline(always)]
+    fn count_from(&self, below: &mut usize, u: f64) -> usize {
         while *below < self.nodes.len() && self.nodes[*below] <= u {
             *below += 1;
+        }
+        while *below > 0 && (self.nodes[*below - 1] > u || u.is_nan()) {
+            *below -= 1;
         }
         *below
     }
@@ -202,16 +215,20 @@ mod tests {
     }
 
     #[test]
-    fn counting_onward_agrees_with_counting_afresh() {
+    fn counting_from_the_last_count_agrees_with_counting_afresh() {
         for points in [2, 5, 20, 70] {
             let c = Collocation::new(points);
             let mut below = 0;
             let mut moments: Vec<f64> = (0..=130).map(|k| k as f64 / 113.0 - 0.05).collect();
             moments.extend(c.nodes());
             moments.sort_by(f64::total_cmp);
-            for u in moments {
-                let count = c.count_onward(&mut below, u);
+            let back: Vec<f64> = moments.iter().rev().copied().collect();
+            let jumps = [0.5, -3.0, 0.99, 0.01, f64::NAN, 0.3, 2.0, 0.7];
+            for u in moments.into_iter().chain(back).chain(jumps) {
+                let count = c.count_from(&mut below, u);
                 assert_eq!(count, c.nodes_at_or_below(u), "D = {points}, u = {u}");
+                let mut again = count;
+                assert_eq!(c.locate_from(&mut again, u), c.locate(u));
             }
         }
     }

@@ -27,6 +27,9 @@ struct Flight {
     point: [Option<usize>; LANES],
     k: [usize; LANES],
     miss: [f64; LANES],
+    /// Height collocation points at or below the lane's last depth
+    /// ([`crate::transcription::Collocation::locate_from`]).
+    below: [usize; LANES],
     auv_rows: Violations,
 }
 
@@ -156,7 +159,7 @@ impl Phase1 {
     #[inline(always)]
     fn controls<'a>(
         &self,
-        f: &Flight,
+        f: &mut Flight,
         active: Mask,
         point: impl Fn(usize) -> &'a [f64],
     ) -> Control<Lanes> {
@@ -166,7 +169,8 @@ impl Phase1 {
             let Some(p) = f.point[i].filter(|_| active[i]) else {
                 continue;
             };
-            let segment = self.segment_at(f.uaav.position[2].0[i]);
+            let u = self.unit_height(f.uaav.position[2].0[i]);
+            let segment = self.collocation.locate_from(&mut f.below[i], u);
             let u = control_at(&segment, point(p), d, 0);
             (channels[0][i], channels[1][i], channels[2][i]) = (u.q, u.r, u.a);
         }
@@ -194,6 +198,7 @@ impl Flight {
             point: [None; LANES],
             k: [0; LANES],
             miss: [f64::INFINITY; LANES],
+            below: [0; LANES],
             auv_rows,
         }
     }
@@ -203,7 +208,7 @@ impl Flight {
     fn load(&mut self, phase: &Phase1, i: usize, p: Option<usize>, budgets: &[f64]) {
         self.point[i] = p;
         let Some(p) = p else { return };
-        (self.k[i], self.miss[i]) = (0, f64::INFINITY);
+        (self.k[i], self.miss[i], self.below[i]) = (0, f64::INFINITY, 0);
         self.uaav.set_lane(i, &phase.uaav0);
         self.attitude.set_lane(i, &Attitude::of(&phase.uaav0));
         self.sink.reset_to(i, budgets[p], &self.auv_rows);

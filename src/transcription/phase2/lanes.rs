@@ -17,7 +17,6 @@
 
 use super::{control_at, split_final_time, Phase2, Strike};
 use crate::model::{rk4_step_from, Attitude, Control, Lanes, Mask, State, LANES};
-use crate::transcription::collocation::Segment;
 use crate::transcription::lanes::{pair_rows, surface_rows, vehicle_rows, Vehicle};
 use crate::transcription::violations::BudgetedLanes;
 use crate::transcription::Transcription;
@@ -31,7 +30,7 @@ struct Slot {
     /// The sampling moment the lane stands at.
     k: usize,
     /// Collocation points at or below the last moment's unit time
-    /// ([`crate::transcription::Collocation::count_onward`]).
+    /// ([`crate::transcription::Collocation::locate_from`]).
     below: usize,
     /// The point's tf2, its whole sampling intervals and its last step.
     tf: f64,
@@ -174,11 +173,7 @@ impl Phase2 {
         for (i, slot) in slots.iter_mut().enumerate() {
             let Some(p) = slot.point else { continue };
             let u = slot.k as f64 * dt / slot.tf;
-            let (index, end) = c.place(u, c.count_onward(&mut slot.below, u));
-            let segment = Segment {
-                index,
-                weight: end.unwrap_or_else(|| c.weight(index, u)),
-            };
+            let segment = c.locate_from(&mut slot.below, u);
             let (uaav, auv) = (
                 control_at(&segment, point(p), d, 0),
                 control_at(&segment, point(p), d, 3),
