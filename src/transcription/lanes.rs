@@ -103,3 +103,44 @@ pub(super) fn surface_rows(
     sink.record(Family::SurfaceSpeed, a, active);
     sink.record(Family::SurfaceSpeed, b, active);
 }
+
+/// For the phases' lane tests: evaluates 11 random points of `p` in its
+/// box through `lanes` (a phase's portable lane code) and asserts that each
+/// result is the point's own `evaluate_within` to the bit, within budgets
+/// of ∞, 0 and 3 in turn; returns the results.
+#[cfg(test)]
+pub(super) fn assert_portable_lanes_match(
+    p: &dyn nlp::Problem,
+    seed: u64,
+    lanes: impl Fn(&[f64], &[f64], &mut [nlp::Evaluation]),
+) -> Vec<nlp::Evaluation> {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let (n, count) = (p.dim(), 11);
+    let xs: Vec<f64> = (0..count * n)
+        .map(|j| rng.random_range(p.lower()[j % n]..=p.upper()[j % n]))
+        .collect();
+    let budgets: Vec<f64> = (0..count)
+        .map(|k| [f64::INFINITY, 0.0, 3.0][k % 3])
+        .collect();
+    let unset = nlp::Evaluation {
+        objective: f64::NAN,
+        violation: f64::NAN,
+    };
+    let mut out = vec![unset; count];
+    lanes(&xs, &budgets, &mut out);
+    for (k, e) in out.iter().enumerate() {
+        let alone = p.evaluate_within(&xs[k * n..(k + 1) * n], budgets[k]);
+        assert_eq!(
+            e.objective.to_bits(),
+            alone.objective.to_bits(),
+            "point {k}"
+        );
+        assert_eq!(
+            e.violation.to_bits(),
+            alone.violation.to_bits(),
+            "point {k}"
+        );
+    }
+    out
+}

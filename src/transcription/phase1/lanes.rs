@@ -222,3 +222,29 @@ impl Flight {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::scenario::Scenario;
+    use crate::transcription::lanes::assert_portable_lanes_match;
+    use crate::transcription::Phase1;
+
+    /// The portable build of the lanes gives every point's own
+    /// `evaluate_within` to the bit, contacts included (the UAAV starts
+    /// 5 m above the water near the AUV, diving).
+    #[test]
+    fn the_portable_lanes_agree_with_the_scalar_simulation() {
+        let file = format!("{}/scenarios/static.toml", env!("CARGO_MANIFEST_DIR"));
+        let mut s = Scenario::load(file.as_ref()).expect("the bundled scenario loads");
+        s.uaav.start.position_m = [-1010.0, 100.0, -5.0];
+        (s.uaav.start.speed_mps, s.uaav.start.theta_rad) = (10.0, 0.5);
+        let p = Phase1::new(&s, 12);
+        let out =
+            assert_portable_lanes_match(&p, 5, |xs, budgets, out| p.lanes_body(xs, budgets, out));
+        let contacts = out
+            .iter()
+            .filter(|e| e.objective < s.phase1.max_time_s)
+            .count();
+        assert!(contacts >= 3, "{contacts} contacts");
+    }
+}

@@ -262,3 +262,23 @@ impl Flight {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::scenario::Scenario;
+    use crate::transcription::lanes::assert_portable_lanes_match;
+    use crate::transcription::Phase2;
+
+    /// The portable build of the lanes (the one a processor without AVX2
+    /// runs; the integration tests run the AVX2 one here) gives every
+    /// point's own `evaluate_within` to the bit.
+    #[test]
+    fn the_portable_lanes_agree_with_the_scalar_simulation() {
+        let file = format!("{}/scenarios/moving-known.toml", env!("CARGO_MANIFEST_DIR"));
+        let s = Scenario::load(file.as_ref()).expect("the bundled scenario loads");
+        let mut uaav = s.uaav.start.state();
+        uaav.position = [-1040.0, 120.0, -3.0];
+        let p = Phase2::new(&s, 12, (uaav, s.auv.start.state()), 17.0, s.true_track());
+        assert_portable_lanes_match(&p, 3, |xs, budgets, out| p.lanes_body(xs, budgets, out));
+    }
+}
