@@ -11,6 +11,50 @@ use crate::model::constraints::{
 };
 use crate::model::{ConstraintSet, Control, Family, Lanes, Limits, Mask, State, LANES};
 
+/// Writes a phase's `evaluate_in_lanes(&self, xs, budgets, out)`: its
+/// `lanes_body` (`#[inline(always)]`), compiled for AVX2 when the
+/// processor has it, whose registers hold four lanes each, and portable
+/// otherwise. The arithmetic is IEEE's either way (no fused multiply-add),
+/// so the results are the same to the bit. A macro, not a function taking
+/// the body as a closure: that measured 23–24 against 28–31 M
+/// vehicle-steps/s (the lanes' loops no longer came out as AVX2 code).
+macro_rules! lane_entry_points {
+    ($phase:ty) => {
+        impl $phase {
+            /// `out[i] = evaluate_within(point i of xs, budgets[i])` for
+            /// every point, [`LANES`] simulated side by side; a lane whose
+            /// simulation ends (or is cut short) takes the next point, so
+            /// that lanes idle only at the end of the batch.
+            pub(super) fn evaluate_in_lanes(
+                &self,
+                xs: &[f64],
+                budgets: &[f64],
+                out: &mut [nlp::Evaluation],
+            ) {
+                #[cfg(target_arch = "x86_64")]
+                if std::arch::is_x86_feature_detected!("avx2") {
+                    // SAFETY: the processor has AVX2, checked just above.
+                    return unsafe { self.evaluate_in_lanes_avx2(xs, budgets, out) };
+                }
+                self.lanes_body(xs, budgets, out)
+            }
+
+            /// `evaluate_in_lanes` compiled for AVX2.
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx2")]
+            unsafe fn evaluate_in_lanes_avx2(
+                &self,
+                xs: &[f64],
+                budgets: &[f64],
+                out: &mut [nlp::Evaluation],
+            ) {
+                self.lanes_body(xs, budgets, out)
+            }
+        }
+    };
+}
+pub(super) use lane_entry_points;
+
 /// Which vehicle's rows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(super) enum Vehicle {

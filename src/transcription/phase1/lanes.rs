@@ -13,7 +13,7 @@
 
 use super::{control_at, Phase1};
 use crate::model::{rk4_step_from, Attitude, Control, Family, Lanes, Mask, State, LANES};
-use crate::transcription::lanes::{surface_rows, vehicle_rows, Vehicle};
+use crate::transcription::lanes::{lane_entry_points, surface_rows, vehicle_rows, Vehicle};
 use crate::transcription::violations::{BudgetedLanes, Violations};
 
 /// The lanes' UAAV states, what each lane holds, and the AUV's rows at
@@ -45,36 +45,9 @@ struct Moment {
     continuing: Mask,
 }
 
+lane_entry_points!(Phase1);
+
 impl Phase1 {
-    /// `out[i] = evaluate_within(point i of xs, budgets[i])` for every
-    /// point, [`LANES`] simulated side by side.
-    pub(super) fn evaluate_in_lanes(
-        &self,
-        xs: &[f64],
-        budgets: &[f64],
-        out: &mut [nlp::Evaluation],
-    ) {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the processor has AVX2, checked just above.
-            return unsafe { self.evaluate_in_lanes_avx2(xs, budgets, out) };
-        }
-        self.lanes_body(xs, budgets, out)
-    }
-
-    /// [`Phase1::evaluate_in_lanes`] compiled for AVX2 (the same results
-    /// to the bit: IEEE arithmetic, no fused multiply-add).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn evaluate_in_lanes_avx2(
-        &self,
-        xs: &[f64],
-        budgets: &[f64],
-        out: &mut [nlp::Evaluation],
-    ) {
-        self.lanes_body(xs, budgets, out)
-    }
-
     #[inline(always)]
     fn lanes_body(&self, xs: &[f64], budgets: &[f64], out: &mut [nlp::Evaluation]) {
         let n = 3 * self.collocation.points();

@@ -17,7 +17,9 @@
 
 use super::{control_at, split_final_time, Phase2, Strike};
 use crate::model::{rk4_step_from, Attitude, Control, Lanes, Mask, State, LANES};
-use crate::transcription::lanes::{pair_rows, surface_rows, vehicle_rows, Vehicle};
+use crate::transcription::lanes::{
+    lane_entry_points, pair_rows, surface_rows, vehicle_rows, Vehicle,
+};
 use crate::transcription::violations::BudgetedLanes;
 use crate::transcription::Transcription;
 
@@ -48,41 +50,9 @@ struct Flight {
     slots: [Slot; LANES],
 }
 
+lane_entry_points!(Phase2);
+
 impl Phase2 {
-    /// `out[i] = evaluate_within(point i of xs, budgets[i])` for every
-    /// point, [`LANES`] simulated side by side; a lane whose simulation
-    /// ends (or is cut short) takes the next point, so that lanes idle
-    /// only at the end of the batch.
-    pub(super) fn evaluate_in_lanes(
-        &self,
-        xs: &[f64],
-        budgets: &[f64],
-        out: &mut [nlp::Evaluation],
-    ) {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the processor has AVX2, checked just above.
-            return unsafe { self.evaluate_in_lanes_avx2(xs, budgets, out) };
-        }
-        self.lanes_body(xs, budgets, out)
-    }
-
-    /// [`Phase2::evaluate_in_lanes`] compiled for AVX2, whose registers
-    /// hold four lanes each. The arithmetic is IEEE's either way (no fused
-    /// multiply-add), so the results are the same to the bit. (Phase 1
-    /// writes the same two functions: a generic helper taking the body as
-    /// a closure measured 23–24 against 28–31 M vehicle-steps/s.)
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn evaluate_in_lanes_avx2(
-        &self,
-        xs: &[f64],
-        budgets: &[f64],
-        out: &mut [nlp::Evaluation],
-    ) {
-        self.lanes_body(xs, budgets, out)
-    }
-
     #[inline(always)]
     fn lanes_body(&self, xs: &[f64], budgets: &[f64], out: &mut [nlp::Evaluation]) {
         let n = 6 * self.collocation.points() + 1;
