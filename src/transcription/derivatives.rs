@@ -1,7 +1,7 @@
 //! Exact first derivatives of a transcription by forward-mode dual
 //! numbers (num-dual), for the gradient-based refinement.
 //!
-//! The model is generic over [`Real`], so the very simulation that scores a
+//! The model is generic over [`Real`](crate::model::Real), so the very simulation that scores a
 //! particle also differentiates itself: the decision vector is seeded in
 //! chunks of [`CHUNK`] directions, every constraint value streamed to a
 //! [`RowSink`] carries its gradient with respect to those directions, and

@@ -3,7 +3,7 @@
 //! object that every solver uses.
 //!
 //! A transcription's `simulate` is generic over the scalar type and
-//! streams every constraint value into a [`Sink`](crate::model::Sink): the
+//! streams every constraint value into a [`Sink`]: the
 //! swarm's fitness folds them into worst values without allocating, the
 //! trajectory writer records every sampling moment, and a gradient solver
 //! can read them as constraint rows.
@@ -307,7 +307,7 @@ fn segment_inputs(points: usize, first: usize, index: usize) -> [lifted::Input; 
 /// The final times around `tf` at which the lifted model of `tf` is
 /// exact: the number of whole sampling intervals and the collocation
 /// segment of every sampling moment stay those of `tf` (as
-/// [`split_final_time`] and [`Collocation::locate`] decide them). The box
+/// `split_final_time` and [`Collocation::locate`] decide them). The box
 /// is closed on the side the model comes from, so an iterate on an edge is
 /// modelled from inside; a solver crosses an edge by stepping just past it.
 /// `start` is when the collocation begins (0, or t_c).

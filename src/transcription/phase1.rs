@@ -171,7 +171,7 @@ impl nlp::Problem for Phase1 {
     fn evaluate_within(&self, x: &[f64], budget: f64) -> nlp::Evaluation {
         self.evaluation_within(x, budget)
     }
-    /// [`crate::model::LANES`] points side by side ([`lanes`]).
+    /// [`crate::model::LANES`] points side by side (`phase1/lanes.rs`).
     fn evaluate_many(&self, xs: &[f64], budgets: &[f64], out: &mut [nlp::Evaluation]) {
         self.evaluate_in_lanes(xs, budgets, out);
     }

@@ -17,7 +17,7 @@
 //!    ([`Phase2::shifted`]);
 //! 3. the replanner solves it; the new plan replaces the old one only if
 //!    it is feasible and no worse against the new prediction
-//!    ([`replan::accept`]), else the old plan flies on, recorded as kept.
+//!    (`replan::accept`), else the old plan flies on, recorded as kept.
 //!
 //! The executed rows (each plan's first `period` intervals, from the exact
 //! state where the previous ones ended) are re-simulated from their own
