@@ -11,9 +11,9 @@
 //! to the scalar code for the strike's rows (as after the scalar loop) and
 //! takes the batch's next point, so lanes idle only at the batch's end.
 //!
-//! Measured (README, "Benchmarks and performance"): 29–32 M vehicle-steps
-//! per second against the scalar simulation's 15–17 M/s, and a 100 × 100
-//! phase-2 swarm in 35 ms instead of 55 ms on one core.
+//! Measured (README, "Four particles at once"): 29–32 M vehicle-steps
+//! per second against the scalar simulation's 17–19 M/s, and a 100 × 100
+//! phase-2 swarm in 32–39 ms instead of 52 ms on one core.
 
 use super::{control_at, split_final_time, Phase2, Strike};
 use crate::model::{rk4_step_from, Attitude, Control, Lanes, Mask, State, LANES};
