@@ -57,31 +57,37 @@ impl Collocation {
     /// Where `u` (unit coordinate) falls: the segment `i` and the weight
     /// `w ∈ [0, 1]` of its right end. Clamped outside [0, 1].
     pub fn locate<T: Real>(&self, u: T) -> Segment<T> {
-        let (index, end) = self.place(u.re(), self.nodes_at_or_below(u.re()));
-        Segment {
-            index,
-            weight: end.map_or_else(|| self.weight(index, u), T::cst),
-        }
+        self.placed(u, self.nodes_at_or_below(u.re()))
     }
 
-    /// The segment of a plain `u` from the count `below` of nodes at or
-    /// below it, and the weight when `u` lies outside (0, 1) (the end
-    /// value holds: 0 at or below 0 and for NaN, 1 at or above 1).
+    /// The segment of `u` from the count `below` of nodes at or below its
+    /// plain value; outside (0, 1) the end value holds (weight 0 at or
+    /// below 0 and for NaN, 1 at or above 1).
     #[inline(always)]
-    pub(crate) fn place(&self, u: f64, below: usize) -> (usize, Option<f64>) {
-        let last = self.nodes.len() - 1;
-        if u <= 0.0 || u.is_nan() {
-            (0, Some(0.0))
-        } else if u >= 1.0 {
-            (last - 1, Some(1.0))
+    fn placed<T: Real>(&self, u: T, below: usize) -> Segment<T> {
+        let (ur, last) = (u.re(), self.nodes.len() - 1);
+        if ur <= 0.0 || ur.is_nan() {
+            Segment {
+                index: 0,
+                weight: T::cst(0.0),
+            }
+        } else if ur >= 1.0 {
+            Segment {
+                index: last - 1,
+                weight: T::cst(1.0),
+            }
         } else {
-            (below.min(last) - 1, None)
+            let index = below.min(last) - 1;
+            Segment {
+                index,
+                weight: self.weight(index, u),
+            }
         }
     }
 
     /// The weight of the right end of segment `index` at `u` (Eq. 19).
     #[inline(always)]
-    pub(crate) fn weight<T: Real>(&self, index: usize, u: T) -> T {
+    fn weight<T: Real>(&self, index: usize, u: T) -> T {
         let width = self.nodes[index + 1] - self.nodes[index];
         (u - self.nodes[index]) / width
     }
@@ -93,7 +99,7 @@ impl Collocation {
     /// (the compiler vectorises it; a binary search stalls on its chain of
     /// dependent loads), a binary search for long collocations.
     #[inline]
-    pub(crate) fn nodes_at_or_below(&self, u: f64) -> usize {
+    fn nodes_at_or_below(&self, u: f64) -> usize {
         if self.nodes.len() <= 64 {
             self.nodes.iter().map(|&node| usize::from(node <= u)).sum()
         } else {
@@ -108,11 +114,8 @@ impl Collocation {
     /// is a step or two instead of a count over every node.
     #[inline(always)]
     pub(crate) fn locate_from(&self, below: &mut usize, u: f64) -> Segment<f64> {
-        let (index, end) = self.place(u, self.count_from(below, u));
-        Segment {
-            index,
-            weight: end.unwrap_or_else(|| self.weight(index, u)),
-        }
+        let count = self.count_from(below, u);
+        self.placed(u, count)
     }
 
     /// The count of nodes at or below `u` ([`Collocation::locate_from`]).
