@@ -11,10 +11,11 @@
 // A lane's loop reads and writes the same lane of several arrays.
 #![allow(clippy::needless_range_loop)]
 
-use super::{control_at, Phase1};
+use super::{control_at, Phase1, Phase1End};
 use crate::model::{rk4_step_from, Attitude, Control, Family, Lanes, Mask, State, LANES};
 use crate::transcription::lanes::{lane_entry_points, surface_rows, vehicle_rows, Vehicle};
 use crate::transcription::violations::{BudgetedLanes, Violations};
+use crate::transcription::Transcription;
 
 /// The lanes' UAAV states, what each lane holds, and the AUV's rows at
 /// the phase's start (the same for every point).
@@ -61,7 +62,7 @@ impl Phase1 {
             let exhausted = flight.sink.exhausted();
             for i in (0..LANES).filter(|&i| exhausted[i]) {
                 if let Some(p) = flight.point[i] {
-                    out[p] = flight.evaluation(i, self.max_time);
+                    out[p] = flight.evaluation(self, i, None, point(p));
                     flight.load(self, i, queued.next(), budgets);
                 }
             }
@@ -71,12 +72,8 @@ impl Phase1 {
             let moment = self.step_lanes(&mut flight, point);
             for i in 0..LANES {
                 if let (Some(p), true) = (flight.point[i], moment.last[i]) {
-                    let tf1 = if moment.hit[i] {
-                        flight.k[i] as f64 * self.dt
-                    } else {
-                        self.max_time
-                    };
-                    out[p] = flight.evaluation(i, tf1);
+                    let contact_time = moment.hit[i].then(|| flight.k[i] as f64 * self.dt);
+                    out[p] = flight.evaluation(self, i, contact_time, point(p));
                     flight.load(self, i, queued.next(), budgets);
                 } else if moment.continuing[i] {
                     flight.k[i] += 1;
@@ -187,10 +184,21 @@ impl Flight {
         self.sink.reset_to(i, budgets[p], &self.auv_rows);
     }
 
-    /// Lane `i`'s evaluation: J1 = tf1 (Eq. 15) and its graded violation.
-    fn evaluation(&self, i: usize, tf1: f64) -> nlp::Evaluation {
+    /// Lane `i`'s evaluation, its simulation ended with `contact_time`:
+    /// [`Phase1`]'s objective (Eq. 15) and the graded violation.
+    fn evaluation(
+        &self,
+        phase: &Phase1,
+        i: usize,
+        contact_time: Option<f64>,
+        x: &[f64],
+    ) -> nlp::Evaluation {
+        let end = Phase1End {
+            contact_time,
+            uaav: self.uaav.lane(i),
+        };
         nlp::Evaluation {
-            objective: tf1,
+            objective: phase.objective(x, &end),
             violation: self.sink.lane(i).graded_measure(),
         }
     }
