@@ -36,6 +36,7 @@ fn apply(variant: &str, sqp: &mut uaav_auv_bench::scenario::SqpSettings) {
             "stop-at-bound-1e-6" => sqp.refinement.stop_at_bound_m = 1e-6,
             "tol-1e-7" => settings.subproblem_tolerance = 1e-7,
             "tol-1e-6" => settings.subproblem_tolerance = 1e-6,
+            "tol-1e-8" => settings.subproblem_tolerance = 1e-8,
             "stall-5" => settings.stall_iterations = 5,
             "stall-7" => settings.stall_iterations = 7,
             "no-correction" => settings.second_order_correction = false,
