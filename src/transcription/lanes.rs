@@ -1,6 +1,6 @@
 //! The constraint rows of one sampling moment for [`LANES`] particles at
-//! once (the swarm's fitness in lanes, [`super::phase1`] and
-//! [`super::phase2`]): [`ConstraintSet::uaav_sample`], `auv_sample`,
+//! once (the swarm's fitness in lanes, [`super::phase1`],
+//! [`super::phase2`] and [`super::whole`]): [`ConstraintSet::uaav_sample`], `auv_sample`,
 //! `pair_sample` and `surface_interval` into a [`BudgetedLanes`], with
 //! what those decide by branching (the UAAV's medium, Eq. 11 under water
 //! only) decided per lane.
@@ -132,6 +132,17 @@ pub(super) fn pair_rows(
         separation(uaav, auv, c.d_safe_m),
         active,
     );
+}
+
+/// A control of every lane from its three channels (q, r, a), one value
+/// per lane each.
+#[inline(always)]
+pub(super) fn lane_controls(channels: &[[f64; LANES]]) -> Control<Lanes> {
+    Control {
+        q: Lanes(channels[0]),
+        r: Lanes(channels[1]),
+        a: Lanes(channels[2]),
+    }
 }
 
 /// Eq. 6 over the UAAV's sampling interval from `from` to `to`.

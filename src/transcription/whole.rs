@@ -5,6 +5,8 @@
 //! Decision vector: `D` values each of q_U, r_U, a_U, q_A, r_A, a_A, then
 //! tf (6D + 1 values, the same layout as phase 2). J2 at tf (Eq. 16).
 
+mod lanes;
+
 use super::derivatives::linearize_with;
 use super::phase2::Strike;
 use super::{
@@ -95,21 +97,75 @@ impl Whole {
         self.bounds.final_time()
     }
 
+    /// Eq. 7 at mission time `t`, before contact: `Some(t)` (and the row)
+    /// when it holds, else `None`, `miss` keeping the closest approach.
+    #[inline(always)]
+    fn contact_at<T: Real, S: Sink<T>>(
+        &self,
+        sink: &mut S,
+        (uaav, auv): (&State<T>, &State<T>),
+        t: T,
+        miss: &mut Option<T>,
+    ) -> Option<f64> {
+        let value = self.constraints.contact(uaav, auv);
+        if value.re() <= 0.0 {
+            sink.constraint(Family::Contact, value);
+            return Some(t.re());
+        }
+        *miss = Some(nearer(*miss, value));
+        None
+    }
+
+    /// The rows after the last simulated moment: the closest approach as
+    /// Eq. 7's row when there was no contact, and Eq. 14.
+    #[inline(always)]
+    fn closing_rows<T: Real, S: Sink<T>>(
+        &self,
+        sink: &mut S,
+        (uaav, auv): (&State<T>, &State<T>),
+        contact: Option<f64>,
+        miss: Option<T>,
+    ) {
+        if contact.is_none() {
+            sink.constraint(Family::Contact, miss.unwrap_or(T::cst(f64::INFINITY)));
+        }
+        self.constraints.strike(sink, uaav, auv);
+    }
+
     /// The AUV's control at mission time `t`: zero before contact, then
     /// collocated by time over [t_c, tf].
     fn auv_control<T: Real>(&self, x: &[T], t: T, tf: T, contact: Option<f64>) -> Control<T> {
         match contact {
             None => Control::zero(),
-            Some(tc) => {
-                let span = tf - tc;
-                let u = if span.re() > 0.0 {
-                    (t - tc) / span
-                } else {
-                    T::cst(1.0)
-                };
-                control_at(&self.collocation.locate(u), x, self.collocation.points(), 3)
-            }
+            Some(tc) => control_at(
+                &self.collocation.locate(auv_unit_time(t, tf, tc)),
+                x,
+                self.collocation.points(),
+                3,
+            ),
         }
+    }
+}
+
+/// The closest approach so far: `miss`, or `value` when nearer (or when
+/// `miss` is unset or NaN).
+#[inline(always)]
+fn nearer<T: Real>(miss: Option<T>, value: T) -> T {
+    match miss {
+        Some(m) if m.re() <= value.re() => m,
+        _ => value,
+    }
+}
+
+/// Mission time `t` as the AUV's collocation coordinate over [t_c, tf]
+/// (1 when that span is empty).
+#[inline(always)]
+fn auv_unit_time<T: Real>(t: T, tf: T, tc: f64) -> T {
+    let span = tf - tc;
+    if span.re() > 0.0 {
+        (t - tc) / span
+    } else {
+        T::cst(1.0)
     }
 }
 
@@ -137,16 +193,7 @@ impl Transcription for Whole {
             let last = k == steps;
             let t = if last { tf } else { T::cst(k as f64 * self.dt) };
             if contact.is_none() {
-                let value = c.contact(&uaav, &auv);
-                if value.re() <= 0.0 {
-                    sink.constraint(Family::Contact, value);
-                    contact = Some(t.re());
-                } else {
-                    miss = Some(match miss {
-                        Some(m) if m.re() <= value.re() => m,
-                        _ => value,
-                    });
-                }
+                contact = self.contact_at(sink, (&uaav, &auv), t, &mut miss);
             }
             let uu = control_at(&self.collocation.locate(t / tf), x, d, 0);
             let ua = self.auv_control(x, t, tf, contact);
@@ -171,10 +218,7 @@ impl Transcription for Whole {
                 auv = auv_rk4.step(&auv, &ua, h);
             }
         }
-        if contact.is_none() {
-            sink.constraint(Family::Contact, miss.unwrap_or(T::cst(f64::INFINITY)));
-        }
-        c.strike(sink, &uaav, &auv);
+        self.closing_rows(sink, (&uaav, &auv), contact, miss);
         WholeEnd::new(contact, tf, (uaav, auv), &self.target)
     }
 
@@ -193,6 +237,10 @@ impl nlp::Problem for Whole {
     }
     fn evaluate_within(&self, x: &[f64], budget: f64) -> nlp::Evaluation {
         self.evaluation_within(x, budget)
+    }
+    /// [`crate::model::LANES`] points side by side (`whole/lanes.rs`).
+    fn evaluate_many(&self, xs: &[f64], budgets: &[f64], out: &mut [nlp::Evaluation]) {
+        self.evaluate_in_lanes(xs, budgets, out);
     }
 }
 

@@ -283,8 +283,8 @@ impl<P: Problem + ?Sized> Problem for FullOnly<'_, P> {
 /// Issue 12's early exit: a simulation stopped once its violation is past
 /// the budget returns a violation above it and no larger than the full
 /// one; a point within the budget is evaluated in full; and the PSO of
-/// phase 1, of phase 2 (four particles at a time) and of the whole method
-/// chooses exactly as with full evaluations one at a time.
+/// phase 1, of phase 2 and of the whole method (each four particles at a
+/// time) chooses exactly as with full evaluations one at a time.
 #[test]
 fn early_exit_changes_no_choice_of_the_swarm() {
     let s = bundled("static");
@@ -323,6 +323,16 @@ fn early_exit_changes_no_choice_of_the_swarm() {
 /// each result is the point's `evaluate_within` to the bit. Returns how
 /// many points were checked and how many of them the budget cut short.
 fn assert_lanes_match(p: &dyn Problem, seed: u64, final_time: bool) -> (usize, usize) {
+    assert_lanes_match_each(p, seed, final_time, |_| {})
+}
+
+/// [`assert_lanes_match`], handing every checked point to `each`.
+fn assert_lanes_match_each(
+    p: &dyn Problem,
+    seed: u64,
+    final_time: bool,
+    mut each: impl FnMut(&[f64]),
+) -> (usize, usize) {
     use rand::{Rng, SeedableRng};
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let n = p.dim();
@@ -366,6 +376,7 @@ fn assert_lanes_match(p: &dyn Problem, seed: u64, final_time: bool) -> (usize, u
             );
             checked += 1;
             cut += usize::from(alone != p.evaluate(x));
+            each(x);
         }
     }
     (checked, cut)
@@ -443,4 +454,37 @@ fn phase1_in_lanes_evaluates_every_point_as_alone() {
     assert_eq!(checked, 2 * (45 + 23));
     assert!(cut >= 10, "only {cut} simulations were cut short");
     assert!(contacts >= 10, "only {contacts} contacts");
+}
+
+/// The same for the whole method: from a start 20 m above the water and
+/// 100 m from the AUV (contact in many points; the AUV, given a speed,
+/// held still until t_c, then collocated over [t_c, tf]; the pair's rows
+/// from then on), from the
+/// bundled start of the static scenario and of the moving one, each with
+/// the UAAV's limits in water apart; tf on and off the sampling grid.
+/// Both points that make contact and points that never do (Eq. 7's row
+/// the closest approach) occur.
+#[test]
+fn whole_in_lanes_evaluates_every_point_as_alone() {
+    let apart = water_limits_apart("static");
+    let mut near = near_start();
+    near.uaav.start.position_m = [-1100.0, 100.0, -20.0];
+    near.uaav.water = apart.uaav.water;
+    // A moving start that the AUV must not follow before t_c.
+    (near.auv.start.speed_mps, near.auv.start.theta_rad) = (3.0, 0.2);
+    let moving = water_limits_apart("moving-known");
+    let (mut checked, mut cut, mut contacts) = (0, 0, 0);
+    for (seed, s) in [&near, &apart, &moving].into_iter().enumerate() {
+        let w = Whole::new(s, D, s.true_track());
+        let (c, k) = assert_lanes_match_each(&w, seed as u64, true, |x| {
+            contacts += usize::from(w.record(x).0.contact_time.is_some());
+        });
+        (checked, cut) = (checked + c, cut + k);
+    }
+    assert_eq!(checked, 3 * (45 + 23));
+    assert!(cut >= 10, "only {cut} simulations were cut short");
+    assert!(
+        contacts >= 20 && checked - contacts >= 20,
+        "{contacts} of {checked} points make contact"
+    );
 }

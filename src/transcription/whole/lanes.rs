@@ -1,0 +1,297 @@
+//! The whole method's fitness for [`LANES`] particles at once, in
+//! structure-of-arrays form (issue 12): the swarm's
+//! [`nlp::Problem::evaluate_many`].
+//!
+//! It is [`Whole`]'s `simulate` into a [`super::super::Budgeted`] sink,
+//! lane by lane to the bit (as phase 1's and phase 2's lanes are): the
+//! same RK4 step and constraint equations on [`Lanes`], with what the
+//! scalar simulation decides by branching decided per lane: the contact
+//! moment t_c (Eq. 7) and the closest approach until then, the AUV held
+//! still (not stepped, zero control) before t_c and collocated over
+//! [t_c, tf] after it, the pair's rows from t_c on, the UAAV's medium,
+//! each particle's number of steps, its fractional last step and its
+//! early exit. The moment at tf (no step, no control rows) and the rows
+//! after it run as scalar code on the lane's plain states; the lane then
+//! takes the batch's next point, so lanes idle only at the batch's end.
+
+// A lane's loop reads and writes the same lane of several arrays.
+#![allow(clippy::needless_range_loop)]
+
+use super::{auv_unit_time, control_at, nearer, split_final_time, Whole, WholeEnd};
+use crate::model::{rk4_step_from, Attitude, Control, Family, Lanes, Mask, State, LANES};
+use crate::transcription::lanes::{
+    lane_controls, lane_entry_points, pair_rows, surface_rows, vehicle_rows, Vehicle,
+};
+use crate::transcription::violations::BudgetedLanes;
+use crate::transcription::Transcription;
+
+/// What a lane holds: a point of the batch and how far its simulation
+/// has got.
+#[derive(Clone, Copy, Debug)]
+struct Slot {
+    /// Index of the point in the batch; `None` when the lane is idle.
+    point: Option<usize>,
+    /// The sampling moment the lane stands at (`whole + 1`: at tf).
+    k: usize,
+    /// Collocation points at or below the last moment's unit time of the
+    /// UAAV and of the AUV
+    /// ([`crate::transcription::Collocation::locate_from`]).
+    uaav_below: usize,
+    auv_below: usize,
+    /// The point's tf, its whole sampling intervals and its last step.
+    tf: f64,
+    whole: usize,
+    last_step: f64,
+    /// t_c once Eq. 7 has held, and the closest approach before it.
+    contact: Option<f64>,
+    miss: Option<f64>,
+}
+
+/// The lanes' states in structure-of-arrays form.
+struct Flight {
+    uaav: State<Lanes>,
+    auv: State<Lanes>,
+    uaav_attitude: Attitude<Lanes>,
+    auv_attitude: Attitude<Lanes>,
+    sink: BudgetedLanes,
+    slots: [Slot; LANES],
+}
+
+lane_entry_points!(Whole);
+
+impl Whole {
+    #[inline(always)]
+    fn lanes_body(&self, xs: &[f64], budgets: &[f64], out: &mut [nlp::Evaluation]) {
+        let n = 6 * self.collocation.points() + 1;
+        let point = |p: usize| &xs[p * n..(p + 1) * n];
+        let mut flight = Flight::new(self);
+        let mut queued = 0..budgets.len();
+        for i in 0..LANES {
+            flight.load(self, i, queued.next(), point, budgets);
+        }
+        loop {
+            // The scalar loop's check before each moment: a lane cut short
+            // ends here, and so does one standing at tf (its last moment).
+            let exhausted = flight.sink.exhausted();
+            for i in 0..LANES {
+                let slot = &flight.slots[i];
+                let Some(p) = slot.point else { continue };
+                if exhausted[i] || slot.k > slot.whole {
+                    out[p] = flight.finish(self, i, point(p), !exhausted[i]);
+                    flight.load(self, i, queued.next(), point, budgets);
+                }
+            }
+            let active: Mask = flight.slots.map(|s| s.point.is_some());
+            if !active.contains(&true) {
+                break;
+            }
+            self.step_lanes(&mut flight, active, point);
+            for slot in flight.slots.iter_mut().filter(|s| s.point.is_some()) {
+                slot.k += 1;
+            }
+        }
+    }
+
+    /// One sampling moment before tf of every active lane: Eq. 7 until
+    /// contact, both vehicles' rows (Eqs. 2–5, 10–12), the pair's (Eqs. 9,
+    /// 13) after contact, then the UAAV's RK4 step with Eq. 6 over the
+    /// interval and the AUV's step in the lanes after contact.
+    #[inline(always)]
+    fn step_lanes<'a>(&self, f: &mut Flight, active: Mask, point: impl Fn(usize) -> &'a [f64]) {
+        let c = &self.constraints;
+        let value = c.contact(&f.uaav, &f.auv);
+        let (mut hit, mut after) = ([false; LANES], [false; LANES]);
+        for i in 0..LANES {
+            let slot = &mut f.slots[i];
+            if active[i] && slot.contact.is_none() {
+                let v = value.0[i];
+                if v <= 0.0 {
+                    hit[i] = true;
+                    slot.contact = Some(slot.k as f64 * self.dt);
+                } else {
+                    slot.miss = Some(nearer(slot.miss, v));
+                }
+            }
+            after[i] = active[i] && slot.contact.is_some();
+        }
+        f.sink.record(Family::Contact, value, hit);
+        let (uu, ua) = self.controls(&mut f.slots, point);
+        let uaav = (&f.uaav, &uu);
+        vehicle_rows(c, &mut f.sink, Vehicle::Uaav, uaav, active, active);
+        vehicle_rows(c, &mut f.sink, Vehicle::Auv, (&f.auv, &ua), active, active);
+        let moving = after.contains(&true);
+        if moving {
+            pair_rows(c, &mut f.sink, &f.uaav, &f.auv, after);
+        }
+        let h = Lanes::from_fn(|i| {
+            let slot = &f.slots[i];
+            if slot.k == slot.whole {
+                slot.last_step
+            } else {
+                self.dt
+            }
+        });
+        let (next, attitude) = rk4_step_from(&f.uaav, &f.uaav_attitude, &uu, h);
+        surface_rows(c, &mut f.sink, &f.uaav, &next, active);
+        f.uaav = State::select(active, &next, &f.uaav);
+        f.uaav_attitude = Attitude::select(active, &attitude, &f.uaav_attitude);
+        if moving {
+            let (next, attitude) = rk4_step_from(&f.auv, &f.auv_attitude, &ua, h);
+            f.auv = State::select(after, &next, &f.auv);
+            f.auv_attitude = Attitude::select(after, &attitude, &f.auv_attitude);
+        }
+    }
+
+    /// Both vehicles' controls at each lane's sampling moment (Eq. 19):
+    /// the UAAV's collocated by t/tf, the AUV's zero before contact and
+    /// collocated over [t_c, tf] after it; zero in idle lanes.
+    #[inline(always)]
+    fn controls<'a>(
+        &self,
+        slots: &mut [Slot; LANES],
+        point: impl Fn(usize) -> &'a [f64],
+    ) -> (Control<Lanes>, Control<Lanes>) {
+        let c = &self.collocation;
+        let d = c.points();
+        let mut channels = [[0.0; LANES]; 6];
+        for (i, slot) in slots.iter_mut().enumerate() {
+            let Some(p) = slot.point else { continue };
+            let t = slot.k as f64 * self.dt;
+            let segment = c.locate_from(&mut slot.uaav_below, t / slot.tf);
+            let uaav = control_at(&segment, point(p), d, 0);
+            let auv = match slot.contact {
+                None => Control::zero(),
+                Some(tc) => {
+                    let u = auv_unit_time(t, slot.tf, tc);
+                    control_at(&c.locate_from(&mut slot.auv_below, u), point(p), d, 3)
+                }
+            };
+            for (c, v) in channels
+                .iter_mut()
+                .zip([uaav.q, uaav.r, uaav.a, auv.q, auv.r, auv.a])
+            {
+                c[i] = v;
+            }
+        }
+        (lane_controls(&channels[..3]), lane_controls(&channels[3..]))
+    }
+}
+
+impl Flight {
+    /// Every lane idle, at the mission's start.
+    fn new(whole: &Whole) -> Self {
+        let (uaav, auv) = (whole.uaav0.lift::<Lanes>(), whole.auv0.lift::<Lanes>());
+        let idle = Slot {
+            point: None,
+            k: 0,
+            uaav_below: 0,
+            auv_below: 0,
+            tf: 1.0,
+            whole: 0,
+            last_step: 0.0,
+            contact: None,
+            miss: None,
+        };
+        Flight {
+            uaav_attitude: Attitude::of(&uaav),
+            auv_attitude: Attitude::of(&auv),
+            uaav,
+            auv,
+            sink: BudgetedLanes::new([f64::INFINITY; LANES]),
+            slots: [idle; LANES],
+        }
+    }
+
+    /// Starts point `p` in lane `i` (or leaves the lane idle).
+    fn load<'a>(
+        &mut self,
+        whole: &Whole,
+        i: usize,
+        p: Option<usize>,
+        point: impl Fn(usize) -> &'a [f64],
+        budgets: &[f64],
+    ) {
+        let slot = &mut self.slots[i];
+        slot.point = p;
+        let Some(p) = p else { return };
+        let tf = point(p)[6 * whole.collocation.points()];
+        let (intervals, last_step) = split_final_time(tf, whole.dt);
+        (slot.k, slot.uaav_below, slot.auv_below) = (0, 0, 0);
+        (slot.tf, slot.whole, slot.last_step) = (tf, intervals, last_step);
+        (slot.contact, slot.miss) = (None, None);
+        self.uaav.set_lane(i, &whole.uaav0);
+        self.uaav_attitude.set_lane(i, &Attitude::of(&whole.uaav0));
+        self.auv.set_lane(i, &whole.auv0);
+        self.auv_attitude.set_lane(i, &Attitude::of(&whole.auv0));
+        self.sink.reset(i, budgets[p]);
+    }
+
+    /// Lane `i`'s evaluation (scalar code on its plain states): when
+    /// `at_tf`, the moment at tf (Eq. 7 before contact, both vehicles'
+    /// rows without controls, the pair's after contact); then the rows
+    /// after the loop of [`Whole`]'s `simulate`, J2 and the graded
+    /// violation.
+    fn finish(&self, whole: &Whole, i: usize, x: &[f64], at_tf: bool) -> nlp::Evaluation {
+        let mut violations = self.sink.lane(i);
+        let (uaav, auv) = (self.uaav.lane(i), self.auv.lane(i));
+        let Slot {
+            tf,
+            mut contact,
+            mut miss,
+            ..
+        } = self.slots[i];
+        if at_tf {
+            let c = &whole.constraints;
+            if contact.is_none() {
+                contact = whole.contact_at(&mut violations, (&uaav, &auv), tf, &mut miss);
+            }
+            c.uaav_sample(&mut violations, &uaav, None);
+            c.auv_sample(&mut violations, &auv, None);
+            if contact.is_some() {
+                c.pair_sample(&mut violations, &uaav, &auv);
+            }
+        }
+        whole.closing_rows(&mut violations, (&uaav, &auv), contact, miss);
+        let end = WholeEnd::new(contact, tf, (uaav, auv), &whole.target);
+        nlp::Evaluation {
+            objective: whole.objective(x, &end),
+            violation: violations.graded_measure(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::scenario::Scenario;
+    use crate::transcription::lanes::assert_portable_lanes_match;
+    use crate::transcription::{Transcription, Whole};
+
+    /// The portable build of the lanes gives every point's own
+    /// `evaluate_within` to the bit, with points that make contact (the
+    /// UAAV starts 20 m above the water, 100 m from the AUV, diving) and
+    /// points that do not.
+    #[test]
+    fn the_portable_lanes_agree_with_the_scalar_simulation() {
+        let file = format!("{}/scenarios/static.toml", env!("CARGO_MANIFEST_DIR"));
+        let mut s = Scenario::load(file.as_ref()).expect("the bundled scenario loads");
+        s.uaav.start.position_m = [-1100.0, 100.0, -20.0];
+        (s.uaav.start.speed_mps, s.uaav.start.theta_rad) = (10.0, 0.5);
+        s.auv.start.speed_mps = 3.0; // held still until contact all the same
+        let w = Whole::new(&s, 12, s.true_track());
+        let contacts = std::cell::Cell::new(0);
+        for seed in [5, 6, 7] {
+            assert_portable_lanes_match(&w, seed, |xs, budgets, out| {
+                for x in xs.chunks(xs.len() / budgets.len()) {
+                    let hit = w.record(x).0.contact_time.is_some();
+                    contacts.set(contacts.get() + usize::from(hit));
+                }
+                w.lanes_body(xs, budgets, out)
+            });
+        }
+        let contacts = contacts.get();
+        assert!(
+            (5..=28).contains(&contacts),
+            "{contacts} of 33 make contact"
+        );
+    }
+}
