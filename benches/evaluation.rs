@@ -2,7 +2,8 @@
 //! vehicle (from its angles, as the first step of a simulation; with the
 //! attitude carried from the previous step, as every later step; and the
 //! textbook form for reference), one evaluation of each transcription (phase 1, phase 2, the
-//! whole method) on the static scenario,
+//! whole method) on the static scenario, one at a time and (phase 2's
+//! swarm and the whole method) four at a time,
 //! and one swarm iteration of phase 2 (100 evaluations on one core).
 //!
 //! Decision vectors are drawn uniformly in the bounds with a seeded
@@ -23,7 +24,8 @@ use std::hint::black_box;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use criterion::measurement::WallTime;
+use criterion::{criterion_group, criterion_main, BenchmarkGroup, Criterion, Throughput};
 use nlp::{Evaluation, Problem};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -194,18 +196,27 @@ fn bench_phase2(c: &mut Criterion) {
             }
         })
     });
-    let (flat, budgets) = flattened(&swarm);
-    let mut out = vec![
-        Evaluation {
-            objective: 0.0,
-            violation: 0.0
-        };
-        SWARM
-    ];
-    group.bench_function(format!("{SWARM} evaluations, four at a time"), |b| {
-        b.iter(|| phase2.evaluate_many(black_box(&flat), &budgets, black_box(&mut out)))
-    });
+    bench_together(&mut group, format!("{SWARM} evaluations"), &phase2, &swarm);
     group.finish();
+}
+
+/// `"{label}, four at a time"` in `group`: `problem.evaluate_many` over
+/// `points`, with unlimited budgets.
+fn bench_together(
+    group: &mut BenchmarkGroup<'_, WallTime>,
+    label: String,
+    problem: &impl Problem,
+    points: &[Vec<f64>],
+) {
+    let (flat, budgets) = flattened(points);
+    let unset = Evaluation {
+        objective: 0.0,
+        violation: 0.0,
+    };
+    let mut out = vec![unset; points.len()];
+    group.bench_function(format!("{label}, four at a time"), |b| {
+        b.iter(|| problem.evaluate_many(black_box(&flat), &budgets, black_box(&mut out)))
+    });
 }
 
 /// The fastest of `repetitions` passes of `problem.evaluate_many` over
@@ -261,6 +272,7 @@ fn bench_whole(c: &mut Criterion) {
             }
         })
     });
+    bench_together(&mut group, format!("{VECTORS} vectors"), &whole, &xs);
     group.finish();
 }
 
@@ -376,6 +388,8 @@ fn quiet_core(_c: &mut Criterion) {
         })
     });
     report("whole_evaluate", steps3, t);
+    let t = fastest_together(&whole, &xs3, REPETITIONS);
+    report("whole_evaluate, four at a time", steps3, t);
 }
 
 fn config() -> Criterion {
