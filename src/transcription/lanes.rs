@@ -5,11 +5,13 @@
 //! what those decide by branching (the UAAV's medium, Eq. 11 under water
 //! only) decided per lane.
 
+use super::split_final_time;
 use super::violations::BudgetedLanes;
 use crate::model::constraints::{
     control_ratio, debris, seabed, separation, speed, submerged, surface_speed,
 };
-use crate::model::{ConstraintSet, Control, Family, Lanes, Limits, Mask, State, LANES};
+use crate::model::{rk4_step_from, Attitude, ConstraintSet, Control, Family, Lanes, Limits, Mask};
+use crate::model::{State, LANES};
 
 /// Writes a phase's `evaluate_in_lanes(&self, xs, budgets, out)`: its
 /// `lanes_body` (`#[inline(always)]`), compiled for AVX2 when the
@@ -134,6 +136,146 @@ pub(super) fn pair_rows(
     );
 }
 
+/// Both vehicles' states and carried attitudes in every lane (phase 2's
+/// and the whole method's lanes).
+pub(super) struct PairLanes {
+    pub(super) uaav: State<Lanes>,
+    pub(super) auv: State<Lanes>,
+    uaav_attitude: Attitude<Lanes>,
+    auv_attitude: Attitude<Lanes>,
+}
+
+impl PairLanes {
+    /// Every lane at `(uaav, auv)`.
+    pub(super) fn new(uaav: &State<f64>, auv: &State<f64>) -> Self {
+        let (uaav, auv) = (uaav.lift::<Lanes>(), auv.lift::<Lanes>());
+        PairLanes {
+            uaav_attitude: Attitude::of(&uaav),
+            auv_attitude: Attitude::of(&auv),
+            uaav,
+            auv,
+        }
+    }
+
+    /// Lane `i` back at `(uaav, auv)`.
+    pub(super) fn set_lane(&mut self, i: usize, uaav: &State<f64>, auv: &State<f64>) {
+        self.uaav.set_lane(i, uaav);
+        self.uaav_attitude.set_lane(i, &Attitude::of(uaav));
+        self.auv.set_lane(i, auv);
+        self.auv_attitude.set_lane(i, &Attitude::of(auv));
+    }
+
+    /// The UAAV's RK4 step over `h` in the lanes of `active`, with Eq. 6
+    /// over the interval.
+    #[inline(always)]
+    pub(super) fn step_uaav(
+        &mut self,
+        c: &ConstraintSet,
+        sink: &mut BudgetedLanes,
+        (u, h): (&Control<Lanes>, Lanes),
+        active: Mask,
+    ) {
+        let (next, attitude) = rk4_step_from(&self.uaav, &self.uaav_attitude, u, h);
+        surface_rows(c, sink, &self.uaav, &next, active);
+        self.uaav = State::select(active, &next, &self.uaav);
+        self.uaav_attitude = Attitude::select(active, &attitude, &self.uaav_attitude);
+    }
+
+    /// The AUV's RK4 step over `h` in the lanes of `moving`.
+    #[inline(always)]
+    pub(super) fn step_auv(&mut self, (u, h): (&Control<Lanes>, Lanes), moving: Mask) {
+        let (next, attitude) = rk4_step_from(&self.auv, &self.auv_attitude, u, h);
+        self.auv = State::select(moving, &next, &self.auv);
+        self.auv_attitude = Attitude::select(moving, &attitude, &self.auv_attitude);
+    }
+}
+
+/// A lane's sampling moment `k`, and its point's final time split into
+/// whole sampling intervals and a last, fractional step.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Clock {
+    pub(super) k: usize,
+    pub(super) tf: f64,
+    pub(super) whole: usize,
+    last_step: f64,
+}
+
+impl Clock {
+    /// The clock of an idle lane.
+    pub(super) const IDLE: Clock = Clock {
+        k: 0,
+        tf: 1.0,
+        whole: 0,
+        last_step: 0.0,
+    };
+
+    /// At moment 0 of a simulation to `tf` by steps of `dt`.
+    pub(super) fn start(tf: f64, dt: f64) -> Self {
+        let (whole, last_step) = split_final_time(tf, dt);
+        Clock {
+            k: 0,
+            tf,
+            whole,
+            last_step,
+        }
+    }
+
+    /// The step from moment `k`: `dt`, or the last step at the last whole
+    /// moment.
+    #[inline(always)]
+    pub(super) fn step(&self, dt: f64) -> f64 {
+        if self.k == self.whole {
+            self.last_step
+        } else {
+            dt
+        }
+    }
+}
+
+/// Phase 2's and the whole method's lanes: both vehicles, the sink, and
+/// what each lane holds (`S`: the transcription's slot).
+pub(super) struct PairFlight<S> {
+    pub(super) pair: PairLanes,
+    pub(super) sink: BudgetedLanes,
+    pub(super) slots: [S; LANES],
+}
+
+impl<S: Copy> PairFlight<S> {
+    /// Every lane at `(uaav, auv)` and holding `idle`.
+    pub(super) fn new(uaav: &State<f64>, auv: &State<f64>, idle: S) -> Self {
+        PairFlight {
+            pair: PairLanes::new(uaav, auv),
+            sink: BudgetedLanes::new([f64::INFINITY; LANES]),
+            slots: [idle; LANES],
+        }
+    }
+}
+
+/// Both vehicles' controls, gathered lane by lane (zero in lanes not
+/// set).
+#[derive(Default)]
+pub(super) struct PairControls {
+    channels: [[f64; LANES]; 6],
+}
+
+impl PairControls {
+    /// Lane `i`'s controls.
+    #[inline(always)]
+    pub(super) fn set(&mut self, i: usize, uaav: Control<f64>, auv: Control<f64>) {
+        let values = [uaav.q, uaav.r, uaav.a, auv.q, auv.r, auv.a];
+        for (c, v) in self.channels.iter_mut().zip(values) {
+            c[i] = v;
+        }
+    }
+
+    /// The UAAV's and the AUV's controls of every lane.
+    #[inline(always)]
+    pub(super) fn lanes(&self) -> (Control<Lanes>, Control<Lanes>) {
+        let c = &self.channels;
+        (lane_controls(&c[..3]), lane_controls(&c[3..]))
+    }
+}
+
 /// A control of every lane from its three channels (q, r, a), one value
 /// per lane each.
 #[inline(always)]
@@ -157,6 +299,17 @@ pub(super) fn surface_rows(
     let (a, b) = surface_speed(from, to, c.v_cri_mps, c.z_cri_m);
     sink.record(Family::SurfaceSpeed, a, active);
     sink.record(Family::SurfaceSpeed, b, active);
+}
+
+/// For the lane tests: the static scenario with the UAAV starting at
+/// `position_m`, at 10 m/s, climbing at 0.5 rad (diving once it turns).
+#[cfg(test)]
+pub(super) fn static_from(position_m: [f64; 3]) -> crate::scenario::Scenario {
+    let file = format!("{}/scenarios/static.toml", env!("CARGO_MANIFEST_DIR"));
+    let mut s = crate::scenario::Scenario::load(file.as_ref()).expect("the bundled scenario loads");
+    s.uaav.start.position_m = position_m;
+    (s.uaav.start.speed_mps, s.uaav.start.theta_rad) = (10.0, 0.5);
+    s
 }
 
 /// For the phases' lane tests: evaluates 11 random points of `p` in its

@@ -13,7 +13,8 @@
 
 use super::{control_at, Phase1, Phase1End};
 use crate::model::{rk4_step_from, Attitude, Control, Family, Lanes, Mask, State, LANES};
-use crate::transcription::lanes::{lane_entry_points, surface_rows, vehicle_rows, Vehicle};
+use crate::transcription::lanes::Vehicle;
+use crate::transcription::lanes::{lane_controls, lane_entry_points, surface_rows, vehicle_rows};
 use crate::transcription::violations::{BudgetedLanes, Violations};
 use crate::transcription::Transcription;
 
@@ -144,11 +145,7 @@ impl Phase1 {
             let u = control_at(&segment, point(p), d, 0);
             (channels[0][i], channels[1][i], channels[2][i]) = (u.q, u.r, u.a);
         }
-        Control {
-            q: Lanes(channels[0]),
-            r: Lanes(channels[1]),
-            a: Lanes(channels[2]),
-        }
+        lane_controls(&channels)
     }
 }
 
@@ -206,8 +203,7 @@ impl Flight {
 
 #[cfg(test)]
 mod tests {
-    use crate::scenario::Scenario;
-    use crate::transcription::lanes::assert_portable_lanes_match;
+    use crate::transcription::lanes::{assert_portable_lanes_match, static_from};
     use crate::transcription::Phase1;
 
     /// The portable build of the lanes gives every point's own
@@ -215,10 +211,7 @@ mod tests {
     /// 5 m above the water near the AUV, diving).
     #[test]
     fn the_portable_lanes_agree_with_the_scalar_simulation() {
-        let file = format!("{}/scenarios/static.toml", env!("CARGO_MANIFEST_DIR"));
-        let mut s = Scenario::load(file.as_ref()).expect("the bundled scenario loads");
-        s.uaav.start.position_m = [-1010.0, 100.0, -5.0];
-        (s.uaav.start.speed_mps, s.uaav.start.theta_rad) = (10.0, 0.5);
+        let s = static_from([-1010.0, 100.0, -5.0]);
         let p = Phase1::new(&s, 12);
         let out =
             assert_portable_lanes_match(&p, 5, |xs, budgets, out| p.lanes_body(xs, budgets, out));

@@ -15,12 +15,10 @@
 //! per second against the scalar simulation's 17–19 M/s, and a 100 × 100
 //! phase-2 swarm in 32–39 ms instead of 52 ms on one core.
 
-use super::{control_at, split_final_time, Phase2, Strike};
-use crate::model::{rk4_step_from, Attitude, Control, Lanes, Mask, State, LANES};
-use crate::transcription::lanes::{
-    lane_entry_points, pair_rows, surface_rows, vehicle_rows, Vehicle,
-};
-use crate::transcription::violations::BudgetedLanes;
+use super::{control_at, Phase2, Strike};
+use crate::model::{Control, Lanes, Mask, LANES};
+use crate::transcription::lanes::{lane_entry_points, pair_rows, vehicle_rows, Clock};
+use crate::transcription::lanes::{PairControls, PairFlight, Vehicle};
 use crate::transcription::Transcription;
 
 /// What a lane holds: a point of the batch and how far its simulation
@@ -29,26 +27,15 @@ use crate::transcription::Transcription;
 struct Slot {
     /// Index of the point in the batch; `None` when the lane is idle.
     point: Option<usize>,
-    /// The sampling moment the lane stands at.
-    k: usize,
+    /// The sampling moment the lane stands at, and the point's tf2.
+    clock: Clock,
     /// Collocation points at or below the last moment's unit time
     /// ([`crate::transcription::Collocation::locate_from`]).
     below: usize,
-    /// The point's tf2, its whole sampling intervals and its last step.
-    tf: f64,
-    whole: usize,
-    last_step: f64,
 }
 
 /// The lanes' states in structure-of-arrays form.
-struct Flight {
-    uaav: State<Lanes>,
-    auv: State<Lanes>,
-    uaav_attitude: Attitude<Lanes>,
-    auv_attitude: Attitude<Lanes>,
-    sink: BudgetedLanes,
-    slots: [Slot; LANES],
-}
+type Flight = PairFlight<Slot>;
 
 lane_entry_points!(Phase2);
 
@@ -57,7 +44,7 @@ impl Phase2 {
     fn lanes_body(&self, xs: &[f64], budgets: &[f64], out: &mut [nlp::Evaluation]) {
         let n = 6 * self.collocation.points() + 1;
         let point = |p: usize| &xs[p * n..(p + 1) * n];
-        let mut flight = Flight::new(self);
+        let mut flight = Flight::new(&self.uaav0, &self.auv0, Slot::IDLE);
         let mut queued = 0..budgets.len();
         for i in 0..LANES {
             flight.load(self, i, queued.next(), point, budgets);
@@ -78,11 +65,11 @@ impl Phase2 {
             for i in 0..LANES {
                 let slot = &mut flight.slots[i];
                 match slot.point {
-                    Some(p) if slot.k == slot.whole => {
+                    Some(p) if slot.clock.k == slot.clock.whole => {
                         out[p] = flight.finish(self, i, point(p));
                         flight.load(self, i, queued.next(), point, budgets);
                     }
-                    Some(_) => slot.k += 1,
+                    Some(_) => slot.clock.k += 1,
                     None => {}
                 }
             }
@@ -99,33 +86,14 @@ impl Phase2 {
         point: impl Fn(usize) -> &'a [f64],
     ) {
         let (uu, ua) = self.controls(&mut flight.slots, self.dt, point);
-        let f = &mut *flight;
-        let c = &self.constraints;
-        vehicle_rows(
-            c,
-            &mut f.sink,
-            Vehicle::Uaav,
-            (&f.uaav, &uu),
-            active,
-            active,
-        );
-        vehicle_rows(c, &mut f.sink, Vehicle::Auv, (&f.auv, &ua), active, active);
-        pair_rows(c, &mut f.sink, &f.uaav, &f.auv, active);
-        let h = Lanes::from_fn(|i| {
-            let slot = &f.slots[i];
-            if slot.k == slot.whole {
-                slot.last_step
-            } else {
-                self.dt
-            }
-        });
-        let (next, attitude) = rk4_step_from(&f.uaav, &f.uaav_attitude, &uu, h);
-        surface_rows(c, &mut f.sink, &f.uaav, &next, active);
-        f.uaav = State::select(active, &next, &f.uaav);
-        f.uaav_attitude = Attitude::select(active, &attitude, &f.uaav_attitude);
-        let (next, attitude) = rk4_step_from(&f.auv, &f.auv_attitude, &ua, h);
-        f.auv = State::select(active, &next, &f.auv);
-        f.auv_attitude = Attitude::select(active, &attitude, &f.auv_attitude);
+        let (c, f) = (&self.constraints, &mut *flight);
+        let (uaav, auv) = (&f.pair.uaav, &f.pair.auv);
+        vehicle_rows(c, &mut f.sink, Vehicle::Uaav, (uaav, &uu), active, active);
+        vehicle_rows(c, &mut f.sink, Vehicle::Auv, (auv, &ua), active, active);
+        pair_rows(c, &mut f.sink, uaav, auv, active);
+        let h = Lanes::from_fn(|i| f.slots[i].clock.step(self.dt));
+        f.pair.step_uaav(c, &mut f.sink, (&uu, h), active);
+        f.pair.step_auv((&ua, h), active);
     }
 
     /// Both vehicles' controls at each lane's sampling moment (Eq. 19), on
@@ -139,53 +107,31 @@ impl Phase2 {
     ) -> (Control<Lanes>, Control<Lanes>) {
         let c = &self.collocation;
         let d = c.points();
-        let mut channels = [[0.0; LANES]; 6];
+        let mut controls = PairControls::default();
         for (i, slot) in slots.iter_mut().enumerate() {
             let Some(p) = slot.point else { continue };
-            let u = slot.k as f64 * dt / slot.tf;
+            let u = slot.clock.k as f64 * dt / slot.clock.tf;
             let segment = c.locate_from(&mut slot.below, u);
             let (uaav, auv) = (
                 control_at(&segment, point(p), d, 0),
                 control_at(&segment, point(p), d, 3),
             );
-            for (c, v) in channels
-                .iter_mut()
-                .zip([uaav.q, uaav.r, uaav.a, auv.q, auv.r, auv.a])
-            {
-                c[i] = v;
-            }
+            controls.set(i, uaav, auv);
         }
-        let control = |c: &[[f64; LANES]]| Control {
-            q: Lanes(c[0]),
-            r: Lanes(c[1]),
-            a: Lanes(c[2]),
-        };
-        (control(&channels[..3]), control(&channels[3..]))
+        controls.lanes()
     }
 }
 
-impl Flight {
-    /// Every lane idle, at the phase's start.
-    fn new(phase: &Phase2) -> Self {
-        let (uaav, auv) = (phase.uaav0.lift::<Lanes>(), phase.auv0.lift::<Lanes>());
-        let idle = Slot {
-            point: None,
-            k: 0,
-            below: 0,
-            tf: 1.0,
-            whole: 0,
-            last_step: 0.0,
-        };
-        Flight {
-            uaav_attitude: Attitude::of(&uaav),
-            auv_attitude: Attitude::of(&auv),
-            uaav,
-            auv,
-            sink: BudgetedLanes::new([f64::INFINITY; LANES]),
-            slots: [idle; LANES],
-        }
-    }
+impl Slot {
+    /// An idle lane.
+    const IDLE: Slot = Slot {
+        point: None,
+        clock: Clock::IDLE,
+        below: 0,
+    };
+}
 
+impl Flight {
     /// Starts point `p` in lane `i` (or leaves the lane idle).
     fn load<'a>(
         &mut self,
@@ -199,13 +145,8 @@ impl Flight {
         slot.point = p;
         let Some(p) = p else { return };
         let tf = point(p)[6 * phase.collocation.points()];
-        let (whole, last_step) = split_final_time(tf, phase.dt);
-        (slot.k, slot.below, slot.tf) = (0, 0, tf);
-        (slot.whole, slot.last_step) = (whole, last_step);
-        self.uaav.set_lane(i, &phase.uaav0);
-        self.uaav_attitude.set_lane(i, &Attitude::of(&phase.uaav0));
-        self.auv.set_lane(i, &phase.auv0);
-        self.auv_attitude.set_lane(i, &Attitude::of(&phase.auv0));
+        (slot.clock, slot.below) = (Clock::start(tf, phase.dt), 0);
+        self.pair.set_lane(i, &phase.uaav0, &phase.auv0);
         self.sink.reset(i, budgets[p]);
     }
 
@@ -213,13 +154,13 @@ impl Flight {
     /// [`Phase2::simulate`] after its loop) and its evaluation.
     fn finish(&self, phase: &Phase2, i: usize, x: &[f64]) -> nlp::Evaluation {
         let mut violations = self.sink.lane(i);
-        let (uaav, auv) = (self.uaav.lane(i), self.auv.lane(i));
+        let (uaav, auv) = (self.pair.uaav.lane(i), self.pair.auv.lane(i));
         let c = &phase.constraints;
         c.uaav_sample(&mut violations, &uaav, None);
         c.auv_sample(&mut violations, &auv, None);
         c.pair_sample(&mut violations, &uaav, &auv);
         c.strike(&mut violations, &uaav, &auv);
-        let tf = self.slots[i].tf;
+        let tf = self.slots[i].clock.tf;
         let strike = Strike {
             duration: tf,
             uaav,

@@ -17,12 +17,10 @@
 // A lane's loop reads and writes the same lane of several arrays.
 #![allow(clippy::needless_range_loop)]
 
-use super::{auv_unit_time, control_at, nearer, split_final_time, Whole, WholeEnd};
-use crate::model::{rk4_step_from, Attitude, Control, Family, Lanes, Mask, State, LANES};
-use crate::transcription::lanes::{
-    lane_controls, lane_entry_points, pair_rows, surface_rows, vehicle_rows, Vehicle,
-};
-use crate::transcription::violations::BudgetedLanes;
+use super::{auv_unit_time, control_at, nearer, Whole, WholeEnd};
+use crate::model::{Control, Family, Lanes, Mask, LANES};
+use crate::transcription::lanes::{lane_entry_points, pair_rows, vehicle_rows, Clock};
+use crate::transcription::lanes::{PairControls, PairFlight, Vehicle};
 use crate::transcription::Transcription;
 
 /// What a lane holds: a point of the batch and how far its simulation
@@ -31,31 +29,21 @@ use crate::transcription::Transcription;
 struct Slot {
     /// Index of the point in the batch; `None` when the lane is idle.
     point: Option<usize>,
-    /// The sampling moment the lane stands at (`whole + 1`: at tf).
-    k: usize,
+    /// The sampling moment the lane stands at (`whole + 1`: at tf), and
+    /// the point's tf.
+    clock: Clock,
     /// Collocation points at or below the last moment's unit time of the
     /// UAAV and of the AUV
     /// ([`crate::transcription::Collocation::locate_from`]).
     uaav_below: usize,
     auv_below: usize,
-    /// The point's tf, its whole sampling intervals and its last step.
-    tf: f64,
-    whole: usize,
-    last_step: f64,
     /// t_c once Eq. 7 has held, and the closest approach before it.
     contact: Option<f64>,
     miss: Option<f64>,
 }
 
 /// The lanes' states in structure-of-arrays form.
-struct Flight {
-    uaav: State<Lanes>,
-    auv: State<Lanes>,
-    uaav_attitude: Attitude<Lanes>,
-    auv_attitude: Attitude<Lanes>,
-    sink: BudgetedLanes,
-    slots: [Slot; LANES],
-}
+type Flight = PairFlight<Slot>;
 
 lane_entry_points!(Whole);
 
@@ -64,7 +52,7 @@ impl Whole {
     fn lanes_body(&self, xs: &[f64], budgets: &[f64], out: &mut [nlp::Evaluation]) {
         let n = 6 * self.collocation.points() + 1;
         let point = |p: usize| &xs[p * n..(p + 1) * n];
-        let mut flight = Flight::new(self);
+        let mut flight = Flight::new(&self.uaav0, &self.auv0, Slot::IDLE);
         let mut queued = 0..budgets.len();
         for i in 0..LANES {
             flight.load(self, i, queued.next(), point, budgets);
@@ -76,7 +64,7 @@ impl Whole {
             for i in 0..LANES {
                 let slot = &flight.slots[i];
                 let Some(p) = slot.point else { continue };
-                if exhausted[i] || slot.k > slot.whole {
+                if exhausted[i] || slot.clock.k > slot.clock.whole {
                     out[p] = flight.finish(self, i, point(p), !exhausted[i]);
                     flight.load(self, i, queued.next(), point, budgets);
                 }
@@ -87,7 +75,7 @@ impl Whole {
             }
             self.step_lanes(&mut flight, active, point);
             for slot in flight.slots.iter_mut().filter(|s| s.point.is_some()) {
-                slot.k += 1;
+                slot.clock.k += 1;
             }
         }
     }
@@ -99,7 +87,7 @@ impl Whole {
     #[inline(always)]
     fn step_lanes<'a>(&self, f: &mut Flight, active: Mask, point: impl Fn(usize) -> &'a [f64]) {
         let c = &self.constraints;
-        let value = c.contact(&f.uaav, &f.auv);
+        let value = c.contact(&f.pair.uaav, &f.pair.auv);
         let (mut hit, mut after) = ([false; LANES], [false; LANES]);
         for i in 0..LANES {
             let slot = &mut f.slots[i];
@@ -107,7 +95,7 @@ impl Whole {
                 let v = value.0[i];
                 if v <= 0.0 {
                     hit[i] = true;
-                    slot.contact = Some(slot.k as f64 * self.dt);
+                    slot.contact = Some(slot.clock.k as f64 * self.dt);
                 } else {
                     slot.miss = Some(nearer(slot.miss, v));
                 }
@@ -116,29 +104,17 @@ impl Whole {
         }
         f.sink.record(Family::Contact, value, hit);
         let (uu, ua) = self.controls(&mut f.slots, point);
-        let uaav = (&f.uaav, &uu);
-        vehicle_rows(c, &mut f.sink, Vehicle::Uaav, uaav, active, active);
-        vehicle_rows(c, &mut f.sink, Vehicle::Auv, (&f.auv, &ua), active, active);
+        let (uaav, auv) = (&f.pair.uaav, &f.pair.auv);
+        vehicle_rows(c, &mut f.sink, Vehicle::Uaav, (uaav, &uu), active, active);
+        vehicle_rows(c, &mut f.sink, Vehicle::Auv, (auv, &ua), active, active);
         let moving = after.contains(&true);
         if moving {
-            pair_rows(c, &mut f.sink, &f.uaav, &f.auv, after);
+            pair_rows(c, &mut f.sink, uaav, auv, after);
         }
-        let h = Lanes::from_fn(|i| {
-            let slot = &f.slots[i];
-            if slot.k == slot.whole {
-                slot.last_step
-            } else {
-                self.dt
-            }
-        });
-        let (next, attitude) = rk4_step_from(&f.uaav, &f.uaav_attitude, &uu, h);
-        surface_rows(c, &mut f.sink, &f.uaav, &next, active);
-        f.uaav = State::select(active, &next, &f.uaav);
-        f.uaav_attitude = Attitude::select(active, &attitude, &f.uaav_attitude);
+        let h = Lanes::from_fn(|i| f.slots[i].clock.step(self.dt));
+        f.pair.step_uaav(c, &mut f.sink, (&uu, h), active);
         if moving {
-            let (next, attitude) = rk4_step_from(&f.auv, &f.auv_attitude, &ua, h);
-            f.auv = State::select(after, &next, &f.auv);
-            f.auv_attitude = Attitude::select(after, &attitude, &f.auv_attitude);
+            f.pair.step_auv((&ua, h), after);
         }
     }
 
@@ -153,55 +129,38 @@ impl Whole {
     ) -> (Control<Lanes>, Control<Lanes>) {
         let c = &self.collocation;
         let d = c.points();
-        let mut channels = [[0.0; LANES]; 6];
+        let mut controls = PairControls::default();
         for (i, slot) in slots.iter_mut().enumerate() {
             let Some(p) = slot.point else { continue };
-            let t = slot.k as f64 * self.dt;
-            let segment = c.locate_from(&mut slot.uaav_below, t / slot.tf);
+            let (t, tf) = (slot.clock.k as f64 * self.dt, slot.clock.tf);
+            let segment = c.locate_from(&mut slot.uaav_below, t / tf);
             let uaav = control_at(&segment, point(p), d, 0);
             let auv = match slot.contact {
                 None => Control::zero(),
                 Some(tc) => {
-                    let u = auv_unit_time(t, slot.tf, tc);
+                    let u = auv_unit_time(t, tf, tc);
                     control_at(&c.locate_from(&mut slot.auv_below, u), point(p), d, 3)
                 }
             };
-            for (c, v) in channels
-                .iter_mut()
-                .zip([uaav.q, uaav.r, uaav.a, auv.q, auv.r, auv.a])
-            {
-                c[i] = v;
-            }
+            controls.set(i, uaav, auv);
         }
-        (lane_controls(&channels[..3]), lane_controls(&channels[3..]))
+        controls.lanes()
     }
 }
 
-impl Flight {
-    /// Every lane idle, at the mission's start.
-    fn new(whole: &Whole) -> Self {
-        let (uaav, auv) = (whole.uaav0.lift::<Lanes>(), whole.auv0.lift::<Lanes>());
-        let idle = Slot {
-            point: None,
-            k: 0,
-            uaav_below: 0,
-            auv_below: 0,
-            tf: 1.0,
-            whole: 0,
-            last_step: 0.0,
-            contact: None,
-            miss: None,
-        };
-        Flight {
-            uaav_attitude: Attitude::of(&uaav),
-            auv_attitude: Attitude::of(&auv),
-            uaav,
-            auv,
-            sink: BudgetedLanes::new([f64::INFINITY; LANES]),
-            slots: [idle; LANES],
-        }
-    }
+impl Slot {
+    /// An idle lane.
+    const IDLE: Slot = Slot {
+        point: None,
+        clock: Clock::IDLE,
+        uaav_below: 0,
+        auv_below: 0,
+        contact: None,
+        miss: None,
+    };
+}
 
+impl Flight {
     /// Starts point `p` in lane `i` (or leaves the lane idle).
     fn load<'a>(
         &mut self,
@@ -215,14 +174,9 @@ impl Flight {
         slot.point = p;
         let Some(p) = p else { return };
         let tf = point(p)[6 * whole.collocation.points()];
-        let (intervals, last_step) = split_final_time(tf, whole.dt);
-        (slot.k, slot.uaav_below, slot.auv_below) = (0, 0, 0);
-        (slot.tf, slot.whole, slot.last_step) = (tf, intervals, last_step);
+        (slot.clock, slot.uaav_below, slot.auv_below) = (Clock::start(tf, whole.dt), 0, 0);
         (slot.contact, slot.miss) = (None, None);
-        self.uaav.set_lane(i, &whole.uaav0);
-        self.uaav_attitude.set_lane(i, &Attitude::of(&whole.uaav0));
-        self.auv.set_lane(i, &whole.auv0);
-        self.auv_attitude.set_lane(i, &Attitude::of(&whole.auv0));
+        self.pair.set_lane(i, &whole.uaav0, &whole.auv0);
         self.sink.reset(i, budgets[p]);
     }
 
@@ -233,13 +187,14 @@ impl Flight {
     /// violation.
     fn finish(&self, whole: &Whole, i: usize, x: &[f64], at_tf: bool) -> nlp::Evaluation {
         let mut violations = self.sink.lane(i);
-        let (uaav, auv) = (self.uaav.lane(i), self.auv.lane(i));
+        let (uaav, auv) = (self.pair.uaav.lane(i), self.pair.auv.lane(i));
         let Slot {
-            tf,
+            clock,
             mut contact,
             mut miss,
             ..
         } = self.slots[i];
+        let tf = clock.tf;
         if at_tf {
             let c = &whole.constraints;
             if contact.is_none() {
@@ -262,8 +217,7 @@ impl Flight {
 
 #[cfg(test)]
 mod tests {
-    use crate::scenario::Scenario;
-    use crate::transcription::lanes::assert_portable_lanes_match;
+    use crate::transcription::lanes::{assert_portable_lanes_match, static_from};
     use crate::transcription::{Transcription, Whole};
 
     /// The portable build of the lanes gives every point's own
@@ -272,10 +226,7 @@ mod tests {
     /// points that do not.
     #[test]
     fn the_portable_lanes_agree_with_the_scalar_simulation() {
-        let file = format!("{}/scenarios/static.toml", env!("CARGO_MANIFEST_DIR"));
-        let mut s = Scenario::load(file.as_ref()).expect("the bundled scenario loads");
-        s.uaav.start.position_m = [-1100.0, 100.0, -20.0];
-        (s.uaav.start.speed_mps, s.uaav.start.theta_rad) = (10.0, 0.5);
+        let mut s = static_from([-1100.0, 100.0, -20.0]);
         s.auv.start.speed_mps = 3.0; // held still until contact all the same
         let w = Whole::new(&s, 12, s.true_track());
         let contacts = std::cell::Cell::new(0);
