@@ -151,10 +151,11 @@ impl<T: Real> Sink<T> for Budgeted {
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct BudgetedLanes {
     worst: [[f64; LANES]; FAMILY_COUNT],
+    /// `worst` when [`BudgetedLanes::exhausted`] last judged the lane (NaN
+    /// before that): where nothing differs, the graded measure and so the
+    /// verdict are those of that time.
+    judged: [[f64; LANES]; FAMILY_COUNT],
     budget: [f64; LANES],
-    /// A family's worst value rose above zero (or became NaN) since the
-    /// last [`BudgetedLanes::exhausted`]: the graded measure may have grown.
-    rose: Mask,
     exhausted: Mask,
 }
 
@@ -164,8 +165,8 @@ impl BudgetedLanes {
     pub(crate) fn new(budget: [f64; LANES]) -> Self {
         BudgetedLanes {
             worst: [[f64::NEG_INFINITY; LANES]; FAMILY_COUNT],
+            judged: [[f64::NAN; LANES]; FAMILY_COUNT],
             budget,
-            rose: [false; LANES],
             exhausted: [false; LANES],
         }
     }
@@ -176,14 +177,13 @@ impl BudgetedLanes {
     }
 
     /// Lane `i` starts from the rows already folded into `seen`, as a
-    /// [`Budgeted`] that has seen them (their rise above zero decides at
-    /// the next [`BudgetedLanes::exhausted`]).
+    /// [`Budgeted`] that has seen them (judged at the next
+    /// [`BudgetedLanes::exhausted`]).
     pub(crate) fn reset_to(&mut self, i: usize, budget: f64, seen: &Violations) {
-        for (family, &w) in self.worst.iter_mut().zip(&seen.worst) {
-            family[i] = w;
+        for ((family, judged), &w) in self.worst.iter_mut().zip(&mut self.judged).zip(&seen.worst) {
+            (family[i], judged[i]) = (w, f64::NAN);
         }
-        let rose = seen.worst.iter().any(|&w| w > 0.0 || w.is_nan());
-        (self.budget[i], self.rose[i], self.exhausted[i]) = (budget, rose, false);
+        (self.budget[i], self.exhausted[i]) = (budget, false);
     }
 
     /// Folds one row of every lane marked in `active` into its family
@@ -194,24 +194,32 @@ impl BudgetedLanes {
         for i in 0..LANES {
             let (v, w) = (value.0[i], worst[i]);
             let take = active[i] & ((v > w) | v.is_nan());
-            self.rose[i] |= take & ((v > 0.0) | v.is_nan());
             worst[i] = if take { v } else { w };
         }
     }
 
     /// Which lanes are exhausted. [`Budgeted`] decides at each row that
     /// raises a family above zero; its graded measure changes only at
-    /// those rows and never falls, so deciding here, for the lanes whose
-    /// families rose since the last call, gives the same verdict at every
-    /// sampling moment.
+    /// those rows and never falls, so deciding here, for the lanes with a
+    /// family above zero (or NaN) that differs from when the lane was last
+    /// judged, gives the same verdict at every sampling moment.
     #[inline(always)]
     pub(crate) fn exhausted(&mut self) -> Mask {
-        for i in 0..LANES {
-            if self.rose[i] && !self.exhausted[i] && self.budget[i] < f64::INFINITY {
-                self.exhausted[i] = self.lane(i).graded_measure() > self.budget[i];
+        let mut changed = [false; LANES];
+        for (worst, judged) in self.worst.iter().zip(&self.judged) {
+            for i in 0..LANES {
+                let w = worst[i];
+                changed[i] |= (w != judged[i]) & ((w > 0.0) | w.is_nan());
             }
         }
-        self.rose = [false; LANES];
+        for i in 0..LANES {
+            if changed[i] && !self.exhausted[i] && self.budget[i] < f64::INFINITY {
+                self.exhausted[i] = self.lane(i).graded_measure() > self.budget[i];
+                for (worst, judged) in self.worst.iter().zip(&mut self.judged) {
+                    judged[i] = worst[i];
+                }
+            }
+        }
         self.exhausted
     }
 
