@@ -263,3 +263,76 @@ impl<T: Real> Sink<T> for Recorder {
         });
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// A random row: mostly ordinary values, sometimes a NaN, a zero or a
+    /// large violation.
+    fn row(rng: &mut impl Rng) -> f64 {
+        match rng.random_range(0..20) {
+            0 => f64::NAN,
+            1 => 0.0,
+            2 => rng.random_range(0.0..50.0),
+            _ => rng.random_range(-3.0..0.5),
+        }
+    }
+
+    /// Every lane of a [`BudgetedLanes`] is exhausted at each sampling
+    /// moment exactly when a [`Budgeted`] fed the same rows is, whatever
+    /// the budget (∞, 0, negative, small) and however lanes are reset,
+    /// idle or restarted from rows already seen.
+    #[test]
+    fn the_lanes_judge_each_lane_as_its_own_budgeted_sink() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let budget = |rng: &mut rand_chacha::ChaCha8Rng| match rng.random_range(0..4) {
+            0 => f64::INFINITY,
+            1 => 0.0,
+            2 => -0.5,
+            _ => rng.random_range(0.0..3.0),
+        };
+        let budgets: [f64; LANES] = std::array::from_fn(|_| budget(&mut rng));
+        let mut lanes = BudgetedLanes::new(budgets);
+        let mut alone = budgets.map(Budgeted::new);
+        let mut seen = Violations::default();
+        let (mut judged, mut exhausted) = (0, 0);
+        for moment in 0..3000 {
+            for _ in 0..rng.random_range(0..6) {
+                let family = Family::ALL[rng.random_range(0..FAMILY_COUNT)];
+                let value = Lanes::from_fn(|_| row(&mut rng));
+                let active: Mask = std::array::from_fn(|_| rng.random_bool(0.8));
+                lanes.record(family, value, active);
+                for i in (0..LANES).filter(|&i| active[i]) {
+                    alone[i].constraint(family, value.0[i]);
+                }
+                seen.record(family, value.0[0]);
+            }
+            let verdict = lanes.exhausted();
+            for i in 0..LANES {
+                assert_eq!(verdict[i], alone[i].exhausted, "lane {i}, moment {moment}");
+                judged += 1;
+                exhausted += usize::from(verdict[i]);
+            }
+            if rng.random_bool(0.05) {
+                let i = rng.random_range(0..LANES);
+                let b = budget(&mut rng);
+                if rng.random_bool(0.5) {
+                    lanes.reset(i, b);
+                    alone[i] = Budgeted::new(b);
+                } else {
+                    lanes.reset_to(i, b, &seen);
+                    alone[i] = Budgeted::new(b);
+                    for f in Family::ALL {
+                        alone[i].constraint(f, seen.worst(f));
+                    }
+                }
+            }
+        }
+        assert!(
+            exhausted > judged / 10 && exhausted < judged * 9 / 10,
+            "{exhausted} of {judged}"
+        );
+    }
+}
