@@ -138,7 +138,7 @@ impl Whole {
         match contact {
             None => Control::zero(),
             Some(tc) => control_at(
-                &self.collocation.locate(auv_unit_time(t, tf, tc)),
+                &self.collocation.locate(auv_unit_time(t, tf, T::cst(tc))),
                 x,
                 self.collocation.points(),
                 3,
@@ -157,10 +157,11 @@ fn nearer<T: Real>(miss: Option<T>, value: T) -> T {
     }
 }
 
-/// Mission time `t` as the AUV's collocation coordinate over [t_c, tf]
-/// (1 when that span is empty).
+/// Mission time `t` as the AUV's collocation coordinate over [t_c, tf]:
+/// `(t − t_c) / (tf − t_c)`, 1 when that span is empty (here and in
+/// [`super::WholeFreeContact`]).
 #[inline(always)]
-fn auv_unit_time<T: Real>(t: T, tf: T, tc: f64) -> T {
+pub(super) fn auv_unit_time<T: Real>(t: T, tf: T, tc: T) -> T {
     let span = tf - tc;
     if span.re() > 0.0 {
         (t - tc) / span

@@ -17,7 +17,7 @@
 
 use super::derivatives::linearize_with;
 use super::lifted::{local_state, Block, BlockOut, Input};
-use super::whole::WholeEnd;
+use super::whole::{auv_unit_time, WholeEnd};
 use super::{box_implies, control_at, control_local, envelope, split_final_time};
 use super::{segment_inputs, Collocation, RowBudget, Transcription, Whole};
 use crate::model::State;
@@ -174,17 +174,6 @@ impl WholeFreeContact {
         self.collocation.points()
     }
 
-    /// The AUV's collocation coordinate of mission time `t ≥ t_c`:
-    /// `(t − t_c) / (tf − t_c)`, 1 when the span is empty.
-    fn auv_unit<T: Real>(t: T, tf: T, tc: T) -> T {
-        let span = tf - tc;
-        if span.re() > 0.0 {
-            (t - tc) / span
-        } else {
-            T::cst(1.0)
-        }
-    }
-
     /// t_c as the simulation uses it: at most tf (the ordering row says
     /// when it is not).
     fn contact_time<T: Real>(tf: T, tc: T) -> T {
@@ -221,7 +210,7 @@ impl Transcription for WholeFreeContact {
             }
             let uu = control_at(&self.collocation.locate(t / tf), x, d, 0);
             let ua = if moving {
-                let at = self.collocation.locate(Self::auv_unit(t, tf, tc));
+                let at = self.collocation.locate(auv_unit_time(t, tf, tc));
                 control_at(&at, x, d, 3)
             } else {
                 Control::zero()
@@ -308,7 +297,7 @@ impl WholeFreeContact {
             .min(nodes[s + 1] * tf);
         for i in grid.contact() + 1..grid.len() - 1 {
             let t = grid.time(i, tf, tc, self.dt);
-            let s = self.collocation.locate(Self::auv_unit(t, tf, tc)).index;
+            let s = self.collocation.locate(auv_unit_time(t, tf, tc)).index;
             let (left, right) = (nodes[s], nodes[s + 1]);
             if left < 1.0 {
                 hi = hi.min((t - left * tf) / (1.0 - left));
@@ -426,7 +415,7 @@ impl super::lifted::Blocks for WholeFreeContact {
         for i in grid.contact()..last {
             let m = i - grid.contact();
             let t = grid.time(i, tf, tc, self.dt);
-            let segment = self.collocation.locate(Self::auv_unit(t, tf, tc)).index;
+            let segment = self.collocation.locate(auv_unit_time(t, tf, tc)).index;
             blocks.push(Block {
                 kind: WholeBlock::Auv { m, segment },
                 inputs: step(1, m, segment),
@@ -476,7 +465,7 @@ impl super::lifted::Blocks for WholeFreeContact {
                 let (tf, tc, grid) = step_times(local);
                 let i = grid.contact() + m;
                 let t = grid.time(i, tf, tc, self.dt);
-                let at = self.collocation.segment(segment, Self::auv_unit(t, tf, tc));
+                let at = self.collocation.segment(segment, auv_unit_time(t, tf, tc));
                 let u = control_local(&at, &local[6..12]);
                 c.auv_sample(out, &s, None);
                 let next = rk4_step(&s, &u, grid.time(i + 1, tf, tc, self.dt) - t);
