@@ -87,22 +87,7 @@ impl Whole {
     #[inline(always)]
     fn step_lanes<'a>(&self, f: &mut Flight, active: Mask, point: impl Fn(usize) -> &'a [f64]) {
         let c = &self.constraints;
-        let value = c.contact(&f.pair.uaav, &f.pair.auv);
-        let (mut hit, mut after) = ([false; LANES], [false; LANES]);
-        for i in 0..LANES {
-            let slot = &mut f.slots[i];
-            if active[i] && slot.contact.is_none() {
-                let v = value.0[i];
-                if v <= 0.0 {
-                    hit[i] = true;
-                    slot.contact = Some(slot.clock.k as f64 * self.dt);
-                } else {
-                    slot.miss = Some(nearer(slot.miss, v));
-                }
-            }
-            after[i] = active[i] && slot.contact.is_some();
-        }
-        f.sink.record(Family::Contact, value, hit);
+        let after = self.contact_lanes(f, active);
         let (uu, ua) = self.controls(&mut f.slots, point);
         let (uaav, auv) = (&f.pair.uaav, &f.pair.auv);
         vehicle_rows(c, &mut f.sink, Vehicle::Uaav, (uaav, &uu), active, active);
@@ -116,6 +101,29 @@ impl Whole {
         if moving {
             f.pair.step_auv((&ua, h), after);
         }
+    }
+
+    /// Eq. 7 in the active lanes still before contact (computed only
+    /// while there is one): the row and t_c where it holds, the closest
+    /// approach where it does not. Returns the lanes after contact.
+    #[inline(always)]
+    fn contact_lanes(&self, f: &mut Flight, active: Mask) -> Mask {
+        let before: Mask = std::array::from_fn(|i| active[i] && f.slots[i].contact.is_none());
+        if before.contains(&true) {
+            let value = self.constraints.contact(&f.pair.uaav, &f.pair.auv);
+            let mut hit = [false; LANES];
+            for i in (0..LANES).filter(|&i| before[i]) {
+                let (slot, v) = (&mut f.slots[i], value.0[i]);
+                if v <= 0.0 {
+                    hit[i] = true;
+                    slot.contact = Some(slot.clock.k as f64 * self.dt);
+                } else {
+                    slot.miss = Some(nearer(slot.miss, v));
+                }
+            }
+            f.sink.record(Family::Contact, value, hit);
+        }
+        std::array::from_fn(|i| active[i] && f.slots[i].contact.is_some())
     }
 
     /// Both vehicles' controls at each lane's sampling moment (Eq. 19):
