@@ -473,15 +473,19 @@ fn whole_in_lanes_evaluates_every_point_as_alone() {
     // A moving start that the AUV must not follow before t_c.
     (near.auv.start.speed_mps, near.auv.start.theta_rad) = (3.0, 0.2);
     let moving = water_limits_apart("moving-known");
+    // An AUV over its speed limit from its start: its rows, the same at
+    // every moment before t_c, count from the first moment on.
+    let mut fast = near.clone();
+    fast.auv.start.speed_mps = fast.auv.limits.v_max + 1.0;
     let (mut checked, mut cut, mut contacts) = (0, 0, 0);
-    for (seed, s) in [&near, &apart, &moving].into_iter().enumerate() {
+    for (seed, s) in [&near, &apart, &moving, &fast].into_iter().enumerate() {
         let w = Whole::new(s, D, s.true_track());
         let (c, k) = assert_lanes_match_each(&w, seed as u64, true, |x| {
             contacts += usize::from(w.record(x).0.contact_time.is_some());
         });
         (checked, cut) = (checked + c, cut + k);
     }
-    assert_eq!(checked, 3 * (45 + 23));
+    assert_eq!(checked, 4 * (45 + 23));
     assert!(cut >= 10, "only {cut} simulations were cut short");
     assert!(
         contacts >= 20 && checked - contacts >= 20,

@@ -91,7 +91,8 @@ impl Whole {
         let (uu, ua) = self.controls(&mut f.slots, point);
         let (uaav, auv) = (&f.pair.uaav, &f.pair.auv);
         vehicle_rows(c, &mut f.sink, Vehicle::Uaav, (uaav, &uu), active, active);
-        vehicle_rows(c, &mut f.sink, Vehicle::Auv, (auv, &ua), active, active);
+        let auv_rows = Self::auv_rows_lanes(f, active, after);
+        vehicle_rows(c, &mut f.sink, Vehicle::Auv, (auv, &ua), auv_rows, auv_rows);
         let moving = after.contains(&true);
         if moving {
             pair_rows(c, &mut f.sink, uaav, auv, after);
@@ -101,6 +102,17 @@ impl Whole {
         if moving {
             f.pair.step_auv((&ua, h), after);
         }
+    }
+
+    /// Lanes whose AUV rows can change the verdict at this moment: at the
+    /// first moment, and from the contact on. Before its contact a lane's
+    /// AUV waits at its start with zero control, so its rows repeat the
+    /// first moment's values, and each family keeps only its worst value
+    /// ([`crate::transcription::Violations`]): leaving them out changes no
+    /// result.
+    #[inline(always)]
+    fn auv_rows_lanes(f: &Flight, active: Mask, after: Mask) -> Mask {
+        std::array::from_fn(|i| active[i] && (after[i] || f.slots[i].clock.k == 0))
     }
 
     /// Eq. 7 in the active lanes still before contact (computed only
