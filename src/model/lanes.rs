@@ -136,8 +136,8 @@ impl Real for Lanes {
         let mut sin = self * p;
         let mut cos = (Lanes::splat(1.0) - sin * sin).sqrt();
         if self.0.iter().any(|x| x.abs() > SMALL_ANGLE_RAD) {
-            for i in 0..LANES {
-                (sin.0[i], cos.0[i]) = self.0[i].sin_cos_small();
+            for i in (0..LANES).filter(|&i| self.0[i].abs() > SMALL_ANGLE_RAD) {
+                (sin.0[i], cos.0[i]) = self.0[i].sin_cos();
             }
         }
         (sin, cos)

@@ -92,7 +92,9 @@ impl Whole {
         let (uaav, auv) = (&f.pair.uaav, &f.pair.auv);
         vehicle_rows(c, &mut f.sink, Vehicle::Uaav, (uaav, &uu), active, active);
         let auv_rows = Self::auv_rows_lanes(f, active, after);
-        vehicle_rows(c, &mut f.sink, Vehicle::Auv, (auv, &ua), auv_rows, auv_rows);
+        if auv_rows.contains(&true) {
+            vehicle_rows(c, &mut f.sink, Vehicle::Auv, (auv, &ua), auv_rows, auv_rows);
+        }
         let moving = after.contains(&true);
         if moving {
             pair_rows(c, &mut f.sink, uaav, auv, after);
