@@ -459,9 +459,10 @@ fn phase1_in_lanes_evaluates_every_point_as_alone() {
 /// The same for the whole method: from a start 20 m above the water and
 /// 100 m from the AUV (contact in many points; the AUV, given a speed,
 /// held still until t_c, then collocated over [t_c, tf]; the pair's rows
-/// from then on), from the
-/// bundled start of the static scenario and of the moving one, each with
-/// the UAAV's limits in water apart; tf on and off the sampling grid.
+/// from then on), from the same start with the AUV over its speed limit
+/// (its rows violated before t_c), and from the bundled start of the
+/// static scenario and of the moving one, each with the UAAV's limits in
+/// water apart; tf on and off the sampling grid.
 /// Both points that make contact and points that never do (Eq. 7's row
 /// the closest approach) occur.
 #[test]
