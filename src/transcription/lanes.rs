@@ -57,6 +57,49 @@ macro_rules! lane_entry_points {
 }
 pub(super) use lane_entry_points;
 
+/// The points a lane loop works through (`evaluate_many`'s `xs`, one
+/// point of `dim` values after another, and their `budgets`), handed to
+/// the lanes in order.
+pub(super) struct Batch<'a> {
+    xs: &'a [f64],
+    dim: usize,
+    budgets: &'a [f64],
+    handed: usize,
+}
+
+impl<'a> Batch<'a> {
+    pub(super) fn new(xs: &'a [f64], dim: usize, budgets: &'a [f64]) -> Self {
+        Batch {
+            xs,
+            dim,
+            budgets,
+            handed: 0,
+        }
+    }
+
+    /// The next point not yet handed to a lane, if any.
+    #[inline(always)]
+    pub(super) fn take(&mut self) -> Option<usize> {
+        let p = self.handed;
+        (p < self.budgets.len()).then(|| {
+            self.handed += 1;
+            p
+        })
+    }
+
+    /// Point `p`'s values.
+    #[inline(always)]
+    pub(super) fn point(&self, p: usize) -> &'a [f64] {
+        &self.xs[p * self.dim..(p + 1) * self.dim]
+    }
+
+    /// Point `p`'s budget.
+    #[inline(always)]
+    pub(super) fn budget(&self, p: usize) -> f64 {
+        self.budgets[p]
+    }
+}
+
 /// Which vehicle's rows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(super) enum Vehicle {

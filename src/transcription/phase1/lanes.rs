@@ -13,8 +13,8 @@
 
 use super::{control_at, Phase1, Phase1End};
 use crate::model::{rk4_step_from, Attitude, Control, Family, Lanes, Mask, State, LANES};
-use crate::transcription::lanes::Vehicle;
 use crate::transcription::lanes::{lane_controls, lane_entry_points, surface_rows, vehicle_rows};
+use crate::transcription::lanes::{Batch, Vehicle};
 use crate::transcription::violations::{BudgetedLanes, Violations};
 use crate::transcription::Transcription;
 
@@ -52,30 +52,28 @@ lane_entry_points!(Phase1);
 impl Phase1 {
     #[inline(always)]
     fn lanes_body(&self, xs: &[f64], budgets: &[f64], out: &mut [nlp::Evaluation]) {
-        let n = 3 * self.collocation.points();
-        let point = |p: usize| &xs[p * n..(p + 1) * n];
+        let mut batch = Batch::new(xs, 3 * self.collocation.points(), budgets);
         let mut flight = Flight::new(self);
-        let mut queued = 0..budgets.len();
         for i in 0..LANES {
-            flight.load(self, i, queued.next(), budgets);
+            flight.load(self, i, batch.take(), &batch);
         }
         loop {
             let exhausted = flight.sink.exhausted();
             for i in (0..LANES).filter(|&i| exhausted[i]) {
                 if let Some(p) = flight.point[i] {
-                    out[p] = flight.evaluation(self, i, None, point(p));
-                    flight.load(self, i, queued.next(), budgets);
+                    out[p] = flight.evaluation(self, i, None, batch.point(p));
+                    flight.load(self, i, batch.take(), &batch);
                 }
             }
             if !flight.point.iter().any(Option::is_some) {
                 break;
             }
-            let moment = self.step_lanes(&mut flight, point);
+            let moment = self.step_lanes(&mut flight, &batch);
             for i in 0..LANES {
                 if let (Some(p), true) = (flight.point[i], moment.last[i]) {
                     let contact_time = moment.hit[i].then(|| flight.k[i] as f64 * self.dt);
-                    out[p] = flight.evaluation(self, i, contact_time, point(p));
-                    flight.load(self, i, queued.next(), budgets);
+                    out[p] = flight.evaluation(self, i, contact_time, batch.point(p));
+                    flight.load(self, i, batch.take(), &batch);
                 } else if moment.continuing[i] {
                     flight.k[i] += 1;
                 }
@@ -87,9 +85,9 @@ impl Phase1 {
     /// 2–3, 5, 11–12, and Eq. 7 when it is the last), then its RK4 step and
     /// Eq. 6 over the interval where the simulation goes on.
     #[inline(always)]
-    fn step_lanes<'a>(&self, f: &mut Flight, point: impl Fn(usize) -> &'a [f64]) -> Moment {
+    fn step_lanes(&self, f: &mut Flight, batch: &Batch) -> Moment {
         let active: Mask = f.point.map(|p| p.is_some());
-        let u = self.controls(f, active, point);
+        let u = self.controls(f, active, batch);
         let contact = self
             .constraints
             .contact(&f.uaav, &self.auv0.lift::<Lanes>());
@@ -128,12 +126,7 @@ impl Phase1 {
     /// The UAAV's control in every active lane, from its depth (Eqs.
     /// 18–19); zero in idle lanes.
     #[inline(always)]
-    fn controls<'a>(
-        &self,
-        f: &mut Flight,
-        active: Mask,
-        point: impl Fn(usize) -> &'a [f64],
-    ) -> Control<Lanes> {
+    fn controls(&self, f: &mut Flight, active: Mask, batch: &Batch) -> Control<Lanes> {
         let d = self.collocation.points();
         let mut channels = [[0.0; LANES]; 3];
         for i in 0..LANES {
@@ -142,7 +135,7 @@ impl Phase1 {
             };
             let u = self.unit_height(f.uaav.position[2].0[i]);
             let segment = self.collocation.locate_from(&mut f.below[i], u);
-            let u = control_at(&segment, point(p), d, 0);
+            let u = control_at(&segment, batch.point(p), d, 0);
             (channels[0][i], channels[1][i], channels[2][i]) = (u.q, u.r, u.a);
         }
         lane_controls(&channels)
@@ -172,13 +165,13 @@ impl Flight {
 
     /// Starts point `p` in lane `i` (or leaves the lane idle), its sink
     /// holding the AUV's rows as the scalar simulation's first rows.
-    fn load(&mut self, phase: &Phase1, i: usize, p: Option<usize>, budgets: &[f64]) {
+    fn load(&mut self, phase: &Phase1, i: usize, p: Option<usize>, batch: &Batch) {
         self.point[i] = p;
         let Some(p) = p else { return };
         (self.k[i], self.miss[i], self.below[i]) = (0, f64::INFINITY, 0);
         self.uaav.set_lane(i, &phase.uaav0);
         self.attitude.set_lane(i, &Attitude::of(&phase.uaav0));
-        self.sink.reset_to(i, budgets[p], &self.auv_rows);
+        self.sink.reset_to(i, batch.budget(p), &self.auv_rows);
     }
 
     /// Lane `i`'s evaluation, its simulation ended with `contact_time`:

@@ -18,7 +18,7 @@
 use super::{control_at, Phase2, Strike};
 use crate::model::{Control, Lanes, Mask, LANES};
 use crate::transcription::lanes::{lane_entry_points, pair_rows, vehicle_rows, Clock};
-use crate::transcription::lanes::{PairControls, PairFlight, Vehicle};
+use crate::transcription::lanes::{Batch, PairControls, PairFlight, Vehicle};
 use crate::transcription::Transcription;
 
 /// What a lane holds: a point of the batch and how far its simulation
@@ -42,32 +42,30 @@ lane_entry_points!(Phase2);
 impl Phase2 {
     #[inline(always)]
     fn lanes_body(&self, xs: &[f64], budgets: &[f64], out: &mut [nlp::Evaluation]) {
-        let n = 6 * self.collocation.points() + 1;
-        let point = |p: usize| &xs[p * n..(p + 1) * n];
+        let mut batch = Batch::new(xs, 6 * self.collocation.points() + 1, budgets);
         let mut flight = Flight::new(&self.uaav0, &self.auv0, Slot::IDLE);
-        let mut queued = 0..budgets.len();
         for i in 0..LANES {
-            flight.load(self, i, queued.next(), point, budgets);
+            flight.load(self, i, batch.take(), &batch);
         }
         loop {
             let exhausted = flight.sink.exhausted();
             for i in (0..LANES).filter(|&i| exhausted[i]) {
                 if let Some(p) = flight.slots[i].point {
-                    out[p] = flight.finish(self, i, point(p));
-                    flight.load(self, i, queued.next(), point, budgets);
+                    out[p] = flight.finish(self, i, batch.point(p));
+                    flight.load(self, i, batch.take(), &batch);
                 }
             }
             let active: Mask = flight.slots.map(|s| s.point.is_some());
             if !active.contains(&true) {
                 break;
             }
-            self.step_lanes(&mut flight, active, point);
+            self.step_lanes(&mut flight, active, &batch);
             for i in 0..LANES {
                 let slot = &mut flight.slots[i];
                 match slot.point {
                     Some(p) if slot.clock.k == slot.clock.whole => {
-                        out[p] = flight.finish(self, i, point(p));
-                        flight.load(self, i, queued.next(), point, budgets);
+                        out[p] = flight.finish(self, i, batch.point(p));
+                        flight.load(self, i, batch.take(), &batch);
                     }
                     Some(_) => slot.clock.k += 1,
                     None => {}
@@ -79,13 +77,8 @@ impl Phase2 {
     /// One sampling moment of every active lane: its rows (Eqs. 3–5, 9–13,
     /// and Eq. 6 over the interval), then its RK4 step.
     #[inline(always)]
-    fn step_lanes<'a>(
-        &self,
-        flight: &mut Flight,
-        active: Mask,
-        point: impl Fn(usize) -> &'a [f64],
-    ) {
-        let (uu, ua) = self.controls(&mut flight.slots, self.dt, point);
+    fn step_lanes(&self, flight: &mut Flight, active: Mask, batch: &Batch) {
+        let (uu, ua) = self.controls(&mut flight.slots, self.dt, batch);
         let (c, f) = (&self.constraints, &mut *flight);
         let (uaav, auv) = (&f.pair.uaav, &f.pair.auv);
         vehicle_rows(c, &mut f.sink, Vehicle::Uaav, (uaav, &uu), active, active);
@@ -99,11 +92,11 @@ impl Phase2 {
     /// Both vehicles' controls at each lane's sampling moment (Eq. 19), on
     /// its point's own collocation over its own tf2; zero in idle lanes.
     #[inline(always)]
-    fn controls<'a>(
+    fn controls(
         &self,
         slots: &mut [Slot; LANES],
         dt: f64,
-        point: impl Fn(usize) -> &'a [f64],
+        batch: &Batch,
     ) -> (Control<Lanes>, Control<Lanes>) {
         let c = &self.collocation;
         let d = c.points();
@@ -113,8 +106,8 @@ impl Phase2 {
             let u = slot.clock.k as f64 * dt / slot.clock.tf;
             let segment = c.locate_from(&mut slot.below, u);
             let (uaav, auv) = (
-                control_at(&segment, point(p), d, 0),
-                control_at(&segment, point(p), d, 3),
+                control_at(&segment, batch.point(p), d, 0),
+                control_at(&segment, batch.point(p), d, 3),
             );
             controls.set(i, uaav, auv);
         }
@@ -133,21 +126,14 @@ impl Slot {
 
 impl Flight {
     /// Starts point `p` in lane `i` (or leaves the lane idle).
-    fn load<'a>(
-        &mut self,
-        phase: &Phase2,
-        i: usize,
-        p: Option<usize>,
-        point: impl Fn(usize) -> &'a [f64],
-        budgets: &[f64],
-    ) {
+    fn load(&mut self, phase: &Phase2, i: usize, p: Option<usize>, batch: &Batch) {
         let slot = &mut self.slots[i];
         slot.point = p;
         let Some(p) = p else { return };
-        let tf = point(p)[6 * phase.collocation.points()];
+        let tf = batch.point(p)[6 * phase.collocation.points()];
         (slot.clock, slot.below) = (Clock::start(tf, phase.dt), 0);
         self.pair.set_lane(i, &phase.uaav0, &phase.auv0);
-        self.sink.reset(i, budgets[p]);
+        self.sink.reset(i, batch.budget(p));
     }
 
     /// The strike's rows of lane `i` (scalar code, as in

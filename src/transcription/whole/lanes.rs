@@ -20,7 +20,7 @@
 use super::{auv_unit_time, control_at, nearer, Whole, WholeEnd};
 use crate::model::{Control, Family, Lanes, Mask, LANES};
 use crate::transcription::lanes::{lane_entry_points, pair_rows, vehicle_rows, Clock};
-use crate::transcription::lanes::{PairControls, PairFlight, Vehicle};
+use crate::transcription::lanes::{Batch, PairControls, PairFlight, Vehicle};
 use crate::transcription::Transcription;
 
 /// What a lane holds: a point of the batch and how far its simulation
@@ -50,12 +50,10 @@ lane_entry_points!(Whole);
 impl Whole {
     #[inline(always)]
     fn lanes_body(&self, xs: &[f64], budgets: &[f64], out: &mut [nlp::Evaluation]) {
-        let n = 6 * self.collocation.points() + 1;
-        let point = |p: usize| &xs[p * n..(p + 1) * n];
+        let mut batch = Batch::new(xs, 6 * self.collocation.points() + 1, budgets);
         let mut flight = Flight::new(&self.uaav0, &self.auv0, Slot::IDLE);
-        let mut queued = 0..budgets.len();
         for i in 0..LANES {
-            flight.load(self, i, queued.next(), point, budgets);
+            flight.load(self, i, batch.take(), &batch);
         }
         loop {
             // The scalar loop's check before each moment: a lane cut short
@@ -65,15 +63,15 @@ impl Whole {
                 let slot = &flight.slots[i];
                 let Some(p) = slot.point else { continue };
                 if exhausted[i] || slot.clock.k > slot.clock.whole {
-                    out[p] = flight.finish(self, i, point(p), !exhausted[i]);
-                    flight.load(self, i, queued.next(), point, budgets);
+                    out[p] = flight.finish(self, i, batch.point(p), !exhausted[i]);
+                    flight.load(self, i, batch.take(), &batch);
                 }
             }
             let active: Mask = flight.slots.map(|s| s.point.is_some());
             if !active.contains(&true) {
                 break;
             }
-            self.step_lanes(&mut flight, active, point);
+            self.step_lanes(&mut flight, active, &batch);
             for slot in flight.slots.iter_mut().filter(|s| s.point.is_some()) {
                 slot.clock.k += 1;
             }
@@ -85,10 +83,10 @@ impl Whole {
     /// 13) after contact, then the UAAV's RK4 step with Eq. 6 over the
     /// interval and the AUV's step in the lanes after contact.
     #[inline(always)]
-    fn step_lanes<'a>(&self, f: &mut Flight, active: Mask, point: impl Fn(usize) -> &'a [f64]) {
+    fn step_lanes(&self, f: &mut Flight, active: Mask, batch: &Batch) {
         let c = &self.constraints;
         let after = self.contact_lanes(f, active);
-        let (uu, ua) = self.controls(&mut f.slots, point);
+        let (uu, ua) = self.controls(&mut f.slots, batch);
         let (uaav, auv) = (&f.pair.uaav, &f.pair.auv);
         vehicle_rows(c, &mut f.sink, Vehicle::Uaav, (uaav, &uu), active, active);
         let auv_rows = Self::auv_rows_lanes(f, active, after);
@@ -144,10 +142,10 @@ impl Whole {
     /// the UAAV's collocated by t/tf, the AUV's zero before contact and
     /// collocated over [t_c, tf] after it; zero in idle lanes.
     #[inline(always)]
-    fn controls<'a>(
+    fn controls(
         &self,
         slots: &mut [Slot; LANES],
-        point: impl Fn(usize) -> &'a [f64],
+        batch: &Batch,
     ) -> (Control<Lanes>, Control<Lanes>) {
         let c = &self.collocation;
         let d = c.points();
@@ -156,12 +154,12 @@ impl Whole {
             let Some(p) = slot.point else { continue };
             let (t, tf) = (slot.clock.k as f64 * self.dt, slot.clock.tf);
             let segment = c.locate_from(&mut slot.uaav_below, t / tf);
-            let uaav = control_at(&segment, point(p), d, 0);
+            let uaav = control_at(&segment, batch.point(p), d, 0);
             let auv = match slot.contact {
                 None => Control::zero(),
                 Some(tc) => {
                     let u = auv_unit_time(t, tf, tc);
-                    control_at(&c.locate_from(&mut slot.auv_below, u), point(p), d, 3)
+                    control_at(&c.locate_from(&mut slot.auv_below, u), batch.point(p), d, 3)
                 }
             };
             controls.set(i, uaav, auv);
@@ -184,22 +182,15 @@ impl Slot {
 
 impl Flight {
     /// Starts point `p` in lane `i` (or leaves the lane idle).
-    fn load<'a>(
-        &mut self,
-        whole: &Whole,
-        i: usize,
-        p: Option<usize>,
-        point: impl Fn(usize) -> &'a [f64],
-        budgets: &[f64],
-    ) {
+    fn load(&mut self, whole: &Whole, i: usize, p: Option<usize>, batch: &Batch) {
         let slot = &mut self.slots[i];
         slot.point = p;
         let Some(p) = p else { return };
-        let tf = point(p)[6 * whole.collocation.points()];
+        let tf = batch.point(p)[6 * whole.collocation.points()];
         (slot.clock, slot.uaav_below, slot.auv_below) = (Clock::start(tf, whole.dt), 0, 0);
         (slot.contact, slot.miss) = (None, None);
         self.pair.set_lane(i, &whole.uaav0, &whole.auv0);
-        self.sink.reset(i, budgets[p]);
+        self.sink.reset(i, batch.budget(p));
     }
 
     /// Lane `i`'s evaluation (scalar code on its plain states): when
