@@ -29,9 +29,11 @@ use crate::lifted_qp::{
     convexify, quadratic_form, solve_qp, solve_qp_kept, Hint, KeptSolver, QpData, QpSolution,
 };
 use crate::model::{norm, term_ranges, Values};
+use crate::settings::INEXACT_FORCING;
 use crate::{IterationRecord, Outcome, Settings, Timing};
 use nlp::Status;
 use nlp::{Error, HessianBlock, Lifted, Multipliers, Observer, RowValues, Solution, SparseModel};
+use std::borrow::Cow;
 use std::cmp::Ordering;
 use std::time::Instant;
 
@@ -244,6 +246,12 @@ struct Run<'a, P: ?Sized> {
     /// Steps accepted since the last rejection or failure
     /// (`Settings::regrow_delay`).
     accepted_since_rejection: usize,
+    /// The last subproblem's predicted merit reduction (∞ before the
+    /// first): [`Settings::subproblem_tolerance_far`]'s progress.
+    last_predicted: f64,
+    /// Set once an inexact subproblem's step has looked stationary: every
+    /// later subproblem is solved to `Settings::subproblem_tolerance`.
+    exact: bool,
 }
 
 impl<'a, P: Lifted + ?Sized> Run<'a, P> {
@@ -286,6 +294,8 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             last_step: None,
             last_multipliers: Vec::new(),
             accepted_since_rejection: usize::MAX,
+            last_predicted: f64::INFINITY,
+            exact: false,
         })
     }
 
@@ -438,7 +448,8 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             step,
             multipliers: &self.last_multipliers,
         };
-        let (qp, kept) = solve_qp_kept(&self.current.model, &data, self.settings, &hint)?;
+        let settings = self.subproblem_settings();
+        let (qp, kept) = solve_qp_kept(&self.current.model, &data, &settings, &hint)?;
         let mut kept = self.settings.correction_keeps_solver.then_some(kept);
         let data = data_owned(&data);
         self.timing.subproblem_setup_s += qp.setup_time_s;
@@ -453,6 +464,7 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
         self.last_multipliers
             .clone_from(&qp.multipliers.inequalities);
         let predicted = self.predicted_reduction(&d);
+        self.last_predicted = predicted.max(0.0);
         let n = self.problem.dim();
         let binding = (0..n).any(|j| {
             (qp.z[j] >= 0.999 * radius && step_upper[j] >= radius)
@@ -464,6 +476,9 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
         let (x, crossing) = self.trial_point(&d, &limits, &qp);
         let stationary =
             !binding && (predicted <= tolerance || step_norm <= self.settings.step_tolerance);
+        if stationary && settings.subproblem_tolerance > self.settings.subproblem_tolerance {
+            return self.again_exactly(k, &qp);
+        }
         if stationary && !crossing {
             let status = self.on_stationary();
             return Ok((self.record(k, radius, false, f64::NAN, &qp), status));
@@ -524,6 +539,37 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             backtracks,
             ..first
         };
+        Ok((record, status))
+    }
+
+    /// The settings of this iteration's subproblem: its tolerance by
+    /// [`Settings::subproblem_tolerance_far`].
+    fn subproblem_settings(&self) -> Cow<'a, Settings> {
+        let (tight, far) = (
+            self.settings.subproblem_tolerance,
+            self.settings.subproblem_tolerance_far,
+        );
+        if far <= tight || self.exact {
+            return Cow::Borrowed(self.settings);
+        }
+        let progress = self.last_predicted / (1.0 + self.current.values.objective.abs());
+        let mut settings = self.settings.clone();
+        settings.subproblem_tolerance = (INEXACT_FORCING * progress).clamp(tight, far);
+        Cow::Owned(settings)
+    }
+
+    /// Iteration `k` again with its subproblem, and every later one,
+    /// solved to [`Settings::subproblem_tolerance`], after the inexact `qp`
+    /// gave a step that looks stationary; its record counts both solves.
+    fn again_exactly(
+        &mut self,
+        k: usize,
+        qp: &QpSolution,
+    ) -> Result<(IterationRecord, Option<Status>), Error> {
+        self.exact = true;
+        let (mut record, status) = self.iteration(k)?;
+        record.subproblem_iterations += qp.iterations;
+        record.subproblem_time_s += qp.setup_time_s + qp.solve_time_s;
         Ok((record, status))
     }
 

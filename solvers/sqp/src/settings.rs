@@ -2,6 +2,11 @@
 
 use nlp::{Error, Status};
 
+/// The forcing factor of [`Settings::subproblem_tolerance_far`]: a
+/// subproblem is solved a hundred times more finely than the relative
+/// progress its predecessor predicted.
+pub const INEXACT_FORCING: f64 = 0.01;
+
 /// Settings of [`crate::solve`].
 ///
 /// Step lengths are measured in *scaled* variables: variable `j` is divided
@@ -157,6 +162,19 @@ pub struct Settings {
     /// `tol_gap_rel`, `tol_feas`; dimensionless, on data the solver
     /// normalises). Default `1e-9`.
     pub subproblem_tolerance: f64,
+    /// Inexact subproblems far from a solution ([`crate::solve_lifted`]):
+    /// above `subproblem_tolerance`, each iteration's subproblem is solved
+    /// to `clamp([`INEXACT_FORCING`] · p / (1 + |J|), subproblem_tolerance,
+    /// this)`, `p` the previous iteration's predicted merit reduction, so
+    /// that Clarabel's accuracy follows the progress still to be made (an
+    /// inexact Newton forcing term); once a step looks stationary at a
+    /// looser tolerance, it and every later subproblem are solved at
+    /// `subproblem_tolerance`. At or below `subproblem_tolerance`, every
+    /// subproblem is solved to that. Default `0` (off): on Hock–Schittkowski
+    /// problems the looser steps end the solve less accurately (HS43 to
+    /// 7e-6 instead of 1e-8) or stall it (HS71); the benchmark turns it on
+    /// where it measured faster (its README, "Inexact subproblems").
+    pub subproblem_tolerance_far: f64,
     /// Threads Clarabel may use (`0` lets it choose). Default `1`: solves
     /// usually run side by side.
     pub subproblem_threads: u32,
@@ -254,6 +272,7 @@ impl Default for Settings {
             max_subproblem_failures: 3,
             subproblem_max_iterations: 200,
             subproblem_tolerance: 1e-9,
+            subproblem_tolerance_far: 0.0,
             subproblem_threads: 1,
             stall_iterations: 10,
             stall_tolerance: 1e-3,
@@ -429,6 +448,9 @@ impl Settings {
         if !(self.subproblem_tolerance > 0.0 && self.subproblem_tolerance < 1.0) {
             return Err(invalid("subproblem_tolerance", "must lie in (0, 1)"));
         }
+        if !(self.subproblem_tolerance_far >= 0.0 && self.subproblem_tolerance_far < 1.0) {
+            return Err(invalid("subproblem_tolerance_far", "must lie in [0, 1)"));
+        }
         if !(self.stall_tolerance.is_finite() && self.stall_tolerance >= 0.0) {
             return Err(invalid("stall_tolerance", "must be finite and >= 0"));
         }
@@ -536,6 +558,13 @@ mod tests {
                 "subproblem_tolerance",
                 Settings {
                     subproblem_tolerance: 0.0,
+                    ..Default::default()
+                },
+            ),
+            (
+                "subproblem_tolerance_far",
+                Settings {
+                    subproblem_tolerance_far: f64::NAN,
                     ..Default::default()
                 },
             ),

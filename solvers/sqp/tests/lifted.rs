@@ -954,3 +954,52 @@ fn correcting_accepted_steps_follows_a_curved_edge_in_fewer_iterations() {
         plain_log.len()
     );
 }
+
+/// A solve from `start` with `far` as `subproblem_tolerance_far` (the
+/// [`accurate`] settings otherwise).
+fn with_tolerance_far<P: Lifted>(p: &P, start: &[f64], far: f64) -> Outcome {
+    let settings = Settings {
+        subproblem_tolerance_far: far,
+        ..accurate()
+    };
+    solve_lifted(p, start, &settings, &mut Trace).unwrap()
+}
+
+/// Inexact subproblems far from a solution (`subproblem_tolerance_far`)
+/// still converge, feasible, near the optimum: HS35, HS39 and HS43 to
+/// 1e-5 in J (the exact solves reach 1e-8–2e-7, above), the lifted
+/// pendulum to 1e-6 of the exact solve's J. On these small problems they
+/// save no Clarabel iterations (HS35 40 against 40, HS43 136 against
+/// 137, the pendulum 73 against 47) and HS71 stalls 0.23 above its
+/// optimum (the README's "Inexact subproblems"); their gain is measured
+/// on the benchmark's transcriptions.
+#[test]
+fn inexact_subproblems_still_converge_near_the_optimum() {
+    let inexact = 1e-6;
+    let cases = [
+        (
+            "hs35",
+            with_tolerance_far(&Hs35::problem(), &Hs35::START, inexact),
+            1.0 / 9.0 + Hs35::SHIFT,
+        ),
+        (
+            "hs39",
+            with_tolerance_far(&Hs39::problem(), &Hs39::START, inexact),
+            -1.0 + Hs39::SHIFT,
+        ),
+        (
+            "hs43",
+            with_tolerance_far(&Hs43::problem(), &Hs43::START, inexact),
+            -44.0 + Hs43::SHIFT,
+        ),
+    ];
+    for (name, outcome, optimum) in cases {
+        assert_eq!(outcome.solution.status, Status::Converged, "{name}");
+        assert_at_optimum(&outcome, optimum, 1e-5);
+    }
+    let pendulum = Pendulum::new().lifted();
+    let exact = with_tolerance_far(&pendulum, &[0.0, 0.0], 0.0);
+    let loose = with_tolerance_far(&pendulum, &[0.0, 0.0], inexact);
+    assert_eq!(loose.solution.status, Status::Converged);
+    assert_at_optimum(&loose, exact.objective, 1e-6 * exact.objective);
+}
