@@ -71,6 +71,10 @@ fn apply(variant: &str, sqp: &mut uaav_auv_bench::scenario::SqpSettings) {
             "radius-0.03" => settings.trust_radius_initial = 0.03,
             "radius-0.3" => settings.trust_radius_initial = 0.3,
             "radius-0.01" => settings.trust_radius_initial = 0.01,
+            "j2-far-0" => sqp.refinement.j2_subproblem_tolerance_far = 0.0,
+            "j2-far-1e-5" => sqp.refinement.j2_subproblem_tolerance_far = 1e-5,
+            "j2-far-1e-7" => sqp.refinement.j2_subproblem_tolerance_far = 1e-7,
+            "phase1-far-1e-6" => settings.subproblem_tolerance_far = 1e-6,
             "phase2-radius-0.1" => sqp.refinement.phase2_trust_radius_initial = 0.1,
             "phase2-radius-0.01" => sqp.refinement.phase2_trust_radius_initial = 0.01,
             "stall-tol-3e-3" => settings.stall_tolerance = 3e-3,
@@ -186,6 +190,7 @@ fn main() {
         apply(variant, &mut edited.sqp);
         let (mut phase1, mut phase2, mut at_bound) = (Phase::default(), Phase::default(), 0);
         let mut between = [0.0_f64; 4];
+        let mut misses = Vec::new();
         for (run, pso) in &runs {
             let record = if whole {
                 refine_whole(&edited, run, pso)
@@ -195,7 +200,11 @@ fn main() {
             let record = record.expect("the refinement runs");
             let o = &record.outcome;
             let gap = o.j2_planned.or(o.j2).map(|j| j - scenario.lower_bound_m());
-            at_bound += usize::from(o.feasible && gap.is_some_and(|g| g <= 1e-3));
+            let hit = o.feasible && gap.is_some_and(|g| g <= 1e-3);
+            at_bound += usize::from(hit);
+            if !hit {
+                misses.push(run.seed);
+            }
             for (w, f) in between.iter_mut().zip(BETWEEN) {
                 *w = w.max(o.between_samples.worst(f));
             }
@@ -205,7 +214,7 @@ fn main() {
             }
         }
         println!(
-            "{} — {variant}: {at_bound}/{seeds} at the bound; worst between samples: \
+            "{} — {variant}: {at_bound}/{seeds} at the bound (misses: seeds {misses:?}); worst between samples: \
              Eq. 9 {:.3}, Eq. 11 {:.3}, Eq. 12 {:.3}, Eq. 13 {:.3} m",
             scenario.name, between[0], between[1], between[2], between[3]
         );

@@ -419,6 +419,17 @@ pub struct Refinement {
     /// README).
     #[serde(default = "phase2_radius")]
     pub phase2_trust_radius_initial: f64,
+    /// The `sqp::Settings::subproblem_tolerance_far` of the stages that
+    /// minimise J2, phase 2 and the whole method:
+    /// their subproblems solved as loosely as this while far from a
+    /// solution (phase 1 keeps the scenario's `sqp.subproblem_tolerance_far`,
+    /// 0 by default: every subproblem at `sqp.subproblem_tolerance`).
+    /// Default 1e-6 (measured on 30 seeds: phase 2's median 10–45 % faster
+    /// on seven scenarios, the whole method's 17–45 % on four, as many
+    /// runs at the bound; phase 1 faster too but ending on a later contact,
+    /// median tf1 0.04–0.43 s longer; README, "Inexact subproblems").
+    #[serde(default = "tolerance_far")]
+    pub j2_subproblem_tolerance_far: f64,
     /// Phase 1's second-order refinement tries a rejected step's halvings
     /// before its second-order correction (`sqp::Settings::halvings_first`
     /// for that stage; phase 2 and the whole method keep the scenario's
@@ -465,7 +476,7 @@ pub struct Refinement {
 }
 
 impl Refinement {
-    const KEYS: [&'static str; 15] = [
+    const KEYS: [&'static str; 16] = [
         "constraint_rows",
         "starts",
         "chain_phase1",
@@ -475,6 +486,7 @@ impl Refinement {
         "whole_retime_factors",
         "stop_at_bound_m",
         "phase2_trust_radius_initial",
+        "j2_subproblem_tolerance_far",
         "phase1_halvings_first",
         "phase1_correction_below_ratio",
         "phase1_correction_rounds",
@@ -549,6 +561,10 @@ fn stop_at_bound() -> f64 {
 
 fn phase2_radius() -> f64 {
     0.03
+}
+
+fn tolerance_far() -> f64 {
+    1e-6
 }
 
 fn retime_factors() -> Vec<f64> {
