@@ -5,7 +5,7 @@ use nlp::{Error, Status};
 /// The forcing factor of [`Settings::subproblem_tolerance_far`]: a
 /// subproblem is solved a hundred times more finely than the relative
 /// progress its predecessor predicted.
-pub const INEXACT_FORCING: f64 = 0.01;
+pub(crate) const INEXACT_FORCING: f64 = 0.01;
 
 /// Settings of [`crate::solve`].
 ///
@@ -164,15 +164,15 @@ pub struct Settings {
     pub subproblem_tolerance: f64,
     /// Inexact subproblems far from a solution ([`crate::solve_lifted`]):
     /// above `subproblem_tolerance`, each iteration's subproblem is solved
-    /// to `clamp([`INEXACT_FORCING`] · p / (1 + |J|), subproblem_tolerance,
-    /// this)`, `p` the previous iteration's predicted merit reduction, so
+    /// to `clamp(0.01 · p / (1 + |J|), subproblem_tolerance, this)`, `p`
+    /// the previous iteration's predicted merit reduction, so
     /// that Clarabel's accuracy follows the progress still to be made (an
     /// inexact Newton forcing term); once a step looks stationary at a
     /// looser tolerance, it and every later subproblem are solved at
     /// `subproblem_tolerance`. At or below `subproblem_tolerance`, every
     /// subproblem is solved to that. Default `0` (off): on Hock–Schittkowski
     /// problems the looser steps end the solve less accurately (HS43 to
-    /// 7e-6 instead of 1e-8) or stall it (HS71); the benchmark turns it on
+    /// 7e-6 in J instead of 6e-9) or stall it (HS71); the benchmark turns it on
     /// where it measured faster (its README, "Inexact subproblems").
     pub subproblem_tolerance_far: f64,
     /// Threads Clarabel may use (`0` lets it choose). Default `1`: solves

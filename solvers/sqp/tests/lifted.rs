@@ -967,7 +967,7 @@ fn with_tolerance_far<P: Lifted>(p: &P, start: &[f64], far: f64) -> Outcome {
 
 /// Inexact subproblems far from a solution (`subproblem_tolerance_far`)
 /// still converge, feasible, near the optimum: HS35, HS39 and HS43 to
-/// 1e-5 in J (the exact solves reach 1e-8–2e-7, above), the lifted
+/// 1e-5 in J (the exact solves of HS35 and HS43 reach 8e-9 and 6e-9), the lifted
 /// pendulum to 1e-6 of the exact solve's J. On these small problems they
 /// save no Clarabel iterations (HS35 40 against 40, HS43 136 against
 /// 137, the pendulum 73 against 47) and HS71 stalls 0.23 above its
