@@ -967,9 +967,9 @@ fn with_tolerance_far<P: Lifted>(p: &P, start: &[f64], far: f64) -> Outcome {
 
 /// Inexact subproblems far from a solution (`subproblem_tolerance_far`)
 /// still converge, feasible, near the optimum: HS35, HS39 and HS43 to
-/// 1e-5 in J (the exact solves of HS35 and HS43 reach 8e-9 and 6e-9), the lifted
-/// pendulum to 1e-6 of the exact solve's J. On these small problems they
-/// save no Clarabel iterations (HS35 40 against 40, HS43 136 against
+/// 1e-5 in J (the exact solves of HS35 and HS43 reach 8e-9 and 6e-9),
+/// the lifted pendulum to 1e-6 of the exact solve's J, not to its bits.
+/// On these small problems they save no Clarabel iterations (HS35 40 against 40, HS43 136 against
 /// 137, the pendulum 73 against 47) and HS71 stalls 0.23 above its
 /// optimum (the README's "Inexact subproblems"); their gain is measured
 /// on the benchmark's transcriptions.
@@ -1002,4 +1002,7 @@ fn inexact_subproblems_still_converge_near_the_optimum() {
     let loose = with_tolerance_far(&pendulum, &[0.0, 0.0], inexact);
     assert_eq!(loose.solution.status, Status::Converged);
     assert_at_optimum(&loose, exact.objective, 1e-6 * exact.objective);
+    // The setting takes effect: the loose solves end elsewhere (8.9e-9
+    // above the exact J), which an ignored setting would not.
+    assert_ne!(loose.objective.to_bits(), exact.objective.to_bits());
 }
