@@ -45,8 +45,10 @@
 //!
 //! μ only grows: by [`Settings::penalty_growth`] when a subproblem keeps a
 //! constraint violated although the trust region does not bind (so the
-//! penalty, not the step length, chose the violation), and when an
-//! infeasible point is stationary for the model. A solve starting from a
+//! penalty, not the step length, chose the violation; the second-order
+//! solver also asks that the subproblem's multipliers sum to about μ, as
+//! they do when its slack is priced at μ and not left by Clarabel's
+//! tolerance), and when an infeasible point is stationary for the model. A solve starting from a
 //! small μ therefore recovers; a very large μ is safe too, thanks to the
 //! correction step and to quasi-Newton pairs being taken only from
 //! non-elastic steps.

@@ -13,6 +13,9 @@ pub struct IterationRecord {
     /// Trust radius the subproblem was solved with (∞-norm, scaled
     /// variables).
     pub trust_radius: f64,
+    /// Exact-penalty weight μ of the merit after this iteration, which
+    /// may have grown it (objective units per constraint unit).
+    pub penalty: f64,
     /// The trial step was accepted.
     pub accepted: bool,
     /// Actual over predicted merit reduction; `NaN` when no trial point was

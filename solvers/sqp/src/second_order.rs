@@ -206,6 +206,22 @@ fn data_owned(data: &QpData<'_>) -> OwnedQpData {
     }
 }
 
+/// Whether the subproblem's elastic slack is priced at the penalty: its
+/// inequality multipliers sum to `μ` (within [`PRICED`]), as they must
+/// when the slack is positive (the slack's cost `μ` is the sum of the
+/// multipliers of the rows it relaxes, plus its own bound's multiplier,
+/// zero when it is positive). A slack above the feasibility tolerance
+/// with multipliers well below `μ` is the interior-point solve's
+/// inaccuracy, not a sign that `μ` is too small; growing `μ` on it
+/// makes the merit reject steps for violations of 10⁻⁵ (README, "The
+/// penalty grows only when it binds").
+fn penalty_priced(qp: &QpSolution, penalty: f64) -> bool {
+    qp.multipliers.inequalities.iter().sum::<f64>() >= PRICED * penalty
+}
+
+/// The share of the penalty the multipliers of a priced slack reach.
+const PRICED: f64 = 0.99;
+
 /// ℓ∞ exact-penalty merit.
 fn merit(v: &Values, penalty: f64) -> f64 {
     v.objective + penalty * v.max_violation
@@ -522,7 +538,8 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
         };
         self.radius = self.next_radius(ratio, taken, binding);
         let margin = self.settings.row_margin;
-        if qp.sigma > self.settings.feasibility_tolerance + margin && !binding {
+        let slack = qp.sigma > self.settings.feasibility_tolerance + margin;
+        if slack && !binding && penalty_priced(&qp, self.penalty) {
             self.penalty =
                 (self.penalty * self.settings.penalty_growth).min(self.settings.penalty_max);
         }
@@ -916,6 +933,7 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             objective: self.current.values.objective,
             max_violation: self.current.values.max_violation,
             trust_radius: radius,
+            penalty: self.penalty,
             accepted,
             ratio,
             subproblem_status: qp.status.clone(),

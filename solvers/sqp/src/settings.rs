@@ -56,8 +56,9 @@ pub struct Settings {
     /// Upper limit of μ. Default `1e9`.
     pub penalty_max: f64,
     /// Factor applied to μ when the subproblem keeps a constraint violated
-    /// although the trust region does not bind (dimensionless, `≥ 1`).
-    /// Default `10`.
+    /// although the trust region does not bind (for the second-order
+    /// solver, with multipliers summing to about μ), and when an infeasible
+    /// point is stationary (dimensionless, `≥ 1`). Default `10`.
     pub penalty_growth: f64,
     /// Proximal weight: the subproblem adds `½ w J₀ ‖z‖²` with `z` the scaled
     /// step and `J₀ = J(x0)` (or `1` if that is not positive), so `w` is
@@ -171,9 +172,9 @@ pub struct Settings {
     /// looser tolerance, it and every later subproblem are solved at
     /// `subproblem_tolerance`. At or below `subproblem_tolerance`, every
     /// subproblem is solved to that. Default `0` (off): on Hock–Schittkowski
-    /// problems the looser steps end the solve less accurately (HS43 to
-    /// 7e-6 in J instead of 6e-9) or stall it (HS71); the benchmark turns it on
-    /// where it measured faster (its README, "Inexact subproblems").
+    /// problems it saves few Clarabel iterations or none (HS71 460 against
+    /// 525, HS35 46 against 40); the benchmark turns it on where it
+    /// measured faster (its README, "Inexact subproblems").
     pub subproblem_tolerance_far: f64,
     /// Threads Clarabel may use (`0` lets it choose). Default `1`: solves
     /// usually run side by side.

@@ -539,6 +539,7 @@ impl<'a, P: Smooth + ?Sized> Run<'a, P> {
             objective: self.current.values.objective,
             max_violation: self.current.values.max_violation,
             trust_radius: radius,
+            penalty: self.penalty,
             accepted: decision.accepted,
             ratio: decision.ratio,
             subproblem_status: solution.status.clone(),

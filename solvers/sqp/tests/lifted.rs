@@ -955,6 +955,52 @@ fn correcting_accepted_steps_follows_a_curved_edge_in_fewer_iterations() {
     );
 }
 
+/// HS71 from its standard start with every subproblem solved loosely
+/// (`subproblem_tolerance` 1e-6 against the feasibility tolerance
+/// 1e-10), the multiplier of each active row far below the penalty: the
+/// slack such a subproblem leaves is solver noise, not a sign that μ is
+/// too small, so μ keeps its starting value until the iterate is near
+/// the optimum (then, stationary but 1e-10 infeasible, it grows), and the
+/// solve ends within 1e-4 of the optimum. (Grown on the noise, μ reached
+/// 1e6 by the fourth iteration and the solve stalled 0.26 above it.)
+/// From the infeasible start of
+/// `an_infeasible_start_of_hs71_is_made_feasible` with μ = 0.01, below
+/// the multipliers, μ still grows until the iterate is feasible.
+#[test]
+fn the_penalty_grows_only_when_the_slack_is_priced() {
+    let p = Hs71::problem();
+    let loose = Settings {
+        subproblem_tolerance: 1e-6,
+        ..accurate()
+    };
+    let mut log = History::<IterationRecord>::default();
+    let outcome = solve_lifted(&p, &Hs71::START, &loose, &mut log).unwrap();
+    report("hs71, loose subproblems", &outcome, 0.0);
+    let penalties: Vec<f64> = log.0.iter().map(|r| r.penalty).collect();
+    assert!(
+        penalties.iter().take(20).all(|&m| m == loose.penalty),
+        "{penalties:?}"
+    );
+    let (violation, objective) = violation_and_objective(&p, &outcome.solution.x);
+    assert!(violation <= 1e-9, "violation {violation}");
+    assert!((objective - Hs71::OPTIMUM).abs() < 1e-4, "J = {objective}");
+
+    let r = 19f64.sqrt();
+    let small = Settings {
+        penalty: 0.01,
+        ..Settings::default()
+    };
+    let mut log = History::<IterationRecord>::default();
+    let outcome = solve_lifted(&p, &[1.0, 1.0, r, r], &small, &mut log).unwrap();
+    let (violation, _) = violation_and_objective(&p, &outcome.solution.x);
+    assert!(violation <= 1e-6, "violation {violation}");
+    assert!(
+        log.0.last().is_some_and(|r| r.penalty > small.penalty),
+        "{:?}",
+        log.0.iter().map(|r| r.penalty).collect::<Vec<_>>()
+    );
+}
+
 /// A solve from `start` with `far` as `subproblem_tolerance_far` (the
 /// [`accurate`] settings otherwise).
 fn with_tolerance_far<P: Lifted>(p: &P, start: &[f64], far: f64) -> Outcome {
@@ -966,13 +1012,14 @@ fn with_tolerance_far<P: Lifted>(p: &P, start: &[f64], far: f64) -> Outcome {
 }
 
 /// Inexact subproblems far from a solution (`subproblem_tolerance_far`)
-/// still converge, feasible, near the optimum: HS35, HS39 and HS43 to
-/// 1e-5 in J (the exact solves of HS35 and HS43 reach 8e-9 and 6e-9),
-/// the lifted pendulum to 1e-6 of the exact solve's J, not to its bits.
-/// On these small problems they save no Clarabel iterations (HS35 40 against 40, HS43 136 against
-/// 137, the pendulum 73 against 47) and HS71 stalls 0.23 above its
-/// optimum (the README's "Inexact subproblems"); their gain is measured
-/// on the benchmark's transcriptions.
+/// still converge, feasible, to the optimum: HS35, HS39, HS43 and HS71
+/// to 1e-7 in J (HS71's published optimum has 9 digits; its loose solve
+/// ends 7.7e-8 above it, the exact one 2e-9), the lifted pendulum to
+/// 1e-6 of the exact solve's J, not to its bits. On these small problems
+/// they save few Clarabel iterations or none (HS35 46 against 40, HS39
+/// 89 against 98, HS43 134 against 137, HS71 460 against 525, the
+/// pendulum 73 against 47); their gain is measured on the benchmark's
+/// transcriptions (its README, "Inexact subproblems").
 #[test]
 fn inexact_subproblems_still_converge_near_the_optimum() {
     let inexact = 1e-6;
@@ -992,10 +1039,15 @@ fn inexact_subproblems_still_converge_near_the_optimum() {
             with_tolerance_far(&Hs43::problem(), &Hs43::START, inexact),
             -44.0 + Hs43::SHIFT,
         ),
+        (
+            "hs71",
+            with_tolerance_far(&Hs71::problem(), &Hs71::START, inexact),
+            Hs71::OPTIMUM,
+        ),
     ];
     for (name, outcome, optimum) in cases {
         assert_eq!(outcome.solution.status, Status::Converged, "{name}");
-        assert_at_optimum(&outcome, optimum, 1e-5);
+        assert_at_optimum(&outcome, optimum, 1e-7);
     }
     let pendulum = Pendulum::new().lifted();
     let exact = with_tolerance_far(&pendulum, &[0.0, 0.0], 0.0);
