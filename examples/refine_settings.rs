@@ -129,12 +129,15 @@ impl Phase {
         let (median, p95) = quantiles(self.wall.clone());
         let total: f64 = self.wall.iter().sum();
         format!(
-            "total {:.0} ms, median {:.0} ms, p95 {:.0} ms, {:.0} iterations, {:.0} corrections, {:.1} Clarabel \
-             iterations per subproblem of {:.0} µs each; time: model {:.0}%, Clarabel set-up {:.0}%, solve {:.0}%; median J {:.4}",
+            "total {:.0} ms, median {:.0} ms, p95 {:.0} ms, {:.0} iterations ({:.0} in all; {} Clarabel iterations in the kept starts), \
+             {:.0} corrections, {:.1} Clarabel iterations per subproblem of {:.0} µs each; \
+             time: model {:.0}%, Clarabel set-up {:.0}%, solve {:.0}%; median J {:.4}, mean J {:.4}",
             1e3 * total,
             1e3 * median,
             1e3 * p95,
             quantiles(self.iterations.clone()).0,
+            self.iterations.iter().sum::<f64>(),
+            self.clarabel.1,
             quantiles(self.corrections.clone()).0,
             quantiles(self.interior_point.clone()).0,
             1e6 * self.clarabel.0 / f64::from(self.clarabel.1.max(1)),
@@ -142,6 +145,7 @@ impl Phase {
             100.0 * quantiles(self.setup_share.clone()).0,
             100.0 * quantiles(self.solve_share.clone()).0,
             quantiles(self.objective.clone()).0,
+            self.objective.iter().sum::<f64>() / self.objective.len().max(1) as f64,
         )
     }
 }
