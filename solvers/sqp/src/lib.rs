@@ -48,10 +48,11 @@
 //! penalty, not the step length, chose the violation; the second-order
 //! solver also asks that the subproblem's multipliers sum to about μ, as
 //! they do when its slack is priced at μ and not left by Clarabel's
-//! tolerance), and when an infeasible point is stationary for the model. A solve starting from a
-//! small μ therefore recovers; a very large μ is safe too, thanks to the
-//! correction step and to quasi-Newton pairs being taken only from
-//! non-elastic steps.
+//! tolerance), and when an infeasible point is stationary for the model.
+//! A solve starting from a small μ therefore recovers; a very large μ
+//! still converges, thanks to the correction step and to quasi-Newton
+//! pairs being taken only from non-elastic steps, but slowly where
+//! steps leave violations of 1e-5 (each then costs a rejection).
 //!
 //! # Termination and result
 //!

@@ -213,8 +213,8 @@ fn data_owned(data: &QpData<'_>) -> OwnedQpData {
 /// zero when it is positive). A slack above the feasibility tolerance
 /// with multipliers well below `μ` is the interior-point solve's
 /// inaccuracy, not a sign that `μ` is too small; growing `μ` on it
-/// makes the merit reject steps for violations of 10⁻⁵ (README, "The
-/// penalty grows only when it binds").
+/// makes the merit reject steps for violations of 10⁻⁵ (the benchmark's
+/// README, "The penalty grows only when its slack is priced").
 fn penalty_priced(qp: &QpSolution, penalty: f64) -> bool {
     qp.multipliers.inequalities.iter().sum::<f64>() >= PRICED * penalty
 }

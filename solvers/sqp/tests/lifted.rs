@@ -1014,7 +1014,7 @@ fn with_tolerance_far<P: Lifted>(p: &P, start: &[f64], far: f64) -> Outcome {
 /// Inexact subproblems far from a solution (`subproblem_tolerance_far`)
 /// still converge, feasible, to the optimum: HS35, HS39, HS43 and HS71
 /// to 1e-7 in J (HS71's published optimum has 9 digits; its loose solve
-/// ends 7.7e-8 above it, the exact one 2e-9), the lifted pendulum to
+/// ends 6.8e-8 above it, the exact one 9e-9 below), the lifted pendulum to
 /// 1e-6 of the exact solve's J, not to its bits. On these small problems
 /// they save few Clarabel iterations or none (HS35 46 against 40, HS39
 /// 89 against 98, HS43 134 against 137, HS71 460 against 525, the
