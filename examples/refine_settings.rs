@@ -37,6 +37,8 @@ fn apply(variant: &str, sqp: &mut uaav_auv_bench::scenario::SqpSettings) {
             "tol-1e-7" => settings.subproblem_tolerance = 1e-7,
             "tol-1e-6" => settings.subproblem_tolerance = 1e-6,
             "tol-1e-8" => settings.subproblem_tolerance = 1e-8,
+            "max-iterations-100" => settings.max_iterations = 100,
+            "max-iterations-200" => settings.max_iterations = 200,
             "stall-5" => settings.stall_iterations = 5,
             "stall-7" => settings.stall_iterations = 7,
             "no-correction" => settings.second_order_correction = false,

@@ -341,7 +341,7 @@ fn culprit(s: &Scenario, z: &Sizes, with_sqp: bool) -> &'static str {
     if with_sqp {
         ratios.push((
             "sqp.max_iterations",
-            s.sqp.solver.max_iterations as f64 / 400.0,
+            s.sqp.solver.max_iterations as f64 / 200.0,
         ));
     }
     ratios

@@ -616,7 +616,7 @@ use uaav_auv_bench::report::runs_csv::{read_csv, RunRow};
 
 /// A scenario whose SQP is cut to a token budget, for quick studies.
 fn quick_scenario(dir: &Path) -> PathBuf {
-    let text = edit(&static_text(), "max_iterations = 400", "max_iterations = 2");
+    let text = edit(&static_text(), "max_iterations = 200", "max_iterations = 2");
     let text = edit(&text, "starts = 4 ", "starts = 1 ");
     write(dir, "quick.toml", &text)
 }

@@ -175,7 +175,7 @@ fn missing_harness_field_of_a_solver_table() {
 #[test]
 fn absent_solver_fields_take_the_solver_defaults() {
     let text = edit(&static_text(), "swarm_size = 100\n", "");
-    let text = edit(&text, "max_iterations = 400\n", "");
+    let text = edit(&text, "max_iterations = 200\n", "");
     let s = Scenario::parse(&text, Path::new(FILE)).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(s.pso.solver.swarm_size, pso::Settings::default().swarm_size);
     assert_eq!(
