@@ -421,11 +421,12 @@ pub struct Refinement {
     pub phase2_trust_radius_initial: f64,
     /// The `sqp::Settings::subproblem_tolerance_far` of the stages that
     /// minimise J2, phase 2 and the whole method: their subproblems solved
-    /// as loosely as this while far from a solution (phase 1 keeps the scenario's `sqp.subproblem_tolerance_far`,
-    /// 0 by default: every subproblem at `sqp.subproblem_tolerance`).
-    /// Default 1e-6 (measured on 30 seeds: phase 2's median 6–29 % faster
-    /// on seven scenarios, the whole method's 13–35 % on four, as many
-    /// runs at the bound; phase 1 faster too but ending on a later contact,
+    /// as loosely as this while far from a solution (phase 1 keeps the
+    /// scenario's `sqp.subproblem_tolerance_far`, 0 by default: every
+    /// subproblem at `sqp.subproblem_tolerance`). Default 1e-6 (measured
+    /// on 30 seeds: phase 2's median 18–29 % faster on six of seven
+    /// scenarios, static's within the noise; the whole method's 13–35 %
+    /// on four; as many runs at the bound; phase 1 faster too but ending on a later contact,
     /// median tf1 0.04–0.44 s longer; README, "Inexact subproblems").
     #[serde(default = "tolerance_far")]
     pub j2_subproblem_tolerance_far: f64,
