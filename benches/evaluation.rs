@@ -16,7 +16,9 @@
 //! the time per iteration by the vector count for the time per evaluation.
 //!
 //! The last target, `quiet_core`, prints the same figures as the fastest
-//! of many short runs, which a shared machine's other work cannot slow.
+//! of many short runs, which a shared machine's other work cannot slow,
+//! and the carried-attitude step of four vehicles at once as the swarm's
+//! lanes take it (per vehicle-step: the time of the four over four).
 //!
 //! Run with `cargo bench --bench evaluation`.
 
@@ -32,7 +34,7 @@ use rand_chacha::ChaCha8Rng;
 use uaav_auv_bench::harness::planner_track;
 use uaav_auv_bench::harness::row_budget;
 use uaav_auv_bench::model::dynamics::textbook_rk4_step;
-use uaav_auv_bench::model::{rk4_step, rk4_step_from, Attitude, Control, State};
+use uaav_auv_bench::model::{rk4_step, rk4_step_from, Attitude, Control, Lanes, State, LANES};
 use uaav_auv_bench::scenario::Scenario;
 use uaav_auv_bench::transcription::Transcription;
 use uaav_auv_bench::transcription::{Phase1, Phase2, Whole};
@@ -322,12 +324,16 @@ fn quiet_core(_c: &mut Criterion) {
             ));
         }
     });
+    let lanes = fastest(REPETITIONS, || lane_steps(&s, &u, STEPS));
     eprintln!(
         "quiet core: RK4 step {:.1} ns (from the angles), {:.1} ns (carried attitude), \
-         {:.1} ns (textbook)",
+         {:.1} ns (textbook); {LANES} vehicles at once as the swarm steps them: \
+         {:.1} ns per vehicle-step ({:.1} ns per step of the {LANES})",
         per_step(first),
         per_step(carried),
-        per_step(textbook)
+        per_step(textbook),
+        per_step(lanes) / LANES as f64,
+        per_step(lanes)
     );
 
     let scenario = static_scenario();
@@ -390,6 +396,43 @@ fn quiet_core(_c: &mut Criterion) {
     report("whole_evaluate", steps3, t);
     let t = fastest_together(&whole, &xs3, REPETITIONS);
     report("whole_evaluate, four at a time", steps3, t);
+}
+
+/// `steps` carried-attitude RK4 steps of [`LANES`] copies of `(s, u)` at
+/// once, compiled as the swarm's lanes are: for AVX2 where the processor
+/// has it (`transcription::lanes`), portable otherwise.
+fn lane_steps(s: &State<f64>, u: &Control<f64>, steps: usize) {
+    let s = s.lift::<Lanes>();
+    let attitude = Attitude::of(&s);
+    let u = Control {
+        q: Lanes::splat(u.q),
+        r: Lanes::splat(u.r),
+        a: Lanes::splat(u.a),
+    };
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor has AVX2, checked just above.
+        return unsafe { lane_steps_avx2(&s, &attitude, &u, steps) };
+    }
+    lane_steps_body(&s, &attitude, &u, steps)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn lane_steps_avx2(s: &State<Lanes>, a: &Attitude<Lanes>, u: &Control<Lanes>, steps: usize) {
+    lane_steps_body(s, a, u, steps)
+}
+
+#[inline(always)]
+fn lane_steps_body(s: &State<Lanes>, a: &Attitude<Lanes>, u: &Control<Lanes>, steps: usize) {
+    for _ in 0..steps {
+        black_box(rk4_step_from(
+            black_box(s),
+            black_box(a),
+            black_box(u),
+            black_box(Lanes::splat(1.0)),
+        ));
+    }
 }
 
 fn config() -> Criterion {
