@@ -39,6 +39,14 @@ fn apply(variant: &str, sqp: &mut uaav_auv_bench::scenario::SqpSettings) {
             "tol-1e-8" => settings.subproblem_tolerance = 1e-8,
             "max-iterations-100" => settings.max_iterations = 100,
             "max-iterations-200" => settings.max_iterations = 200,
+            "istall-30" => settings.infeasible_stall_iterations = 30,
+            "istall-50" => settings.infeasible_stall_iterations = 50,
+            "istall-20" => settings.infeasible_stall_iterations = 20,
+            "istall-80" => settings.infeasible_stall_iterations = 80,
+            "istall-20-5pc" => {
+                settings.infeasible_stall_iterations = 20;
+                settings.infeasible_stall_fraction = 0.05;
+            }
             "stall-5" => settings.stall_iterations = 5,
             "stall-7" => settings.stall_iterations = 7,
             "no-correction" => settings.second_order_correction = false,

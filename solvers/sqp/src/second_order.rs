@@ -331,7 +331,7 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
                 return Ok(status);
             }
             progress.push(self.current.values);
-            if self.stalled(&progress) {
+            if self.stalled(&progress) || self.stalled_infeasible(&progress) {
                 return Ok(Status::Stalled);
             }
         }
@@ -360,6 +360,23 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
         );
         let gain = merit(&then, self.penalty) - merit(&now, self.penalty);
         gain <= s.stall_tolerance * (1.0 + now.objective.abs())
+    }
+
+    /// The iterate stayed infeasible over the last
+    /// `infeasible_stall_iterations` iterations and its largest violation
+    /// fell by less than `infeasible_stall_fraction` of itself.
+    fn stalled_infeasible(&self, progress: &[Values]) -> bool {
+        let s = self.settings;
+        let window = s.infeasible_stall_iterations;
+        if window == 0 || progress.len() <= window {
+            return false;
+        }
+        let recent = &progress[progress.len() - 1 - window..];
+        let infeasible = recent
+            .iter()
+            .all(|v| v.max_violation > s.feasibility_tolerance);
+        let (then, now) = (recent[0].max_violation, recent[window].max_violation);
+        infeasible && then - now <= s.infeasible_stall_fraction * then
     }
 
     /// Scales of the lifted columns: the decision variables' ranges, then

@@ -189,6 +189,17 @@ pub struct Settings {
     pub stall_iterations: usize,
     /// Relative improvement of the stall test (dimensionless). Default `1e-3`.
     pub stall_tolerance: f64,
+    /// [`crate::solve_lifted`] also ends as [`nlp::Status::Stalled`] when
+    /// the iterate stayed infeasible over this many iterations and its
+    /// largest violation fell by less than `infeasible_stall_fraction` of
+    /// itself over them: a start the penalty cannot pull onto the
+    /// constraints, which the merit test above lets crawl (its tolerance
+    /// is relative to J, and μ times a slowly falling violation passes it).
+    /// `0` turns the test off. Default `0`.
+    pub infeasible_stall_iterations: usize,
+    /// Relative fall of the violation that test asks for (in `[0, 1]`).
+    /// Default `0.01`.
+    pub infeasible_stall_fraction: f64,
     /// [`crate::solve_lifted`] gives Clarabel only the inequality rows near
     /// their bound, checks the others against the step and solves again
     /// with any it breaks: the same step from a smaller subproblem.
@@ -277,6 +288,8 @@ impl Default for Settings {
             subproblem_threads: 1,
             stall_iterations: 10,
             stall_tolerance: 1e-3,
+            infeasible_stall_iterations: 0,
+            infeasible_stall_fraction: 0.01,
             screen_rows: true,
             subproblem_iterative_refinement: false,
             subproblem_equilibration: true,
@@ -454,6 +467,9 @@ impl Settings {
         }
         if !(self.stall_tolerance.is_finite() && self.stall_tolerance >= 0.0) {
             return Err(invalid("stall_tolerance", "must be finite and >= 0"));
+        }
+        if !(0.0..=1.0).contains(&self.infeasible_stall_fraction) {
+            return Err(invalid("infeasible_stall_fraction", "must lie in [0, 1]"));
         }
         Ok(())
     }

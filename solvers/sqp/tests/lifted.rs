@@ -1001,6 +1001,51 @@ fn the_penalty_grows_only_when_the_slack_is_priced() {
     );
 }
 
+/// The infeasible-stall test ends a start whose violation falls too
+/// slowly: from the infeasible start of
+/// `an_infeasible_start_of_hs71_is_made_feasible` with the trust radius
+/// held at 1e-4, the violation falls by under 1 % an iteration, so a test
+/// over 20 iterations asking for half stops the solve there (21
+/// iterations), no worse than its start, while without it the solve runs
+/// to its iteration limit. With the radius free the violation falls fast
+/// and the test changes nothing, to the bit.
+#[test]
+fn the_infeasible_stall_ends_a_start_that_crawls() {
+    let p = Hs71::problem();
+    let r = 19f64.sqrt();
+    let start = [1.0, 1.0, r, r];
+    let crawl = Settings {
+        trust_radius_initial: 1e-4,
+        trust_radius_max: 1e-4,
+        max_iterations: 100,
+        ..Settings::default()
+    };
+    let watched = |settings: &Settings| Settings {
+        infeasible_stall_iterations: 20,
+        infeasible_stall_fraction: 0.5,
+        ..settings.clone()
+    };
+    let free = solve_lifted(&p, &start, &crawl, &mut Trace).unwrap();
+    assert_eq!(free.solution.status, Status::MaxIterations);
+    assert!(free.max_violation > 1e-6, "{}", free.max_violation);
+    let stopped = solve_lifted(&p, &start, &watched(&crawl), &mut Trace).unwrap();
+    assert_eq!(stopped.solution.status, Status::Stalled);
+    assert_eq!(stopped.solution.iterations, 21);
+    let (violation, _) = violation_and_objective(&p, &stopped.solution.x);
+    let (start_violation, _) = violation_and_objective(&p, &start);
+    assert!(
+        violation < start_violation,
+        "{violation} against {start_violation}"
+    );
+
+    let plain = solve_lifted(&p, &start, &Settings::default(), &mut Trace).unwrap();
+    let watched_plain =
+        solve_lifted(&p, &start, &watched(&Settings::default()), &mut Trace).unwrap();
+    assert_eq!(plain.solution.status, Status::Converged);
+    assert_eq!(plain.solution.x, watched_plain.solution.x);
+    assert_eq!(plain.solution.iterations, watched_plain.solution.iterations);
+}
+
 /// A solve from `start` with `far` as `subproblem_tolerance_far` (the
 /// [`accurate`] settings otherwise).
 fn with_tolerance_far<P: Lifted>(p: &P, start: &[f64], far: f64) -> Outcome {
