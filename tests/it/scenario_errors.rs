@@ -1030,6 +1030,11 @@ fn whole_refinement_keys_are_validated() {
             &["trust_radius_min", shown],
         );
     }
+    for (bad, shown) in [("2.0", "got 2"), ("-0.1", "-0.1"), ("nan", "NaN")] {
+        let line = format!("[sqp]\ninfeasible_stall_fraction = {bad}\n");
+        let text = edit(&static_text(), "[sqp]\n", &line);
+        expect(&text, "sqp.infeasible_stall_fraction", &["[0, 1]", shown]);
+    }
     for (bad, shown) in [("1.0", "got 1"), ("-1e-6", "-0.000001"), ("nan", "NaN")] {
         let line = format!("[sqp]\nj2_subproblem_tolerance_far = {bad}\n");
         let text = edit(&static_text(), "[sqp]\n", &line);

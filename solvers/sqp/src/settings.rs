@@ -468,8 +468,12 @@ impl Settings {
         if !(self.stall_tolerance.is_finite() && self.stall_tolerance >= 0.0) {
             return Err(invalid("stall_tolerance", "must be finite and >= 0"));
         }
-        if !(0.0..=1.0).contains(&self.infeasible_stall_fraction) {
-            return Err(invalid("infeasible_stall_fraction", "must lie in [0, 1]"));
+        let fraction = self.infeasible_stall_fraction;
+        if !(0.0..=1.0).contains(&fraction) {
+            return Err(invalid(
+                "infeasible_stall_fraction",
+                &format!("must lie in [0, 1], got {fraction}"),
+            ));
         }
         Ok(())
     }
@@ -582,6 +586,20 @@ mod tests {
                 "subproblem_tolerance_far",
                 Settings {
                     subproblem_tolerance_far: f64::NAN,
+                    ..Default::default()
+                },
+            ),
+            (
+                "infeasible_stall_fraction",
+                Settings {
+                    infeasible_stall_fraction: 1.5,
+                    ..Default::default()
+                },
+            ),
+            (
+                "infeasible_stall_fraction",
+                Settings {
+                    infeasible_stall_fraction: f64::NAN,
                     ..Default::default()
                 },
             ),
