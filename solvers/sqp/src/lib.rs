@@ -60,7 +60,10 @@
 //! predicted reduction or the step is below tolerance, at a point feasible
 //! to [`Settings::feasibility_tolerance`]. [`nlp::Status::Stalled`]: the
 //! trust radius fell below its minimum, or the violation is stationary at
-//! the largest penalty. [`nlp::Status::SubproblemFailed`]: Clarabel failed
+//! the largest penalty; in [`solve_lifted`] also when the merit stopped
+//! improving ([`Settings::stall_iterations`]) or an infeasible iterate's
+//! violation stopped falling ([`Settings::infeasible_stall_iterations`]).
+//! [`nlp::Status::SubproblemFailed`]: Clarabel failed
 //! [`Settings::max_subproblem_failures`] times in a row.
 //! [`nlp::Status::MaxIterations`] otherwise.
 //!

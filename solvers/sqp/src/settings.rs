@@ -596,13 +596,6 @@ mod tests {
                     ..Default::default()
                 },
             ),
-            (
-                "infeasible_stall_fraction",
-                Settings {
-                    infeasible_stall_fraction: f64::NAN,
-                    ..Default::default()
-                },
-            ),
         ];
         for (name, settings) in cases {
             match settings.validate() {
