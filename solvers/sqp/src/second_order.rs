@@ -222,6 +222,13 @@ fn penalty_priced(qp: &QpSolution, penalty: f64) -> bool {
 /// The share of the penalty the multipliers of a priced slack reach.
 const PRICED: f64 = 0.99;
 
+/// The iterates of the last `window` iterations and the one before them
+/// (`window + 1` values, oldest first); `None` for a window of 0 (a test
+/// turned off) or before that many iterations.
+fn last_window(progress: &[Values], window: usize) -> Option<&[Values]> {
+    (window > 0 && progress.len() > window).then(|| &progress[progress.len() - 1 - window..])
+}
+
 /// ℓ∞ exact-penalty merit.
 fn merit(v: &Values, penalty: f64) -> f64 {
     v.objective + penalty * v.max_violation
@@ -350,16 +357,11 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
     /// stall tolerance over the last `stall_iterations` iterations.
     fn stalled(&self, progress: &[Values]) -> bool {
         let s = self.settings;
-        let window = s.stall_iterations;
-        if window == 0 || progress.len() <= window {
-            return false;
-        }
-        let (then, now) = (
-            progress[progress.len() - 1 - window],
-            progress[progress.len() - 1],
-        );
-        let gain = merit(&then, self.penalty) - merit(&now, self.penalty);
-        gain <= s.stall_tolerance * (1.0 + now.objective.abs())
+        last_window(progress, s.stall_iterations).is_some_and(|recent| {
+            let (then, now) = (recent[0], recent[recent.len() - 1]);
+            let gain = merit(&then, self.penalty) - merit(&now, self.penalty);
+            gain <= s.stall_tolerance * (1.0 + now.objective.abs())
+        })
     }
 
     /// The iterate stayed infeasible over the last
@@ -367,16 +369,16 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
     /// fell by less than `infeasible_stall_fraction` of itself.
     fn stalled_infeasible(&self, progress: &[Values]) -> bool {
         let s = self.settings;
-        let window = s.infeasible_stall_iterations;
-        if window == 0 || progress.len() <= window {
-            return false;
-        }
-        let recent = &progress[progress.len() - 1 - window..];
-        let infeasible = recent
-            .iter()
-            .all(|v| v.max_violation > s.feasibility_tolerance);
-        let (then, now) = (recent[0].max_violation, recent[window].max_violation);
-        infeasible && then - now <= s.infeasible_stall_fraction * then
+        last_window(progress, s.infeasible_stall_iterations).is_some_and(|recent| {
+            let infeasible = recent
+                .iter()
+                .all(|v| v.max_violation > s.feasibility_tolerance);
+            let (then, now) = (
+                recent[0].max_violation,
+                recent[recent.len() - 1].max_violation,
+            );
+            infeasible && then - now <= s.infeasible_stall_fraction * then
+        })
     }
 
     /// Scales of the lifted columns: the decision variables' ranges, then
