@@ -5,6 +5,7 @@
 //! what those decide by branching (the UAAV's medium, Eq. 11 under water
 //! only) decided per lane.
 
+use super::lane_segments::LaneSegments;
 use super::split_final_time;
 use super::violations::BudgetedLanes;
 use crate::model::constraints::{
@@ -275,11 +276,13 @@ impl Clock {
     }
 }
 
-/// Phase 2's and the whole method's lanes: both vehicles, the sink, and
-/// what each lane holds (`S`: the transcription's slot).
+/// Phase 2's and the whole method's lanes: both vehicles, the sink, the
+/// held segments of the UAAV's and the AUV's controls, and what each lane
+/// holds (`S`: the transcription's slot).
 pub(super) struct PairFlight<S> {
     pub(super) pair: PairLanes,
     pub(super) sink: BudgetedLanes,
+    pub(super) segments: [LaneSegments<3>; 2],
     pub(super) slots: [S; LANES],
 }
 
@@ -289,34 +292,16 @@ impl<S: Copy> PairFlight<S> {
         PairFlight {
             pair: PairLanes::new(uaav, auv),
             sink: BudgetedLanes::new([f64::INFINITY; LANES]),
+            segments: [LaneSegments::new(); 2],
             slots: [idle; LANES],
         }
     }
 }
 
-/// Both vehicles' controls, gathered lane by lane (zero in lanes not
-/// set).
-#[derive(Default)]
-pub(super) struct PairControls {
-    channels: [[f64; LANES]; 6],
-}
-
-impl PairControls {
-    /// Lane `i`'s controls.
-    #[inline(always)]
-    pub(super) fn set(&mut self, i: usize, uaav: Control<f64>, auv: Control<f64>) {
-        let values = [uaav.q, uaav.r, uaav.a, auv.q, auv.r, auv.a];
-        for (c, v) in self.channels.iter_mut().zip(values) {
-            c[i] = v;
-        }
-    }
-
-    /// The UAAV's and the AUV's controls of every lane.
-    #[inline(always)]
-    pub(super) fn lanes(&self) -> (Control<Lanes>, Control<Lanes>) {
-        let c = &self.channels;
-        (lane_controls(&c[..3]), lane_controls(&c[3..]))
-    }
+/// A control of every lane from its three channels (q, r, a).
+#[inline(always)]
+pub(super) fn control_lanes([q, r, a]: [Lanes; 3]) -> Control<Lanes> {
+    Control { q, r, a }
 }
 
 /// A control of every lane from its three channels (q, r, a), one value

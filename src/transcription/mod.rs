@@ -11,6 +11,7 @@
 pub mod collocation;
 pub mod derivatives;
 pub mod final_time_box;
+mod lane_segments;
 mod lanes;
 pub mod lifted;
 pub mod phase1;

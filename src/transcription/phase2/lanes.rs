@@ -15,10 +15,10 @@
 //! per second against the scalar simulation's 17–19 M/s, and a 100 × 100
 //! phase-2 swarm in 32–39 ms instead of 52 ms on one core.
 
-use super::{control_at, Phase2, Strike};
+use super::{Phase2, Strike};
 use crate::model::{Control, Lanes, Mask, LANES};
+use crate::transcription::lanes::{control_lanes, Batch, PairFlight, Vehicle};
 use crate::transcription::lanes::{lane_entry_points, pair_rows, vehicle_rows, Clock};
-use crate::transcription::lanes::{Batch, PairControls, PairFlight, Vehicle};
 use crate::transcription::Transcription;
 
 /// What a lane holds: a point of the batch and how far its simulation
@@ -29,9 +29,6 @@ struct Slot {
     point: Option<usize>,
     /// The sampling moment the lane stands at, and the point's tf2.
     clock: Clock,
-    /// Collocation points at or below the last moment's unit time
-    /// ([`crate::transcription::Collocation::locate_from`]).
-    below: usize,
 }
 
 /// The lanes' states in structure-of-arrays form.
@@ -78,7 +75,7 @@ impl Phase2 {
     /// and Eq. 6 over the interval), then its RK4 step.
     #[inline(always)]
     fn step_lanes(&self, flight: &mut Flight, active: Mask, batch: &Batch) {
-        let (uu, ua) = self.controls(&mut flight.slots, self.dt, batch);
+        let (uu, ua) = self.controls(flight, active, batch);
         let (c, f) = (&self.constraints, &mut *flight);
         let (uaav, auv) = (&f.pair.uaav, &f.pair.auv);
         vehicle_rows(c, &mut f.sink, Vehicle::Uaav, (uaav, &uu), active, active);
@@ -90,28 +87,22 @@ impl Phase2 {
     }
 
     /// Both vehicles' controls at each lane's sampling moment (Eq. 19), on
-    /// its point's own collocation over its own tf2; zero in idle lanes.
+    /// its point's own collocation over its own tf2, in the `active`
+    /// lanes; zero in the others.
     #[inline(always)]
     fn controls(
         &self,
-        slots: &mut [Slot; LANES],
-        dt: f64,
+        f: &mut Flight,
+        active: Mask,
         batch: &Batch,
     ) -> (Control<Lanes>, Control<Lanes>) {
-        let c = &self.collocation;
-        let d = c.points();
-        let mut controls = PairControls::default();
-        for (i, slot) in slots.iter_mut().enumerate() {
-            let Some(p) = slot.point else { continue };
-            let u = slot.clock.k as f64 * dt / slot.clock.tf;
-            let segment = c.locate_from(&mut slot.below, u);
-            let (uaav, auv) = (
-                control_at(&segment, batch.point(p), d, 0),
-                control_at(&segment, batch.point(p), d, 3),
-            );
-            controls.set(i, uaav, auv);
-        }
-        controls.lanes()
+        let (c, slots, [uaav, auv]) = (&self.collocation, &f.slots, &mut f.segments);
+        let point = |i: usize| slots[i].point.map_or(&[][..], |p| batch.point(p));
+        let u = Lanes::from_fn(|i| slots[i].clock.k as f64 * self.dt / slots[i].clock.tf);
+        (
+            control_lanes(uaav.values(c, u, active, 0, point)),
+            control_lanes(auv.values(c, u, active, 3, point)),
+        )
     }
 }
 
@@ -120,7 +111,6 @@ impl Slot {
     const IDLE: Slot = Slot {
         point: None,
         clock: Clock::IDLE,
-        below: 0,
     };
 }
 
@@ -131,7 +121,8 @@ impl Flight {
         slot.point = p;
         let Some(p) = p else { return };
         let tf = batch.point(p)[6 * phase.collocation.points()];
-        (slot.clock, slot.below) = (Clock::start(tf, phase.dt), 0);
+        slot.clock = Clock::start(tf, phase.dt);
+        self.segments.iter_mut().for_each(|s| s.reset(i));
         self.pair.set_lane(i, &phase.uaav0, &phase.auv0);
         self.sink.reset(i, batch.budget(p));
     }

@@ -17,10 +17,10 @@
 // A lane's loop reads and writes the same lane of several arrays.
 #![allow(clippy::needless_range_loop)]
 
-use super::{auv_unit_time, control_at, nearer, Whole, WholeEnd};
+use super::{auv_unit_time, nearer, Whole, WholeEnd};
 use crate::model::{Control, Family, Lanes, Mask, LANES};
+use crate::transcription::lanes::{control_lanes, Batch, PairFlight, Vehicle};
 use crate::transcription::lanes::{lane_entry_points, pair_rows, vehicle_rows, Clock};
-use crate::transcription::lanes::{Batch, PairControls, PairFlight, Vehicle};
 use crate::transcription::Transcription;
 
 /// What a lane holds: a point of the batch and how far its simulation
@@ -32,11 +32,6 @@ struct Slot {
     /// The sampling moment the lane stands at (`whole + 1`: at tf), and
     /// the point's tf.
     clock: Clock,
-    /// Collocation points at or below the last moment's unit time of the
-    /// UAAV and of the AUV
-    /// ([`crate::transcription::Collocation::locate_from`]).
-    uaav_below: usize,
-    auv_below: usize,
     /// t_c once Eq. 7 has held, and the closest approach before it.
     contact: Option<f64>,
     miss: Option<f64>,
@@ -86,7 +81,7 @@ impl Whole {
     fn step_lanes(&self, f: &mut Flight, active: Mask, batch: &Batch) {
         let c = &self.constraints;
         let after = self.contact_lanes(f, active);
-        let (uu, ua) = self.controls(&mut f.slots, batch);
+        let (uu, ua) = self.controls(f, (active, after), batch);
         let (uaav, auv) = (&f.pair.uaav, &f.pair.auv);
         vehicle_rows(c, &mut f.sink, Vehicle::Uaav, (uaav, &uu), active, active);
         let auv_rows = Self::auv_rows_lanes(f, active, after);
@@ -139,32 +134,32 @@ impl Whole {
     }
 
     /// Both vehicles' controls at each lane's sampling moment (Eq. 19):
-    /// the UAAV's collocated by t/tf, the AUV's zero before contact and
-    /// collocated over [t_c, tf] after it; zero in idle lanes.
+    /// the UAAV's collocated by t/tf in the `active` lanes, the AUV's
+    /// collocated over [t_c, tf] in the lanes `after` contact; zero
+    /// elsewhere.
     #[inline(always)]
     fn controls(
         &self,
-        slots: &mut [Slot; LANES],
+        f: &mut Flight,
+        (active, after): (Mask, Mask),
         batch: &Batch,
     ) -> (Control<Lanes>, Control<Lanes>) {
-        let c = &self.collocation;
-        let d = c.points();
-        let mut controls = PairControls::default();
-        for (i, slot) in slots.iter_mut().enumerate() {
-            let Some(p) = slot.point else { continue };
-            let (t, tf) = (slot.clock.k as f64 * self.dt, slot.clock.tf);
-            let segment = c.locate_from(&mut slot.uaav_below, t / tf);
-            let uaav = control_at(&segment, batch.point(p), d, 0);
-            let auv = match slot.contact {
-                None => Control::zero(),
-                Some(tc) => {
-                    let u = auv_unit_time(t, tf, tc);
-                    control_at(&c.locate_from(&mut slot.auv_below, u), batch.point(p), d, 3)
-                }
-            };
-            controls.set(i, uaav, auv);
+        let (c, slots, [uaav, auv]) = (&self.collocation, &f.slots, &mut f.segments);
+        let point = |i: usize| slots[i].point.map_or(&[][..], |p| batch.point(p));
+        let t = Lanes::from_fn(|i| slots[i].clock.k as f64 * self.dt);
+        let tf = Lanes::from_fn(|i| slots[i].clock.tf);
+        let uaav = uaav.values(c, t / tf, active, 0, point);
+        if !after.contains(&true) {
+            return (control_lanes(uaav), Control::zero());
         }
-        controls.lanes()
+        let u = Lanes::from_fn(|i| {
+            let tc = slots[i].contact.unwrap_or(0.0);
+            auv_unit_time(t.0[i], tf.0[i], tc)
+        });
+        (
+            control_lanes(uaav),
+            control_lanes(auv.values(c, u, after, 3, point)),
+        )
     }
 }
 
@@ -173,8 +168,6 @@ impl Slot {
     const IDLE: Slot = Slot {
         point: None,
         clock: Clock::IDLE,
-        uaav_below: 0,
-        auv_below: 0,
         contact: None,
         miss: None,
     };
@@ -187,8 +180,9 @@ impl Flight {
         slot.point = p;
         let Some(p) = p else { return };
         let tf = batch.point(p)[6 * whole.collocation.points()];
-        (slot.clock, slot.uaav_below, slot.auv_below) = (Clock::start(tf, whole.dt), 0, 0);
+        slot.clock = Clock::start(tf, whole.dt);
         (slot.contact, slot.miss) = (None, None);
+        self.segments.iter_mut().for_each(|s| s.reset(i));
         self.pair.set_lane(i, &whole.uaav0, &whole.auv0);
         self.sink.reset(i, batch.budget(p));
     }
