@@ -39,6 +39,8 @@ pub(crate) struct Swarm<'a> {
     pub(crate) neighbourhood: usize,
     /// Whose personal best pulls each particle (see `elect_social_attractors`).
     attractors: Vec<usize>,
+    /// One particle's `r1, r2` draws of [`Swarm::step`].
+    draws: Vec<u64>,
 }
 
 impl<'a> Swarm<'a> {
@@ -85,6 +87,7 @@ impl<'a> Swarm<'a> {
             bound_handling: BoundHandling::Absorb,
             neighbourhood: 0,
             attractors: vec![0; swarm_size],
+            draws: Vec::new(),
             best_fitness: vec![f64::NAN; swarm_size],
             leader: 0,
         }
@@ -174,31 +177,34 @@ impl<'a> Swarm<'a> {
     /// towards its social attractor (the leader, or its ring's best). Draws, in order,
     /// for each particle and each variable: `r1`, then `r2`, then (only under
     /// [`BoundHandling::Redraw`] and only if the component left its box) its
-    /// new position.
+    /// new position. Under absorb and reflect, which draw nothing more, a
+    /// particle's draws are taken at once and [`move_in_box`] moves it
+    /// without branches; the stream and every value are the same.
     pub(crate) fn step<R: Rng>(&mut self, w: f64, c1: f64, c2: f64, rng: &mut R) {
         let d = self.dim;
         let handling = self.bound_handling;
         self.elect_social_attractors();
+        self.draws.resize(2 * d, 0);
         let particles = self
             .positions
             .chunks_exact_mut(d)
             .zip(self.velocities.chunks_exact_mut(d))
             .zip(self.best_positions.chunks_exact(d));
+        let limits = (&self.vmax[..], self.lower, self.upper);
         for (((xs, vs), pbest), &a) in particles.zip(&self.attractors) {
             let gbest = &self.best_positions[a * d..(a + 1) * d];
-            for j in 0..d {
-                let (x, v) = (&mut xs[j], &mut vs[j]);
-                let r1: f64 = rng.random();
-                let r2: f64 = rng.random();
-                let pull = c1 * r1 * (pbest[j] - *x) + c2 * r2 * (gbest[j] - *x);
-                let speed = (w * *v + pull).clamp(-self.vmax[j], self.vmax[j]);
-                let moved = *x + speed;
-                let (lo, hi) = (self.lower[j], self.upper[j]);
-                (*x, *v) = if (lo..=hi).contains(&moved) {
-                    (moved, speed)
-                } else {
-                    leave_box(handling, moved, speed, (lo, hi), rng)
-                };
+            let (state, bests, weights) = ((xs, vs), (pbest, gbest), (w, c1, c2));
+            match handling {
+                BoundHandling::Absorb | BoundHandling::Reflect => {
+                    rng.fill(&mut self.draws[..]);
+                    let reflect = handling == BoundHandling::Reflect;
+                    if reflect {
+                        move_in_box::<true>(state, bests, limits, &self.draws, weights);
+                    } else {
+                        move_in_box::<false>(state, bests, limits, &self.draws, weights);
+                    }
+                }
+                BoundHandling::Redraw => move_redrawing(state, bests, limits, weights, rng),
             }
         }
     }
@@ -249,6 +255,84 @@ impl<'a> Swarm<'a> {
         let positions = self.positions.chunks_exact(self.dim).map(<[f64]>::to_vec);
         (positions.collect(), self.evaluations)
     }
+}
+
+/// Eqs. 20–21 for one particle under [`BoundHandling::Redraw`], drawing
+/// `r1`, `r2` and, for a component that left its box, its new position.
+fn move_redrawing<R: Rng>(
+    (xs, vs): (&mut [f64], &mut [f64]),
+    (pbest, gbest): (&[f64], &[f64]),
+    (vmax, lower, upper): (&[f64], &[f64], &[f64]),
+    (w, c1, c2): (f64, f64, f64),
+    rng: &mut R,
+) {
+    for j in 0..xs.len() {
+        let (x, v) = (&mut xs[j], &mut vs[j]);
+        let r1: f64 = rng.random();
+        let r2: f64 = rng.random();
+        let pull = c1 * r1 * (pbest[j] - *x) + c2 * r2 * (gbest[j] - *x);
+        let speed = (w * *v + pull).clamp(-vmax[j], vmax[j]);
+        let moved = *x + speed;
+        let (lo, hi) = (lower[j], upper[j]);
+        (*x, *v) = if (lo..=hi).contains(&moved) {
+            (moved, speed)
+        } else {
+            leave_box(BoundHandling::Redraw, moved, speed, (lo, hi), rng)
+        };
+    }
+}
+
+/// Eqs. 20–21 for one particle from its `r1, r2` draws (`2·dim` of
+/// them), a component leaving its box absorbed or (`REFLECT`) reflected
+/// as by [`leave_box`]: both outcomes computed and one kept, so that the
+/// loop has no branch.
+#[inline(always)]
+fn move_in_box<const REFLECT: bool>(
+    (xs, vs): (&mut [f64], &mut [f64]),
+    (pbest, gbest): (&[f64], &[f64]),
+    (vmax, lower, upper): (&[f64], &[f64], &[f64]),
+    draws: &[u64],
+    (w, c1, c2): (f64, f64, f64),
+) {
+    let limits = vmax.iter().zip(lower).zip(upper);
+    let bests = pbest.iter().zip(gbest);
+    let state = xs.iter_mut().zip(vs.iter_mut());
+    let components = state.zip(bests).zip(limits).zip(draws.chunks_exact(2));
+    for ((((x, v), (&pb, &gb)), ((&vmax, &lo), &hi)), r) in components {
+        let (r1, r2) = (unit(r[0]), unit(r[1]));
+        let pull = c1 * r1 * (pb - *x) + c2 * r2 * (gb - *x);
+        let speed = within(w * *v + pull, -vmax, vmax);
+        let moved = *x + speed;
+        let nearest = within(moved, lo, hi);
+        let (out_x, out_v) = if REFLECT {
+            (within(2.0 * nearest - moved, lo, hi), -speed)
+        } else {
+            (nearest, 0.0)
+        };
+        let inside = lo <= moved && moved <= hi;
+        *x = if inside { moved } else { out_x };
+        *v = if inside { speed } else { out_v };
+    }
+}
+
+/// `f64::clamp` without its check that `lo ≤ hi` (the caller's bounds
+/// are validated), so that a loop of them can run without a branch: the
+/// same comparisons in the same order, so the same value to the bit.
+#[inline(always)]
+fn within(v: f64, lo: f64, hi: f64) -> f64 {
+    let v = if v < lo { lo } else { v };
+    if v > hi {
+        hi
+    } else {
+        v
+    }
+}
+
+/// `rand`'s uniform `f64` in [0, 1) from one `u64` draw: its top 53 bits
+/// times 2⁻⁵³ (both exact, so the same value to the bit).
+#[inline(always)]
+fn unit(draw: u64) -> f64 {
+    (draw >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
 }
 
 /// Position and velocity of a component that moved to `moved` outside
@@ -373,6 +457,71 @@ mod tests {
         for _ in 0..100 {
             let (x, v) = leave_box(BoundHandling::Redraw, -3.0, -4.0, b, &mut rng);
             assert!((0.0..=1.0).contains(&x) && v == 0.0);
+        }
+    }
+
+    /// The branch-free move gives, to the bit, what drawing `r1, r2` one
+    /// at a time from the same stream and handling each component that
+    /// leaves its box by [`leave_box`] gives, and it consumes the same
+    /// draws: over random particles, about half their components leaving
+    /// the box, some landing on a bound exactly.
+    #[test]
+    fn the_branch_free_move_is_the_component_by_component_rule() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let dim = 37;
+        for handling in [BoundHandling::Absorb, BoundHandling::Reflect] {
+            for round in 0..200 {
+                let lower: Vec<f64> = (0..dim).map(|_| rng.random_range(-5.0..0.0)).collect();
+                let upper: Vec<f64> = lower
+                    .iter()
+                    .map(|l| l + rng.random_range(0.0..4.0))
+                    .collect();
+                let vmax: Vec<f64> = (0..dim).map(|_| rng.random_range(0.0..6.0)).collect();
+                let inside = |j: usize, rng: &mut ChaCha8Rng| rng.random_range(lower[j]..=upper[j]);
+                let mut xs: Vec<f64> = (0..dim).map(|j| inside(j, &mut rng)).collect();
+                let mut vs: Vec<f64> = (0..dim).map(|_| rng.random_range(-6.0..6.0)).collect();
+                let mut pbest: Vec<f64> = (0..dim).map(|j| inside(j, &mut rng)).collect();
+                let mut gbest: Vec<f64> = (0..dim).map(|j| inside(j, &mut rng)).collect();
+                // Two components at rest on a bound: they move to it exactly.
+                for (j, at) in [
+                    (round % dim, lower[round % dim]),
+                    ((round + 1) % dim, upper[(round + 1) % dim]),
+                ] {
+                    (xs[j], vs[j], pbest[j], gbest[j]) = (at, 0.0, at, at);
+                }
+                let (w, c1, c2) = (0.7, 1.4, 1.6);
+                let seed = rng.random::<u64>();
+                let mut reference = ChaCha8Rng::seed_from_u64(seed);
+                let (mut x_ref, mut v_ref) = (xs.clone(), vs.clone());
+                for j in 0..dim {
+                    let (r1, r2): (f64, f64) = (reference.random(), reference.random());
+                    let (x, v) = (x_ref[j], v_ref[j]);
+                    let pull = c1 * r1 * (pbest[j] - x) + c2 * r2 * (gbest[j] - x);
+                    let speed = (w * v + pull).clamp(-vmax[j], vmax[j]);
+                    let moved = x + speed;
+                    let b = (lower[j], upper[j]);
+                    (x_ref[j], v_ref[j]) = if (b.0..=b.1).contains(&moved) {
+                        (moved, speed)
+                    } else {
+                        leave_box(handling, moved, speed, b, &mut reference)
+                    };
+                }
+                let mut stream = ChaCha8Rng::seed_from_u64(seed);
+                let mut draws = vec![0; 2 * dim];
+                stream.fill(&mut draws[..]);
+                let state = (&mut xs[..], &mut vs[..]);
+                let limits = (&vmax[..], &lower[..], &upper[..]);
+                let bests = (&pbest[..], &gbest[..]);
+                if handling == BoundHandling::Reflect {
+                    move_in_box::<true>(state, bests, limits, &draws, (w, c1, c2));
+                } else {
+                    move_in_box::<false>(state, bests, limits, &draws, (w, c1, c2));
+                }
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&xs), bits(&x_ref), "{handling:?}, round {round}");
+                assert_eq!(bits(&vs), bits(&v_ref), "{handling:?}, round {round}");
+                assert_eq!(stream.random::<u64>(), reference.random::<u64>());
+            }
         }
     }
 
