@@ -197,8 +197,7 @@ impl<'a> Swarm<'a> {
             match handling {
                 BoundHandling::Absorb | BoundHandling::Reflect => {
                     rng.fill(&mut self.draws[..]);
-                    let reflect = handling == BoundHandling::Reflect;
-                    if reflect {
+                    if handling == BoundHandling::Reflect {
                         move_in_box::<true>(state, bests, limits, &self.draws, weights);
                     } else {
                         move_in_box::<false>(state, bests, limits, &self.draws, weights);
@@ -268,10 +267,8 @@ fn move_redrawing<R: Rng>(
 ) {
     for j in 0..xs.len() {
         let (x, v) = (&mut xs[j], &mut vs[j]);
-        let r1: f64 = rng.random();
-        let r2: f64 = rng.random();
-        let pull = c1 * r1 * (pbest[j] - *x) + c2 * r2 * (gbest[j] - *x);
-        let speed = (w * *v + pull).clamp(-vmax[j], vmax[j]);
+        let draws: (f64, f64) = (rng.random(), rng.random());
+        let speed = speed_of((*x, *v), (pbest[j], gbest[j]), draws, vmax[j], (w, c1, c2));
         let moved = *x + speed;
         let (lo, hi) = (lower[j], upper[j]);
         (*x, *v) = if (lo..=hi).contains(&moved) {
@@ -284,7 +281,7 @@ fn move_redrawing<R: Rng>(
 
 /// Eqs. 20–21 for one particle from its `r1, r2` draws (`2·dim` of
 /// them), a component leaving its box absorbed or (`REFLECT`) reflected
-/// as by [`leave_box`]: both outcomes computed and one kept, so that the
+/// ([`outside_box`]): both outcomes computed and one kept, so that the
 /// loop has no branch.
 #[inline(always)]
 fn move_in_box<const REFLECT: bool>(
@@ -299,19 +296,41 @@ fn move_in_box<const REFLECT: bool>(
     let state = xs.iter_mut().zip(vs.iter_mut());
     let components = state.zip(bests).zip(limits).zip(draws.chunks_exact(2));
     for ((((x, v), (&pb, &gb)), ((&vmax, &lo), &hi)), r) in components {
-        let (r1, r2) = (unit(r[0]), unit(r[1]));
-        let pull = c1 * r1 * (pb - *x) + c2 * r2 * (gb - *x);
-        let speed = within(w * *v + pull, -vmax, vmax);
+        let draws = (unit(r[0]), unit(r[1]));
+        let speed = speed_of((*x, *v), (pb, gb), draws, vmax, (w, c1, c2));
         let moved = *x + speed;
-        let nearest = within(moved, lo, hi);
-        let (out_x, out_v) = if REFLECT {
-            (within(2.0 * nearest - moved, lo, hi), -speed)
-        } else {
-            (nearest, 0.0)
-        };
+        let (out_x, out_v) = outside_box::<REFLECT>(moved, speed, (lo, hi));
         let inside = lo <= moved && moved <= hi;
         *x = if inside { moved } else { out_x };
         *v = if inside { speed } else { out_v };
+    }
+}
+
+/// Eq. 20: the velocity of a component at `x` moving at `v`, pulled
+/// towards its bests by the draws `r1, r2`, clamped to `±vmax`.
+#[inline(always)]
+fn speed_of(
+    (x, v): (f64, f64),
+    (pbest, gbest): (f64, f64),
+    (r1, r2): (f64, f64),
+    vmax: f64,
+    (w, c1, c2): (f64, f64, f64),
+) -> f64 {
+    let pull = c1 * r1 * (pbest - x) + c2 * r2 * (gbest - x);
+    within(w * v + pull, -vmax, vmax)
+}
+
+/// Position and velocity of a component that moved to `moved` outside
+/// `[lo, hi]` with velocity `speed`: on the nearest bound at rest
+/// ([`BoundHandling::Absorb`]), or (`REFLECT`) mirrored back into the box
+/// with its velocity reversed ([`BoundHandling::Reflect`]).
+#[inline(always)]
+fn outside_box<const REFLECT: bool>(moved: f64, speed: f64, (lo, hi): (f64, f64)) -> (f64, f64) {
+    let nearest = within(moved, lo, hi);
+    if REFLECT {
+        (within(2.0 * nearest - moved, lo, hi), -speed)
+    } else {
+        (nearest, 0.0)
     }
 }
 
@@ -344,10 +363,9 @@ fn leave_box<R: Rng>(
     (lo, hi): (f64, f64),
     rng: &mut R,
 ) -> (f64, f64) {
-    let nearest = moved.clamp(lo, hi);
     match handling {
-        BoundHandling::Absorb => (nearest, 0.0),
-        BoundHandling::Reflect => ((2.0 * nearest - moved).clamp(lo, hi), -speed),
+        BoundHandling::Absorb => outside_box::<false>(moved, speed, (lo, hi)),
+        BoundHandling::Reflect => outside_box::<true>(moved, speed, (lo, hi)),
         BoundHandling::Redraw => {
             let x = lo + rng.random::<f64>() * (hi - lo);
             (x.min(hi), 0.0)
@@ -462,7 +480,8 @@ mod tests {
 
     /// The branch-free move gives, to the bit, what drawing `r1, r2` one
     /// at a time from the same stream and handling each component that
-    /// leaves its box by [`leave_box`] gives, and it consumes the same
+    /// leaves its box by the rule written out with `f64::clamp` gives
+    /// (the loop before the branch-free move), and it consumes the same
     /// draws: over random particles, about half their components leaving
     /// the box, some landing on a bound exactly.
     #[test]
@@ -500,10 +519,13 @@ mod tests {
                     let speed = (w * v + pull).clamp(-vmax[j], vmax[j]);
                     let moved = x + speed;
                     let b = (lower[j], upper[j]);
+                    let nearest = moved.clamp(b.0, b.1);
                     (x_ref[j], v_ref[j]) = if (b.0..=b.1).contains(&moved) {
                         (moved, speed)
+                    } else if handling == BoundHandling::Reflect {
+                        ((2.0 * nearest - moved).clamp(b.0, b.1), -speed)
                     } else {
-                        leave_box(handling, moved, speed, b, &mut reference)
+                        (nearest, 0.0)
                     };
                 }
                 let mut stream = ChaCha8Rng::seed_from_u64(seed);
