@@ -197,11 +197,8 @@ impl<'a> Swarm<'a> {
             match handling {
                 BoundHandling::Absorb | BoundHandling::Reflect => {
                     rng.fill(&mut self.draws[..]);
-                    if handling == BoundHandling::Reflect {
-                        move_in_box::<true>(state, bests, limits, &self.draws, weights);
-                    } else {
-                        move_in_box::<false>(state, bests, limits, &self.draws, weights);
-                    }
+                    let reflect = handling == BoundHandling::Reflect;
+                    move_particle(reflect, state, bests, limits, &self.draws, weights);
                 }
                 BoundHandling::Redraw => move_redrawing(state, bests, limits, weights, rng),
             }
@@ -279,6 +276,56 @@ fn move_redrawing<R: Rng>(
     }
 }
 
+/// [`move_in_box`], reflecting or absorbing, compiled for AVX2 where the
+/// processor has it: four components per instruction instead of two, the
+/// same operations, so the same values to the bit.
+fn move_particle(
+    reflect: bool,
+    state: (&mut [f64], &mut [f64]),
+    bests: (&[f64], &[f64]),
+    limits: (&[f64], &[f64], &[f64]),
+    draws: &[u64],
+    weights: (f64, f64, f64),
+) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor has AVX2, checked just above.
+        return unsafe { move_particle_avx2(reflect, state, bests, limits, draws, weights) };
+    }
+    move_particle_portable(reflect, state, bests, limits, draws, weights);
+}
+
+/// [`move_particle`] compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn move_particle_avx2(
+    reflect: bool,
+    state: (&mut [f64], &mut [f64]),
+    bests: (&[f64], &[f64]),
+    limits: (&[f64], &[f64], &[f64]),
+    draws: &[u64],
+    weights: (f64, f64, f64),
+) {
+    move_particle_portable(reflect, state, bests, limits, draws, weights);
+}
+
+/// [`move_particle`] in the build's own instruction set.
+#[inline(always)]
+fn move_particle_portable(
+    reflect: bool,
+    state: (&mut [f64], &mut [f64]),
+    bests: (&[f64], &[f64]),
+    limits: (&[f64], &[f64], &[f64]),
+    draws: &[u64],
+    weights: (f64, f64, f64),
+) {
+    if reflect {
+        move_in_box::<true>(state, bests, limits, draws, weights);
+    } else {
+        move_in_box::<false>(state, bests, limits, draws, weights);
+    }
+}
+
 /// Eqs. 20–21 for one particle from its `r1, r2` draws (`2·dim` of
 /// them), a component leaving its box absorbed or (`REFLECT`) reflected
 /// ([`outside_box`]): both outcomes computed and one kept, so that the
@@ -348,10 +395,18 @@ fn within(v: f64, lo: f64, hi: f64) -> f64 {
 }
 
 /// `rand`'s uniform `f64` in [0, 1) from one `u64` draw: its top 53 bits
-/// times 2⁻⁵³ (both exact, so the same value to the bit).
+/// times 2⁻⁵³. Written without the `u64` to `f64` conversion, which x86
+/// has for one value at a time only: the top 32 and the next 21 bits each
+/// become a double through the exponent of 2⁵² (exact below 2⁵²), and the
+/// two scaled parts occupy disjoint bits, so their sum is exact and equals
+/// the conversion to the bit (a test).
 #[inline(always)]
 fn unit(draw: u64) -> f64 {
-    (draw >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    const TWO_52: f64 = 4_503_599_627_370_496.0;
+    let exponent = TWO_52.to_bits();
+    let high = f64::from_bits((draw >> 32) | exponent) - TWO_52;
+    let low = f64::from_bits(((draw >> 11) & 0x1f_ffff) | exponent) - TWO_52;
+    high * (1.0 / 4_294_967_296.0) + low * (1.0 / TWO_52 / 2.0)
 }
 
 /// Position and velocity of a component that moved to `moved` outside
@@ -478,7 +533,39 @@ mod tests {
         }
     }
 
-    /// The branch-free move gives, to the bit, what drawing `r1, r2` one
+    /// Every draw converts to the `f64` that `rand` makes of it, to the
+    /// bit: the edges of both parts and random draws.
+    #[test]
+    fn a_draw_becomes_rands_unit_double() {
+        let reference = |d: u64| (d >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let edges = [
+            0,
+            1,
+            (1 << 11) - 1,
+            1 << 11,
+            (1 << 32) - 1,
+            1 << 32,
+            u64::MAX,
+        ];
+        let draws = edges
+            .into_iter()
+            .chain((0..100_000).map(|_| rng.random::<u64>()));
+        for d in draws {
+            assert_eq!(unit(d).to_bits(), reference(d).to_bits(), "draw {d:#x}");
+        }
+        let mut stream = ChaCha8Rng::seed_from_u64(6);
+        let mut again = ChaCha8Rng::seed_from_u64(6);
+        for _ in 0..1000 {
+            assert_eq!(
+                unit(stream.random()).to_bits(),
+                again.random::<f64>().to_bits()
+            );
+        }
+    }
+
+    /// The branch-free move, in the portable build and in the AVX2 one
+    /// where the processor has it, gives, to the bit, what drawing `r1, r2` one
     /// at a time from the same stream and handling each component that
     /// leaves its box by the rule written out with `f64::clamp` gives
     /// (the loop before the branch-free move), and it consumes the same
@@ -528,20 +615,22 @@ mod tests {
                         (nearest, 0.0)
                     };
                 }
+                let (mut xp, mut vp) = (xs.clone(), vs.clone());
                 let mut stream = ChaCha8Rng::seed_from_u64(seed);
                 let mut draws = vec![0; 2 * dim];
                 stream.fill(&mut draws[..]);
                 let state = (&mut xs[..], &mut vs[..]);
                 let limits = (&vmax[..], &lower[..], &upper[..]);
                 let bests = (&pbest[..], &gbest[..]);
-                if handling == BoundHandling::Reflect {
-                    move_in_box::<true>(state, bests, limits, &draws, (w, c1, c2));
-                } else {
-                    move_in_box::<false>(state, bests, limits, &draws, (w, c1, c2));
-                }
+                let weights = (w, c1, c2);
+                let reflect = handling == BoundHandling::Reflect;
+                move_particle_portable(reflect, (&mut xp, &mut vp), bests, limits, &draws, weights);
+                move_particle(reflect, state, bests, limits, &draws, weights);
                 let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-                assert_eq!(bits(&xs), bits(&x_ref), "{handling:?}, round {round}");
-                assert_eq!(bits(&vs), bits(&v_ref), "{handling:?}, round {round}");
+                for (x, v) in [(&xs, &vs), (&xp, &vp)] {
+                    assert_eq!(bits(x), bits(&x_ref), "{handling:?}, round {round}");
+                    assert_eq!(bits(v), bits(&v_ref), "{handling:?}, round {round}");
+                }
                 assert_eq!(stream.random::<u64>(), reference.random::<u64>());
             }
         }
