@@ -5,7 +5,6 @@
 //! what those decide by branching (the UAAV's medium, Eq. 11 under water
 //! only) decided per lane.
 
-use super::lane_segments::LaneSegments;
 use super::split_final_time;
 use super::violations::BudgetedLanes;
 use crate::model::constraints::{
@@ -277,22 +276,24 @@ impl Clock {
 }
 
 /// Phase 2's and the whole method's lanes: both vehicles, the sink, the
-/// held segments of the UAAV's and the AUV's controls, and what each lane
-/// holds (`S`: the transcription's slot).
-pub(super) struct PairFlight<S> {
+/// held segments of the vehicles' controls (`G`: one segment for both
+/// vehicles' six channels where they share a coordinate, as in phase 2,
+/// or one per vehicle), and what each lane holds (`S`: the
+/// transcription's slot).
+pub(super) struct PairFlight<S, G> {
     pub(super) pair: PairLanes,
     pub(super) sink: BudgetedLanes,
-    pub(super) segments: [LaneSegments<3>; 2],
+    pub(super) segments: G,
     pub(super) slots: [S; LANES],
 }
 
-impl<S: Copy> PairFlight<S> {
-    /// Every lane at `(uaav, auv)` and holding `idle`.
-    pub(super) fn new(uaav: &State<f64>, auv: &State<f64>, idle: S) -> Self {
+impl<S: Copy, G> PairFlight<S, G> {
+    /// Every lane at `(uaav, auv)`, holding `idle` and no segment.
+    pub(super) fn new(uaav: &State<f64>, auv: &State<f64>, idle: S, segments: G) -> Self {
         PairFlight {
             pair: PairLanes::new(uaav, auv),
             sink: BudgetedLanes::new([f64::INFINITY; LANES]),
-            segments: [LaneSegments::new(); 2],
+            segments,
             slots: [idle; LANES],
         }
     }

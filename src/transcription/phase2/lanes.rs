@@ -17,6 +17,7 @@
 
 use super::{Phase2, Strike};
 use crate::model::{Control, Lanes, Mask, LANES};
+use crate::transcription::lane_segments::LaneSegments;
 use crate::transcription::lanes::{control_lanes, Batch, PairFlight, Vehicle};
 use crate::transcription::lanes::{lane_entry_points, pair_rows, vehicle_rows, Clock};
 use crate::transcription::Transcription;
@@ -32,7 +33,7 @@ struct Slot {
 }
 
 /// The lanes' states in structure-of-arrays form.
-type Flight = PairFlight<Slot>;
+type Flight = PairFlight<Slot, LaneSegments<6>>;
 
 lane_entry_points!(Phase2);
 
@@ -40,7 +41,7 @@ impl Phase2 {
     #[inline(always)]
     fn lanes_body(&self, xs: &[f64], budgets: &[f64], out: &mut [nlp::Evaluation]) {
         let mut batch = Batch::new(xs, 6 * self.collocation.points() + 1, budgets);
-        let mut flight = Flight::new(&self.uaav0, &self.auv0, Slot::IDLE);
+        let mut flight = Flight::new(&self.uaav0, &self.auv0, Slot::IDLE, LaneSegments::new());
         for i in 0..LANES {
             flight.load(self, i, batch.take(), &batch);
         }
@@ -88,7 +89,8 @@ impl Phase2 {
 
     /// Both vehicles' controls at each lane's sampling moment (Eq. 19), on
     /// its point's own collocation over its own tf2, in the `active`
-    /// lanes; zero in the others.
+    /// lanes; zero in the others. Both vehicles read their controls at the
+    /// same coordinate, so one held segment serves their six channels.
     #[inline(always)]
     fn controls(
         &self,
@@ -96,13 +98,11 @@ impl Phase2 {
         active: Mask,
         batch: &Batch,
     ) -> (Control<Lanes>, Control<Lanes>) {
-        let (c, slots, [uaav, auv]) = (&self.collocation, &f.slots, &mut f.segments);
+        let (c, slots) = (&self.collocation, &f.slots);
         let point = |i: usize| slots[i].point.map_or(&[][..], |p| batch.point(p));
         let u = Lanes::from_fn(|i| slots[i].clock.k as f64 * self.dt / slots[i].clock.tf);
-        (
-            control_lanes(uaav.values(c, u, active, 0, point)),
-            control_lanes(auv.values(c, u, active, 3, point)),
-        )
+        let [q, r, a, qa, ra, aa] = f.segments.values(c, u, active, 0, point);
+        (control_lanes([q, r, a]), control_lanes([qa, ra, aa]))
     }
 }
 
@@ -122,7 +122,7 @@ impl Flight {
         let Some(p) = p else { return };
         let tf = batch.point(p)[6 * phase.collocation.points()];
         slot.clock = Clock::start(tf, phase.dt);
-        self.segments.iter_mut().for_each(|s| s.reset(i));
+        self.segments.reset(i);
         self.pair.set_lane(i, &phase.uaav0, &phase.auv0);
         self.sink.reset(i, batch.budget(p));
     }

@@ -19,6 +19,7 @@
 
 use super::{auv_unit_time, nearer, Whole, WholeEnd};
 use crate::model::{Control, Family, Lanes, Mask, LANES};
+use crate::transcription::lane_segments::LaneSegments;
 use crate::transcription::lanes::{control_lanes, Batch, PairFlight, Vehicle};
 use crate::transcription::lanes::{lane_entry_points, pair_rows, vehicle_rows, Clock};
 use crate::transcription::Transcription;
@@ -38,7 +39,7 @@ struct Slot {
 }
 
 /// The lanes' states in structure-of-arrays form.
-type Flight = PairFlight<Slot>;
+type Flight = PairFlight<Slot, [LaneSegments<3>; 2]>;
 
 lane_entry_points!(Whole);
 
@@ -46,7 +47,12 @@ impl Whole {
     #[inline(always)]
     fn lanes_body(&self, xs: &[f64], budgets: &[f64], out: &mut [nlp::Evaluation]) {
         let mut batch = Batch::new(xs, 6 * self.collocation.points() + 1, budgets);
-        let mut flight = Flight::new(&self.uaav0, &self.auv0, Slot::IDLE);
+        let mut flight = Flight::new(
+            &self.uaav0,
+            &self.auv0,
+            Slot::IDLE,
+            [LaneSegments::new(); 2],
+        );
         for i in 0..LANES {
             flight.load(self, i, batch.take(), &batch);
         }
