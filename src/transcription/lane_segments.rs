@@ -64,8 +64,10 @@ impl<const C: usize> LaneSegments<C> {
         point: impl Fn(usize) -> &'a [f64],
     ) -> [Lanes; C] {
         let weight = (u - self.lower) / self.width;
-        let mut values: [Lanes; C] =
-            std::array::from_fn(|c| self.left[c] + (self.right[c] - self.left[c]) * weight);
+        let mut values = [Lanes::splat(0.0); C];
+        for (c, value) in values.iter_mut().enumerate() {
+            *value = self.left[c] + (self.right[c] - self.left[c]) * weight;
+        }
         let held = self.holds(u);
         for i in 0..LANES {
             if !lanes[i] {

@@ -197,8 +197,14 @@ impl<'a> Swarm<'a> {
             match handling {
                 BoundHandling::Absorb | BoundHandling::Reflect => {
                     rng.fill(&mut self.draws[..]);
-                    let reflect = handling == BoundHandling::Reflect;
-                    move_particle(reflect, state, bests, limits, &self.draws, weights);
+                    let pull = Pull {
+                        reflect: handling == BoundHandling::Reflect,
+                        bests,
+                        limits,
+                        draws: &self.draws,
+                        weights,
+                    };
+                    move_particle(state, pull);
                 }
                 BoundHandling::Redraw => move_redrawing(state, bests, limits, weights, rng),
             }
@@ -276,68 +282,61 @@ fn move_redrawing<R: Rng>(
     }
 }
 
+/// What moves one particle under absorb and reflect, besides its position
+/// and velocity: its own and its social attractor's best positions, every
+/// component's velocity clamp and box, its `r1, r2` draws (`2·dim` of
+/// them) and Eq. 20's weights `(w, c1, c2)`.
+#[derive(Clone, Copy)]
+struct Pull<'a> {
+    reflect: bool,
+    bests: (&'a [f64], &'a [f64]),
+    limits: (&'a [f64], &'a [f64], &'a [f64]),
+    draws: &'a [u64],
+    weights: (f64, f64, f64),
+}
+
 /// [`move_in_box`], reflecting or absorbing, compiled for AVX2 where the
 /// processor has it: four components per instruction instead of two, the
 /// same operations, so the same values to the bit.
-fn move_particle(
-    reflect: bool,
-    state: (&mut [f64], &mut [f64]),
-    bests: (&[f64], &[f64]),
-    limits: (&[f64], &[f64], &[f64]),
-    draws: &[u64],
-    weights: (f64, f64, f64),
-) {
+fn move_particle(state: (&mut [f64], &mut [f64]), pull: Pull<'_>) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the processor has AVX2, checked just above.
-        return unsafe { move_particle_avx2(reflect, state, bests, limits, draws, weights) };
+        return unsafe { move_particle_avx2(state, pull) };
     }
-    move_particle_portable(reflect, state, bests, limits, draws, weights);
+    move_particle_portable(state, pull);
 }
 
 /// [`move_particle`] compiled for AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn move_particle_avx2(
-    reflect: bool,
-    state: (&mut [f64], &mut [f64]),
-    bests: (&[f64], &[f64]),
-    limits: (&[f64], &[f64], &[f64]),
-    draws: &[u64],
-    weights: (f64, f64, f64),
-) {
-    move_particle_portable(reflect, state, bests, limits, draws, weights);
+unsafe fn move_particle_avx2(state: (&mut [f64], &mut [f64]), pull: Pull<'_>) {
+    move_particle_portable(state, pull);
 }
 
 /// [`move_particle`] in the build's own instruction set.
 #[inline(always)]
-fn move_particle_portable(
-    reflect: bool,
-    state: (&mut [f64], &mut [f64]),
-    bests: (&[f64], &[f64]),
-    limits: (&[f64], &[f64], &[f64]),
-    draws: &[u64],
-    weights: (f64, f64, f64),
-) {
-    if reflect {
-        move_in_box::<true>(state, bests, limits, draws, weights);
+fn move_particle_portable(state: (&mut [f64], &mut [f64]), pull: Pull<'_>) {
+    if pull.reflect {
+        move_in_box::<true>(state, pull);
     } else {
-        move_in_box::<false>(state, bests, limits, draws, weights);
+        move_in_box::<false>(state, pull);
     }
 }
 
-/// Eqs. 20–21 for one particle from its `r1, r2` draws (`2·dim` of
-/// them), a component leaving its box absorbed or (`REFLECT`) reflected
+/// Eqs. 20–21 for one particle moved by `pull` (its `r1, r2` draws among
+/// it), a component leaving its box absorbed or (`REFLECT`) reflected
 /// ([`outside_box`]): both outcomes computed and one kept, so that the
 /// loop has no branch.
 #[inline(always)]
-fn move_in_box<const REFLECT: bool>(
-    (xs, vs): (&mut [f64], &mut [f64]),
-    (pbest, gbest): (&[f64], &[f64]),
-    (vmax, lower, upper): (&[f64], &[f64], &[f64]),
-    draws: &[u64],
-    (w, c1, c2): (f64, f64, f64),
-) {
+fn move_in_box<const REFLECT: bool>((xs, vs): (&mut [f64], &mut [f64]), pull: Pull<'_>) {
+    let Pull {
+        bests: (pbest, gbest),
+        limits: (vmax, lower, upper),
+        draws,
+        weights: (w, c1, c2),
+        ..
+    } = pull;
     let limits = vmax.iter().zip(lower).zip(upper);
     let bests = pbest.iter().zip(gbest);
     let state = xs.iter_mut().zip(vs.iter_mut());
@@ -622,10 +621,15 @@ mod tests {
                 let state = (&mut xs[..], &mut vs[..]);
                 let limits = (&vmax[..], &lower[..], &upper[..]);
                 let bests = (&pbest[..], &gbest[..]);
-                let weights = (w, c1, c2);
-                let reflect = handling == BoundHandling::Reflect;
-                move_particle_portable(reflect, (&mut xp, &mut vp), bests, limits, &draws, weights);
-                move_particle(reflect, state, bests, limits, &draws, weights);
+                let pull = Pull {
+                    reflect: handling == BoundHandling::Reflect,
+                    bests,
+                    limits,
+                    draws: &draws,
+                    weights: (w, c1, c2),
+                };
+                move_particle_portable((&mut xp, &mut vp), pull);
+                move_particle(state, pull);
                 let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                 for (x, v) in [(&xs, &vs), (&xp, &vp)] {
                     assert_eq!(bits(x), bits(&x_ref), "{handling:?}, round {round}");
