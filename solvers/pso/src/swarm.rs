@@ -564,8 +564,8 @@ mod tests {
     }
 
     /// The branch-free move, in the portable build and in the AVX2 one
-    /// where the processor has it, gives, to the bit, what drawing `r1, r2` one
-    /// at a time from the same stream and handling each component that
+    /// where the processor has it, gives, to the bit, what drawing `r1, r2`
+    /// one at a time from the same stream and handling each component that
     /// leaves its box by the rule written out with `f64::clamp` gives
     /// (the loop before the branch-free move), and it consumes the same
     /// draws: over random particles, about half their components leaving
