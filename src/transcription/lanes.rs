@@ -305,17 +305,6 @@ pub(super) fn control_lanes([q, r, a]: [Lanes; 3]) -> Control<Lanes> {
     Control { q, r, a }
 }
 
-/// A control of every lane from its three channels (q, r, a), one value
-/// per lane each.
-#[inline(always)]
-pub(super) fn lane_controls(channels: &[[f64; LANES]]) -> Control<Lanes> {
-    Control {
-        q: Lanes(channels[0]),
-        r: Lanes(channels[1]),
-        a: Lanes(channels[2]),
-    }
-}
-
 /// Eq. 6 over the UAAV's sampling interval from `from` to `to`.
 #[inline(always)]
 pub(super) fn surface_rows(

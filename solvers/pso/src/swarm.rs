@@ -277,7 +277,7 @@ fn move_redrawing<R: Rng>(
         (*x, *v) = if (lo..=hi).contains(&moved) {
             (moved, speed)
         } else {
-            leave_box(BoundHandling::Redraw, moved, speed, (lo, hi), rng)
+            redraw_within((lo, hi), rng)
         };
     }
 }
@@ -408,23 +408,12 @@ fn unit(draw: u64) -> f64 {
     high * (1.0 / 4_294_967_296.0) + low * (1.0 / TWO_52 / 2.0)
 }
 
-/// Position and velocity of a component that moved to `moved` outside
-/// `[lo, hi]` with velocity `speed` (see [`BoundHandling`]).
-fn leave_box<R: Rng>(
-    handling: BoundHandling,
-    moved: f64,
-    speed: f64,
-    (lo, hi): (f64, f64),
-    rng: &mut R,
-) -> (f64, f64) {
-    match handling {
-        BoundHandling::Absorb => outside_box::<false>(moved, speed, (lo, hi)),
-        BoundHandling::Reflect => outside_box::<true>(moved, speed, (lo, hi)),
-        BoundHandling::Redraw => {
-            let x = lo + rng.random::<f64>() * (hi - lo);
-            (x.min(hi), 0.0)
-        }
-    }
+/// Position and velocity of a component that left its box `[lo, hi]`
+/// under [`BoundHandling::Redraw`]: a new position drawn uniformly inside
+/// the box, at rest.
+fn redraw_within<R: Rng>((lo, hi): (f64, f64), rng: &mut R) -> (f64, f64) {
+    let x = lo + rng.random::<f64>() * (hi - lo);
+    (x.min(hi), 0.0)
 }
 
 #[cfg(test)]
@@ -510,24 +499,12 @@ mod tests {
     fn reflect_mirrors_and_redraw_lands_inside_the_box() {
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         let b = (0.0, 1.0);
-        assert_eq!(
-            leave_box(BoundHandling::Absorb, 1.25, 0.5, b, &mut rng),
-            (1.0, 0.0)
-        );
-        assert_eq!(
-            leave_box(BoundHandling::Reflect, 1.25, 0.5, b, &mut rng),
-            (0.75, -0.5)
-        );
-        assert_eq!(
-            leave_box(BoundHandling::Reflect, -0.5, -0.75, b, &mut rng),
-            (0.5, 0.75)
-        );
-        assert_eq!(
-            leave_box(BoundHandling::Reflect, 3.0, 2.5, b, &mut rng).0,
-            0.0
-        );
+        assert_eq!(outside_box::<false>(1.25, 0.5, b), (1.0, 0.0));
+        assert_eq!(outside_box::<true>(1.25, 0.5, b), (0.75, -0.5));
+        assert_eq!(outside_box::<true>(-0.5, -0.75, b), (0.5, 0.75));
+        assert_eq!(outside_box::<true>(3.0, 2.5, b).0, 0.0);
         for _ in 0..100 {
-            let (x, v) = leave_box(BoundHandling::Redraw, -3.0, -4.0, b, &mut rng);
+            let (x, v) = redraw_within(b, &mut rng);
             assert!((0.0..=1.0).contains(&x) && v == 0.0);
         }
     }

@@ -13,7 +13,7 @@
 
 use super::{control_at, Phase1, Phase1End};
 use crate::model::{rk4_step_from, Attitude, Control, Family, Lanes, Mask, State, LANES};
-use crate::transcription::lanes::{lane_controls, lane_entry_points, surface_rows, vehicle_rows};
+use crate::transcription::lanes::{control_lanes, lane_entry_points, surface_rows, vehicle_rows};
 use crate::transcription::lanes::{Batch, Vehicle};
 use crate::transcription::violations::{BudgetedLanes, Violations};
 use crate::transcription::Transcription;
@@ -138,7 +138,7 @@ impl Phase1 {
             let u = control_at(&segment, batch.point(p), d, 0);
             (channels[0][i], channels[1][i], channels[2][i]) = (u.q, u.r, u.a);
         }
-        lane_controls(&channels)
+        control_lanes(channels.map(Lanes))
     }
 }
 
