@@ -85,6 +85,8 @@ fn apply(variant: &str, sqp: &mut uaav_auv_bench::scenario::SqpSettings) {
             "j2-far-1e-5" => sqp.refinement.j2_subproblem_tolerance_far = 1e-5,
             "j2-far-1e-7" => sqp.refinement.j2_subproblem_tolerance_far = 1e-7,
             "phase1-far-1e-6" => settings.subproblem_tolerance_far = 1e-6,
+            "phase1-far-1e-7" => settings.subproblem_tolerance_far = 1e-7,
+            "phase1-far-1e-8" => settings.subproblem_tolerance_far = 1e-8,
             "phase2-radius-0.1" => sqp.refinement.phase2_trust_radius_initial = 0.1,
             "phase2-radius-0.01" => sqp.refinement.phase2_trust_radius_initial = 0.01,
             "stall-tol-3e-3" => settings.stall_tolerance = 3e-3,
