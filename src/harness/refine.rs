@@ -65,19 +65,21 @@ impl RefinementStage {
     /// The scenario's `[sqp]` solver settings for this stage: the stop at
     /// the bound (`sqp.stop_at_bound_m`) where a bound is known, phase 2's
     /// own first trust radius, and phase 1's halvings before corrections,
-    /// corrections of accepted steps and stall window; phase 2 and the
-    /// whole method solve their subproblems inexactly far from a solution
-    /// (`sqp.j2_subproblem_tolerance_far`).
+    /// corrections of accepted steps and stall window; each stage solves
+    /// its subproblems inexactly far from a solution by its own key
+    /// (`sqp.phase1_subproblem_tolerance_far`,
+    /// `sqp.j2_subproblem_tolerance_far`).
     pub fn settings(self, scenario: &Scenario) -> sqp::Settings {
         let mut settings = solver_settings(scenario);
-        let (bound, stop) = (
-            self.bound(scenario),
-            scenario.sqp.refinement.stop_at_bound_m,
-        );
+        let refinement = &scenario.sqp.refinement;
+        let (bound, stop) = (self.bound(scenario), refinement.stop_at_bound_m);
         settings.objective_target = (bound.is_finite() && stop > 0.0).then_some(bound + stop);
-        if self != RefinementStage::Phase1 {
-            settings.subproblem_tolerance_far = scenario.sqp.refinement.j2_subproblem_tolerance_far;
-        }
+        settings.subproblem_tolerance_far = match self {
+            RefinementStage::Phase1 => refinement.phase1_subproblem_tolerance_far,
+            RefinementStage::Phase2 | RefinementStage::Whole => {
+                refinement.j2_subproblem_tolerance_far
+            }
+        };
         if self == RefinementStage::Phase2 {
             settings.trust_radius_initial = scenario.sqp.refinement.phase2_trust_radius_initial;
         }
@@ -457,11 +459,15 @@ mod tests {
     }
 
     #[test]
-    fn phase_2_and_the_whole_method_solve_inexactly_far_from_a_solution() {
+    fn every_stage_solves_inexactly_far_from_a_solution_by_its_own_key() {
         let mut scenario = static_scenario();
-        assert_eq!(scenario.sqp.solver.subproblem_tolerance_far, 0.0);
         assert_eq!(scenario.sqp.refinement.j2_subproblem_tolerance_far, 1e-6);
-        scenario.sqp.solver.subproblem_tolerance_far = 3e-7;
+        assert_eq!(
+            scenario.sqp.refinement.phase1_subproblem_tolerance_far,
+            1e-6
+        );
+        scenario.sqp.solver.subproblem_tolerance_far = 5e-7;
+        scenario.sqp.refinement.phase1_subproblem_tolerance_far = 3e-7;
         scenario.sqp.refinement.j2_subproblem_tolerance_far = 2e-6;
         let far = |stage: RefinementStage| stage.settings(&scenario).subproblem_tolerance_far;
         assert_eq!(far(RefinementStage::Phase1), 3e-7);

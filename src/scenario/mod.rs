@@ -421,15 +421,20 @@ pub struct Refinement {
     pub phase2_trust_radius_initial: f64,
     /// The `sqp::Settings::subproblem_tolerance_far` of the stages that
     /// minimise J2, phase 2 and the whole method: their subproblems solved
-    /// as loosely as this while far from a solution (phase 1 keeps the
-    /// scenario's `sqp.subproblem_tolerance_far`, 0 by default: every
-    /// subproblem at `sqp.subproblem_tolerance`). Default 1e-6 (measured
-    /// on 30 seeds: phase 2's median 18–29 % faster on six of seven
-    /// scenarios, static's within the noise; the whole method's 13–35 %
-    /// on four; as many runs at the bound; phase 1 faster too but ending on a later contact,
-    /// median tf1 0.04–0.44 s longer; README, "Inexact subproblems").
+    /// as loosely as this while far from a solution (0: every subproblem
+    /// at `sqp.subproblem_tolerance`). Default 1e-6 (measured on 30 seeds:
+    /// phase 2's median 18–29 % faster on six of seven scenarios, static's
+    /// within the noise; the whole method's 13–35 % on four; as many runs
+    /// at the bound; README, "Inexact subproblems").
     #[serde(default = "tolerance_far")]
     pub j2_subproblem_tolerance_far: f64,
+    /// Phase 1's `sqp::Settings::subproblem_tolerance_far` (0: every
+    /// subproblem exact). Default 1e-6 (measured on 30 seeds of four
+    /// scenarios: 12–44 % fewer interior-point iterations, the mean tf1
+    /// over the four 0.015 s later than exact; README, "Inexact
+    /// subproblems in phase 1").
+    #[serde(default = "tolerance_far")]
+    pub phase1_subproblem_tolerance_far: f64,
     /// Phase 1's second-order refinement tries a rejected step's halvings
     /// before its second-order correction (`sqp::Settings::halvings_first`
     /// for that stage; phase 2 and the whole method keep the scenario's
@@ -476,7 +481,7 @@ pub struct Refinement {
 }
 
 impl Refinement {
-    const KEYS: [&'static str; 16] = [
+    const KEYS: [&'static str; 17] = [
         "constraint_rows",
         "starts",
         "chain_phase1",
@@ -487,6 +492,7 @@ impl Refinement {
         "stop_at_bound_m",
         "phase2_trust_radius_initial",
         "j2_subproblem_tolerance_far",
+        "phase1_subproblem_tolerance_far",
         "phase1_halvings_first",
         "phase1_correction_below_ratio",
         "phase1_correction_rounds",

@@ -296,12 +296,20 @@ fn transcription(s: &Scenario) -> Check {
             ),
         );
     }
-    let far = s.sqp.refinement.j2_subproblem_tolerance_far;
-    if !(0.0..1.0).contains(&far) {
-        return fail(
+    let tolerances = [
+        (
             "sqp.j2_subproblem_tolerance_far",
-            format!("must lie in [0, 1), got {far}"),
-        );
+            s.sqp.refinement.j2_subproblem_tolerance_far,
+        ),
+        (
+            "sqp.phase1_subproblem_tolerance_far",
+            s.sqp.refinement.phase1_subproblem_tolerance_far,
+        ),
+    ];
+    for (field, far) in tolerances {
+        if !(0.0..1.0).contains(&far) {
+            return fail(field, format!("must lie in [0, 1), got {far}"));
+        }
     }
     let below = s.sqp.refinement.phase1_correction_below_ratio;
     if !(0.0..1.0).contains(&below) {

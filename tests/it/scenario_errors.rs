@@ -1035,10 +1035,15 @@ fn whole_refinement_keys_are_validated() {
         let text = edit(&static_text(), "[sqp]\n", &line);
         expect(&text, "sqp.infeasible_stall_fraction", &["[0, 1]", shown]);
     }
-    for (bad, shown) in [("1.0", "got 1"), ("-1e-6", "-0.000001"), ("nan", "NaN")] {
-        let line = format!("[sqp]\nj2_subproblem_tolerance_far = {bad}\n");
-        let text = edit(&static_text(), "[sqp]\n", &line);
-        expect(&text, "sqp.j2_subproblem_tolerance_far", &["[0, 1)", shown]);
+    for key in [
+        "j2_subproblem_tolerance_far",
+        "phase1_subproblem_tolerance_far",
+    ] {
+        for (bad, shown) in [("1.0", "got 1"), ("-1e-6", "-0.000001"), ("nan", "NaN")] {
+            let line = format!("[sqp]\n{key} = {bad}\n");
+            let text = edit(&static_text(), "[sqp]\n", &line);
+            expect(&text, &format!("sqp.{key}"), &["[0, 1)", shown]);
+        }
     }
     for (bad, shown) in [("1.0", "got 1"), ("-0.5", "-0.5"), ("nan", "NaN")] {
         let line = format!("[sqp]\nphase1_correction_below_ratio = {bad}\n");
