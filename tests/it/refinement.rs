@@ -206,9 +206,9 @@ fn refined_mission_is_identical_at_one_and_two_threads() {
 
 /// Issue 11 part 5: with `sqp.subgrid_safety` the refined plan keeps
 /// Eqs. 9, 11, 12 and 13 between samples too (the harness's sub-grid
-/// check), still at the bound. Static seed 7 is a seed whose refined plan
-/// without it breaks a between-samples row by metres (`reports/runs.csv`:
-/// 6.82 m; with it −0.38 m).
+/// check), still at the bound. Static seed 4 is a seed whose refined plan
+/// without it breaks a between-samples row by a metre (`reports/runs.csv`:
+/// 1.12 m; with it −1.08 m).
 #[test]
 fn subgrid_safety_keeps_the_refined_plan_safe_between_samples() {
     use uaav_auv_bench::model::Family;
@@ -222,7 +222,7 @@ fn subgrid_safety_keeps_the_refined_plan_safe_between_samples() {
     let settings = RunSettings::new(
         &s,
         &Overrides {
-            seed: Some(7),
+            seed: Some(4),
             ..Overrides::default()
         },
     );
