@@ -85,6 +85,8 @@ fn apply(variant: &str, sqp: &mut uaav_auv_bench::scenario::SqpSettings) {
             "j2-far-1e-5" => sqp.refinement.j2_subproblem_tolerance_far = 1e-5,
             "j2-far-1e-7" => sqp.refinement.j2_subproblem_tolerance_far = 1e-7,
             "phase1-far-0" => sqp.refinement.phase1_subproblem_tolerance_far = 0.0,
+            "phase1-far-1e-4" => sqp.refinement.phase1_subproblem_tolerance_far = 1e-4,
+            "phase1-far-1e-5" => sqp.refinement.phase1_subproblem_tolerance_far = 1e-5,
             "phase1-far-1e-7" => sqp.refinement.phase1_subproblem_tolerance_far = 1e-7,
             "phase1-far-1e-8" => sqp.refinement.phase1_subproblem_tolerance_far = 1e-8,
             "phase2-radius-0.1" => sqp.refinement.phase2_trust_radius_initial = 0.1,
