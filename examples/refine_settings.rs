@@ -70,6 +70,8 @@ fn apply(variant: &str, sqp: &mut uaav_auv_bench::scenario::SqpSettings) {
             "phase1-below-0.5" => sqp.refinement.phase1_correction_below_ratio = 0.5,
             "phase1-rounds-2" => sqp.refinement.phase1_correction_rounds = 2,
             "phase1-rounds-3" => sqp.refinement.phase1_correction_rounds = 3,
+            "phase1-stall-3" => sqp.refinement.phase1_stall_iterations = 3,
+            "phase1-stall-4" => sqp.refinement.phase1_stall_iterations = 4,
             "phase1-stall-7" => sqp.refinement.phase1_stall_iterations = 7,
             "phase1-stall-10" => sqp.refinement.phase1_stall_iterations = 10,
             "margin-1e-6" => settings.row_margin = 1e-6,
@@ -94,6 +96,7 @@ fn apply(variant: &str, sqp: &mut uaav_auv_bench::scenario::SqpSettings) {
             "stall-tol-3e-3" => settings.stall_tolerance = 3e-3,
             "stall-30" => settings.stall_iterations = 30,
             "stall-tol-1e-4" => settings.stall_tolerance = 1e-4,
+            "stall-tol-3e-4" => settings.stall_tolerance = 3e-4,
             other => panic!("unknown change {other:?}"),
         }
     }
