@@ -699,24 +699,63 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
     fn backtrack(&mut self, d: &[f64], limits: &Limits) -> (Option<(Vec<f64>, f64, f64)>, usize) {
         let mut factor = 1.0;
         for tried in 1..=self.settings.backtracking_steps {
+            let failed = factor;
             factor *= self.settings.shrink_factor;
-            let short: Vec<f64> = d.iter().map(|v| factor * v).collect();
-            let predicted = self.predicted_reduction(&short);
-            if predicted.is_nan() || predicted <= 0.0 {
-                return (None, tried - 1);
-            }
-            let x = (0..self.problem.dim())
-                .map(|j| {
-                    (self.current.x[j] + short[j])
-                        .clamp(limits.region_lower[j], limits.region_upper[j])
-                })
-                .collect();
-            let (x, ratio, _) = self.judge(x, predicted);
-            if ratio >= self.settings.ratio_reject {
-                return (Some((x, ratio, factor)), tried);
+            match self.judge_shortened(d, factor, limits) {
+                None => return (None, tried - 1),
+                Some((x, ratio)) if ratio >= self.settings.ratio_reject => {
+                    let (best, bisected) = self.bisect((x, ratio, factor), failed, d, limits);
+                    return (Some(best), tried + bisected);
+                }
+                Some(_) => {}
             }
         }
         (None, self.settings.backtracking_steps)
+    }
+
+    /// `d` shortened by `factor`, clipped into the smooth region and judged
+    /// by value against its own model prediction; `None` when the model
+    /// predicts no reduction for it.
+    fn judge_shortened(
+        &mut self,
+        d: &[f64],
+        factor: f64,
+        limits: &Limits,
+    ) -> Option<(Vec<f64>, f64)> {
+        let short: Vec<f64> = d.iter().map(|v| factor * v).collect();
+        let predicted = self.predicted_reduction(&short);
+        if predicted.is_nan() || predicted <= 0.0 {
+            return None;
+        }
+        let x = (0..self.problem.dim())
+            .map(|j| {
+                (self.current.x[j] + short[j]).clamp(limits.region_lower[j], limits.region_upper[j])
+            })
+            .collect();
+        let (x, ratio, _) = self.judge(x, predicted);
+        Some((x, ratio))
+    }
+
+    /// [`Settings::backtracking_bisections`]: the length between the
+    /// passing copy `pass` and the failing factor `fail` bisected; the
+    /// longest passing copy, and the number of copies judged.
+    fn bisect(
+        &mut self,
+        mut pass: (Vec<f64>, f64, f64),
+        mut fail: f64,
+        d: &[f64],
+        limits: &Limits,
+    ) -> ((Vec<f64>, f64, f64), usize) {
+        for _ in 0..self.settings.backtracking_bisections {
+            let middle = 0.5 * (pass.2 + fail);
+            match self.judge_shortened(d, middle, limits) {
+                Some((x, ratio)) if ratio >= self.settings.ratio_reject => {
+                    pass = (x, ratio, middle)
+                }
+                _ => fail = middle,
+            }
+        }
+        (pass, self.settings.backtracking_bisections)
     }
 
     /// The model is stationary on this side of a kink that holds the step

@@ -132,6 +132,12 @@ pub struct Settings {
     /// 1's collocation by height and its crossing rule). `0` rejects at
     /// once. Default `2`.
     pub backtracking_steps: usize,
+    /// Second-order solver: once a shortened copy passes, the length
+    /// between it and the longer copy that failed is bisected this many
+    /// times, each point judged by value, and the longest that passes is
+    /// taken: where the model is exact up to a kink, the step then ends
+    /// near the kink instead of half-way to it. Default `0`.
+    pub backtracking_bisections: usize,
     /// Second-order solver: after a rejection whose shortened copies were
     /// all rejected too, the trust radius shrinks below the shortest copy
     /// judged (`shrink_factor` times its length) instead of below the full
@@ -277,6 +283,7 @@ impl Default for Settings {
             grow_factor: 2.0,
             regrow_delay: 0,
             backtracking_steps: 2,
+            backtracking_bisections: 0,
             shrink_past_backtracks: false,
             halvings_first: false,
             correction_keeps_solver: true,

@@ -762,6 +762,43 @@ fn backtracking_accepts_a_shortened_step_short_of_a_kink() {
     );
 }
 
+/// `backtracking_bisections`: on [`Kinked`] a halving that passes is
+/// lengthened towards the kink, by copies judged after it (more copies
+/// than halvings in the log), and the optimum is reached in fewer
+/// iterations than with the halvings alone.
+#[test]
+fn bisections_lengthen_a_passing_halving_towards_the_kink() {
+    let p = Kinked::problem();
+    let solve = |bisections: usize| {
+        let settings = Settings {
+            backtracking_bisections: bisections,
+            stall_iterations: 0,
+            ..accurate()
+        };
+        let mut log = History::<IterationRecord>::default();
+        let outcome = solve_lifted(&p, &Kinked::START, &settings, &mut log).unwrap();
+        report(&format!("kinked, bisections {bisections}"), &outcome, 0.0);
+        (outcome, log.0)
+    };
+    let (halved, halved_log) = solve(0);
+    let (bisected, log) = solve(3);
+    for outcome in [&halved, &bisected] {
+        assert_at_optimum(outcome, Kinked::OPTIMUM, 1e-5);
+    }
+    let steps = Settings::default().backtracking_steps;
+    assert!(halved_log.iter().all(|r| r.backtracks <= steps));
+    assert!(
+        log.iter().any(|r| r.accepted && r.backtracks > steps),
+        "{log:?}"
+    );
+    assert!(
+        log.len() < halved_log.len(),
+        "{} iterations with bisections, {} with halvings alone",
+        log.len(),
+        halved_log.len()
+    );
+}
+
 /// HS71 from its start under `settings`, with the iteration log.
 fn hs71_logged(settings: &Settings) -> (Outcome, Vec<IterationRecord>) {
     let mut log = History::<IterationRecord>::default();
