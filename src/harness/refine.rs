@@ -65,7 +65,7 @@ impl RefinementStage {
     /// The scenario's `[sqp]` solver settings for this stage: the stop at
     /// the bound (`sqp.stop_at_bound_m`) where a bound is known, phase 2's
     /// own first trust radius, and phase 1's halvings before corrections,
-    /// corrections of accepted steps and stall window; each stage solves
+    /// corrections of accepted steps, stall window and bisections; each stage solves
     /// its subproblems inexactly far from a solution by its own key
     /// (`sqp.phase1_subproblem_tolerance_far`,
     /// `sqp.j2_subproblem_tolerance_far`).
@@ -89,6 +89,7 @@ impl RefinementStage {
             settings.correction_below_ratio = refinement.phase1_correction_below_ratio;
             settings.correction_rounds = refinement.phase1_correction_rounds;
             settings.stall_iterations = refinement.phase1_stall_iterations;
+            settings.backtracking_bisections = refinement.phase1_backtracking_bisections;
         }
         settings
     }
@@ -506,10 +507,11 @@ mod tests {
                 s.correction_below_ratio,
                 s.correction_rounds,
                 s.stall_iterations,
+                s.backtracking_bisections,
             )
         };
-        assert_eq!(keys(&p1), (0.75, 4, 5));
-        assert_eq!(keys(&p2), (0.0, 1, 12));
-        assert_eq!(keys(&whole), (0.0, 1, 12));
+        assert_eq!(keys(&p1), (0.75, 4, 4, 3));
+        assert_eq!(keys(&p2), (0.0, 1, 12, 0));
+        assert_eq!(keys(&whole), (0.0, 1, 12, 0));
     }
 }

@@ -457,9 +457,18 @@ pub struct Refinement {
     pub phase1_correction_rounds: usize,
     /// Phase 1's `sqp::Settings::stall_iterations`: with its accepted
     /// steps corrected, phase 1 needs a shorter window than the other
-    /// stages. Default 5 (README, "Correcting accepted steps").
-    #[serde(default = "five")]
+    /// stages. Default 4 with the bisections below (5 before them; README,
+    /// "Correcting accepted steps", "Bisections towards the kink").
+    #[serde(default = "four")]
     pub phase1_stall_iterations: usize,
+    /// Phase 1's `sqp::Settings::backtracking_bisections`: a passing
+    /// halving lengthened towards the kink that stopped the full step.
+    /// Default 3 (measured on 30 seeds of four scenarios with a stall
+    /// window of 4: the mean tf1 0.01–0.07 s earlier, the median time the
+    /// same or lower; README, "Bisections towards the kink"). `0`: the
+    /// halvings alone.
+    #[serde(default = "three")]
+    pub phase1_backtracking_bisections: usize,
     /// The second-order refinement also enforces Eqs. 9, 11, 12 and 13 at
     /// the inner moments of the between-samples sub-grid
     /// (`report.subgrid_steps` sub-steps of every interval), so that the
@@ -481,7 +490,7 @@ pub struct Refinement {
 }
 
 impl Refinement {
-    const KEYS: [&'static str; 17] = [
+    const KEYS: [&'static str; 18] = [
         "constraint_rows",
         "starts",
         "chain_phase1",
@@ -497,6 +506,7 @@ impl Refinement {
         "phase1_correction_below_ratio",
         "phase1_correction_rounds",
         "phase1_stall_iterations",
+        "phase1_backtracking_bisections",
         "subgrid_safety",
         "debris_rows_in_air",
     ];
@@ -547,10 +557,6 @@ fn three() -> usize {
 
 fn four() -> usize {
     4
-}
-
-fn five() -> usize {
-    5
 }
 
 fn phase1_correction_below() -> f64 {
