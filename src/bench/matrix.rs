@@ -10,8 +10,8 @@ use crate::harness::{
 };
 use crate::report::runs_csv::{Provenance, RowSettings, RunRow};
 use crate::scenario::Scenario;
-use rayon::prelude::*;
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::Mutex;
 
 /// One unit of work: a scenario, a method and a seed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -95,16 +95,24 @@ impl Matrix {
     /// Runs `units` in parallel like [`Matrix::run`]; `finished` gets each
     /// unit's rows as soon as the unit is done (to write them durably, so
     /// that an interrupted study keeps its finished runs).
+    ///
+    /// The units start in [`longest_first`] order, each taken by the next
+    /// free thread, so the last to finish are short ones and no core idles
+    /// through a long tail; the order changes no result.
     pub fn run_each(&self, units: &[Unit], finished: &(dyn Fn(&[RunRow]) + Sync)) -> Vec<RunRow> {
         let provenance = Provenance::here();
-        let mut rows: Vec<RunRow> = units
-            .par_iter()
-            .flat_map_iter(|unit| {
-                let rows = self.run_unit(unit, &provenance);
-                finished(&rows);
-                rows
-            })
-            .collect();
+        let rows = Mutex::new(Vec::new());
+        rayon::scope_fifo(|scope| {
+            for unit in longest_first(units) {
+                let (rows, provenance) = (&rows, &provenance);
+                scope.spawn_fifo(move |_| {
+                    let done = self.run_unit(unit, provenance);
+                    finished(&done);
+                    rows.lock().unwrap_or_else(|e| e.into_inner()).extend(done);
+                });
+            }
+        });
+        let mut rows = rows.into_inner().unwrap_or_else(|e| e.into_inner());
         rows.sort_by_key(RunRow::sort_key);
         rows
     }
@@ -266,4 +274,39 @@ fn panic_message(panic: &Box<dyn std::any::Any + Send>) -> String {
 pub fn merge(mut rows: Vec<RunRow>) -> Vec<RunRow> {
     rows.sort_by_key(RunRow::sort_key);
     rows
+}
+
+/// `units` with the whole method's first: its refinement takes most of a
+/// study's time (README, "Where the open issues' targets stand"), so
+/// started first it does not end last.
+fn longest_first(units: &[Unit]) -> Vec<&Unit> {
+    let mut order: Vec<&Unit> = units.iter().collect();
+    order.sort_by_key(|u| u.method != Method::Whole);
+    order
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_whole_method_starts_first_and_every_unit_once() {
+        let unit = |scenario, method, seed| Unit {
+            scenario,
+            method,
+            seed,
+        };
+        let units = [
+            unit(0, Method::TwoPhase, 0),
+            unit(0, Method::Whole, 0),
+            unit(1, Method::TwoPhase, 1),
+            unit(1, Method::Whole, 1),
+        ];
+        let order: Vec<Unit> = longest_first(&units).into_iter().copied().collect();
+        assert_eq!(
+            order,
+            [units[1], units[3], units[0], units[2]],
+            "the whole method's units first, each kind in its given order"
+        );
+    }
 }
