@@ -726,40 +726,34 @@ fn the_log_records_the_second_order_corrections() {
     assert!(corrections(false).is_empty());
 }
 
+/// [`Kinked`] from its start under `settings` without the stall test, at
+/// its optimum to 1e-5, with the iteration log.
+fn kinked_at_the_optimum(label: &str, settings: Settings) -> Vec<IterationRecord> {
+    let settings = Settings {
+        stall_iterations: 0,
+        ..settings
+    };
+    let mut log = History::<IterationRecord>::default();
+    let outcome = solve_lifted(&Kinked::problem(), &Kinked::START, &settings, &mut log).unwrap();
+    report(&format!("kinked, {label}"), &outcome, 0.0);
+    assert_at_optimum(&outcome, Kinked::OPTIMUM, 1e-5);
+    log.0
+}
+
 /// On [`Kinked`], whose models are exact up to a kink, a step rejected
 /// beyond a kink is accepted shortened: with backtracking the solve
 /// reaches the same optimum in fewer iterations (subproblems), and the
 /// log records the backtracked acceptances.
 #[test]
 fn backtracking_accepts_a_shortened_step_short_of_a_kink() {
-    let p = Kinked::problem();
-    let solve = |steps: usize| {
-        let settings = Settings {
-            backtracking_steps: steps,
-            stall_iterations: 0,
-            ..accurate()
-        };
-        let mut log = History::<IterationRecord>::default();
-        let outcome = solve_lifted(&p, &Kinked::START, &settings, &mut log).unwrap();
-        report(&format!("kinked, backtracking {steps}"), &outcome, 0.0);
-        (outcome, log.0)
+    let with_steps = |steps| Settings {
+        backtracking_steps: steps,
+        ..accurate()
     };
-    let (plain, plain_log) = solve(0);
-    let (shortened, log) = solve(2);
-    for outcome in [&plain, &shortened] {
-        assert_at_optimum(outcome, Kinked::OPTIMUM, 1e-5);
-    }
+    let plain_log = kinked_at_the_optimum("backtracking 0", with_steps(0));
+    let log = kinked_at_the_optimum("backtracking 2", with_steps(2));
     assert!(plain_log.iter().all(|r| r.backtracks == 0));
-    assert!(
-        log.iter().any(|r| r.accepted && r.backtracks > 0),
-        "{log:?}"
-    );
-    assert!(
-        log.len() < plain_log.len(),
-        "{} iterations with backtracking, {} without",
-        log.len(),
-        plain_log.len()
-    );
+    assert_longer_copies_cut_iterations(&plain_log, &log, 0);
 }
 
 /// `backtracking_bisections`: on [`Kinked`] a halving that passes is
@@ -768,34 +762,33 @@ fn backtracking_accepts_a_shortened_step_short_of_a_kink() {
 /// iterations than with the halvings alone.
 #[test]
 fn bisections_lengthen_a_passing_halving_towards_the_kink() {
-    let p = Kinked::problem();
-    let solve = |bisections: usize| {
-        let settings = Settings {
-            backtracking_bisections: bisections,
-            stall_iterations: 0,
-            ..accurate()
-        };
-        let mut log = History::<IterationRecord>::default();
-        let outcome = solve_lifted(&p, &Kinked::START, &settings, &mut log).unwrap();
-        report(&format!("kinked, bisections {bisections}"), &outcome, 0.0);
-        (outcome, log.0)
+    let with_bisections = |bisections| Settings {
+        backtracking_bisections: bisections,
+        ..accurate()
     };
-    let (halved, halved_log) = solve(0);
-    let (bisected, log) = solve(3);
-    for outcome in [&halved, &bisected] {
-        assert_at_optimum(outcome, Kinked::OPTIMUM, 1e-5);
-    }
+    let halved_log = kinked_at_the_optimum("bisections 0", with_bisections(0));
+    let log = kinked_at_the_optimum("bisections 3", with_bisections(3));
     let steps = Settings::default().backtracking_steps;
     assert!(halved_log.iter().all(|r| r.backtracks <= steps));
+    assert_longer_copies_cut_iterations(&halved_log, &log, steps);
+}
+
+/// `log` accepted some step after more than `copies` shortened copies were
+/// judged, and took fewer iterations than `before`.
+fn assert_longer_copies_cut_iterations(
+    before: &[IterationRecord],
+    log: &[IterationRecord],
+    copies: usize,
+) {
     assert!(
-        log.iter().any(|r| r.accepted && r.backtracks > steps),
+        log.iter().any(|r| r.accepted && r.backtracks > copies),
         "{log:?}"
     );
     assert!(
-        log.len() < halved_log.len(),
-        "{} iterations with bisections, {} with halvings alone",
+        log.len() < before.len(),
+        "{} iterations against {} before",
         log.len(),
-        halved_log.len()
+        before.len()
     );
 }
 
