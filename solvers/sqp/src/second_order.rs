@@ -746,16 +746,19 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
         d: &[f64],
         limits: &Limits,
     ) -> ((Vec<f64>, f64, f64), usize) {
+        let mut judged = 0;
         for _ in 0..self.settings.backtracking_bisections {
             let middle = 0.5 * (pass.2 + fail);
-            match self.judge_shortened(d, middle, limits) {
+            let trial = self.judge_shortened(d, middle, limits);
+            judged += usize::from(trial.is_some());
+            match trial {
                 Some((x, ratio)) if ratio >= self.settings.ratio_reject => {
                     pass = (x, ratio, middle)
                 }
                 _ => fail = middle,
             }
         }
-        (pass, self.settings.backtracking_bisections)
+        (pass, judged)
     }
 
     /// The model is stationary on this side of a kink that holds the step
