@@ -58,6 +58,8 @@ fn apply(variant: &str, sqp: &mut uaav_auv_bench::scenario::SqpSettings) {
             "backtrack-0" => settings.backtracking_steps = 0,
             "backtrack-1" => settings.backtracking_steps = 1,
             "backtrack-3" => settings.backtracking_steps = 3,
+            // The scenario's `sqp.backtracking_bisections`: phase 2's and
+            // the whole method's; phase 1 takes its own key (`phase1-*`).
             "bisect-2" => settings.backtracking_bisections = 2,
             "bisect-3" => settings.backtracking_bisections = 3,
             "bisect-4" => settings.backtracking_bisections = 4,

@@ -65,9 +65,9 @@ impl RefinementStage {
     /// The scenario's `[sqp]` solver settings for this stage: the stop at
     /// the bound (`sqp.stop_at_bound_m`) where a bound is known, phase 2's
     /// own first trust radius, and phase 1's halvings before corrections,
-    /// corrections of accepted steps, stall window and bisections; each stage solves
-    /// its subproblems inexactly far from a solution by its own key
-    /// (`sqp.phase1_subproblem_tolerance_far`,
+    /// corrections of accepted steps, stall window and bisections; each
+    /// stage solves its subproblems inexactly far from a solution by its
+    /// own key (`sqp.phase1_subproblem_tolerance_far`,
     /// `sqp.j2_subproblem_tolerance_far`).
     pub fn settings(self, scenario: &Scenario) -> sqp::Settings {
         let mut settings = solver_settings(scenario);

@@ -465,8 +465,9 @@ pub struct Refinement {
     /// halving lengthened towards the kink that stopped the full step.
     /// Default 3 (measured on 30 seeds of four scenarios with a stall
     /// window of 4: the mean tf1 0.01–0.07 s earlier, the median time the
-    /// same or lower; README, "Bisections towards the kink"). `0`: the
-    /// halvings alone.
+    /// same or lower; on `extra/south`, with the inexact subproblems, 0.37 s
+    /// later; README, "Bisections towards the kink"). `0`: the halvings
+    /// alone.
     #[serde(default = "three")]
     pub phase1_backtracking_bisections: usize,
     /// The second-order refinement also enforces Eqs. 9, 11, 12 and 13 at
