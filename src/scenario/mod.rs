@@ -400,7 +400,11 @@ pub struct Refinement {
     /// times its shortest travel time to the target after the PSO's contact
     /// ([`crate::transcription::WholeFreeContact::retimed`]), in turn until
     /// one reaches the bound, then from the PSO's best as it is. Empty: no
-    /// re-timed start. Default `[1.0, 1.3, 1.6, 2.0]` (measured, README).
+    /// re-timed start. Default `[1.3, 1.15, 1.0, 1.6, 2.0]`: measured over
+    /// 30 seeds of six scenarios against the former `[1.0, 1.3, 1.6, 2.0]`,
+    /// two more runs at the bound, 5 % fewer SQP iterations, the median
+    /// refinement shorter on five (README, "The whole method's first
+    /// start").
     #[serde(default = "retime_factors")]
     pub whole_retime_factors: Vec<f64>,
     /// The second-order refinement of a phase whose objective has a known
@@ -581,7 +585,7 @@ fn tolerance_far() -> f64 {
 }
 
 fn retime_factors() -> Vec<f64> {
-    vec![1.0, 1.3, 1.6, 2.0]
+    vec![1.3, 1.15, 1.0, 1.6, 2.0]
 }
 
 /// Report settings.

@@ -253,7 +253,7 @@ fn retimed_whole_start_keeps_the_uaav_controls_of_mission_time() {
         .expect("a contact");
     let x0 = WholeFreeContact::extend(&pso.phases[0].x, tc);
     let arrival = free.auv_arrival(&s, tc).expect("an arrival");
-    for factor in [1.0, 1.3, 1.6, 2.0] {
+    for factor in [1.0, 1.15, 1.3, 1.6, 2.0] {
         let z = free.retimed(&x0, tc + factor * (arrival - tc));
         assert!((0..z.len()).all(|j| free.lower()[j] <= z[j] && z[j] <= free.upper()[j]));
     }
