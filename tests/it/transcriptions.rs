@@ -4,7 +4,7 @@
 use crate::support::{bundled, edited};
 use nlp::Problem;
 use uaav_auv_bench::harness::{
-    planner_track_for_seed, row_budget, run_whole, Overrides, RunSettings,
+    planner_track_for_seed, row_budget, run_whole, whole_starts, Overrides, RunSettings,
 };
 use uaav_auv_bench::model::Family;
 use uaav_auv_bench::transcription::Transcription;
@@ -217,7 +217,8 @@ fn whole_free_contact_releases_the_auv_at_its_contact_time() {
 }
 
 /// The re-timed start keeps the UAAV's controls of mission time at the new
-/// collocation times (held past the old tf) and moves only tf.
+/// collocation times (held past the old tf) and moves only tf; the
+/// refinement tries the re-timed starts in the order of the factors.
 #[test]
 fn retimed_whole_start_keeps_the_uaav_controls_of_mission_time() {
     let s = bundled("static");
@@ -257,6 +258,23 @@ fn retimed_whole_start_keeps_the_uaav_controls_of_mission_time() {
         let z = free.retimed(&x0, tc + factor * (arrival - tc));
         assert!((0..z.len()).all(|j| free.lower()[j] <= z[j] && z[j] <= free.upper()[j]));
     }
+    // The refinement's starts: the bundled factors (1.3 first) that
+    // lengthen the mission, in their order, then the PSO's best as it is.
+    let starts = whole_starts(&free, &w, &pso.phases[0].x, &s);
+    let (tf, box_tf) = (x0[6 * D], (free.lower()[6 * D], free.upper()[6 * D]));
+    let expected: Vec<f64> = [1.3, 1.15, 1.0, 1.6, 2.0]
+        .iter()
+        .map(|f| tc + f * (arrival - tc))
+        .filter(|&t| t > tf)
+        .map(|t| t.clamp(box_tf.0, box_tf.1))
+        .collect();
+    let retimed: Vec<f64> = starts[..starts.len() - 1]
+        .iter()
+        .map(|z| z[6 * D])
+        .collect();
+    assert!(!expected.is_empty());
+    assert_eq!(retimed, expected);
+    assert_eq!(starts.last(), Some(&x0));
     let c = Collocation::new(D);
     for (m, &node) in c.nodes().iter().enumerate() {
         let at = c.locate((node * 60.0 / 40.0).min(1.0));
