@@ -15,6 +15,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use uaav_auv_bench::harness::{row_budget, run_two_phase, Overrides, RefinementStage, RunSettings};
+use uaav_auv_bench::report::stats::quantile;
 use uaav_auv_bench::scenario::Scenario;
 use uaav_auv_bench::transcription::{Phase1, Phase1FreeTime, Transcription};
 
@@ -60,14 +61,12 @@ fn ipopt_results(path: &Path) -> Result<Vec<IpoptRow>, Error> {
     Ok(rows)
 }
 
-fn median(mut values: Vec<f64>) -> f64 {
+/// The median of `values` (`stats::quantile` at one half); `None` when
+/// it falls among the infinite ones (seeds that never passed) or there
+/// are none.
+fn median(mut values: Vec<f64>) -> Option<f64> {
     values.sort_by(f64::total_cmp);
-    let n = values.len();
-    match n {
-        0 => f64::NAN,
-        _ if n % 2 == 1 => values[n / 2],
-        _ => 0.5 * (values[n / 2 - 1] + values[n / 2]),
-    }
+    quantile(&values, 0.5).filter(|m| m.is_finite())
 }
 
 fn main() -> Result<(), Error> {
@@ -116,12 +115,13 @@ fn main() -> Result<(), Error> {
         ipopt.push(ipopt_wall);
     }
     let passed = reached.iter().filter(|t| t.is_finite()).count();
+    let ms = |values| median(values).map_or("never".to_string(), |m| format!("{:.1}", 1e3 * m));
     println!(
-        "passed IPOPT's tf1 on {passed} of {} seeds; medians: to IPOPT's tf1 {:.1} ms (never counted as never), our whole refinement {:.1} ms, IPOPT {:.1} ms",
+        "passed IPOPT's tf1 on {passed} of {} seeds; medians: to IPOPT's tf1 {} ms (never counted as never), our whole refinement {} ms, IPOPT {} ms",
         reached.len(),
-        1e3 * median(reached),
-        1e3 * median(full),
-        1e3 * median(ipopt)
+        ms(reached),
+        ms(full),
+        ms(ipopt)
     );
     Ok(())
 }

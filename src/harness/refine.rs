@@ -81,10 +81,9 @@ impl RefinementStage {
             }
         };
         if self == RefinementStage::Phase2 {
-            settings.trust_radius_initial = scenario.sqp.refinement.phase2_trust_radius_initial;
+            settings.trust_radius_initial = refinement.phase2_trust_radius_initial;
         }
         if self == RefinementStage::Phase1 {
-            let refinement = &scenario.sqp.refinement;
             settings.halvings_first |= refinement.phase1_halvings_first;
             settings.correction_below_ratio = refinement.phase1_correction_below_ratio;
             settings.correction_rounds = refinement.phase1_correction_rounds;

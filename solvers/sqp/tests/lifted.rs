@@ -726,18 +726,26 @@ fn the_log_records_the_second_order_corrections() {
     assert!(corrections(false).is_empty());
 }
 
-/// [`Kinked`] from its start under `settings` without the stall test, at
-/// its optimum to 1e-5, with the iteration log.
-fn kinked_at_the_optimum(label: &str, settings: Settings) -> Vec<IterationRecord> {
-    let settings = Settings {
-        stall_iterations: 0,
-        ..settings
-    };
-    let mut log = History::<IterationRecord>::default();
-    let outcome = solve_lifted(&Kinked::problem(), &Kinked::START, &settings, &mut log).unwrap();
-    report(&format!("kinked, {label}"), &outcome, 0.0);
-    assert_at_optimum(&outcome, Kinked::OPTIMUM, 1e-5);
-    log.0
+/// [`Kinked`] from its start under `vary(n)` for each `n` of `counts`,
+/// without the stall test, each at its optimum to 1e-5: the two iteration
+/// logs.
+fn kinked_logs(
+    label: &str,
+    vary: impl Fn(usize) -> Settings,
+    counts: [usize; 2],
+) -> [Vec<IterationRecord>; 2] {
+    counts.map(|n| {
+        let settings = Settings {
+            stall_iterations: 0,
+            ..vary(n)
+        };
+        let mut log = History::<IterationRecord>::default();
+        let outcome =
+            solve_lifted(&Kinked::problem(), &Kinked::START, &settings, &mut log).unwrap();
+        report(&format!("kinked, {label} {n}"), &outcome, 0.0);
+        assert_at_optimum(&outcome, Kinked::OPTIMUM, 1e-5);
+        log.0
+    })
 }
 
 /// On [`Kinked`], whose models are exact up to a kink, a step rejected
@@ -746,12 +754,11 @@ fn kinked_at_the_optimum(label: &str, settings: Settings) -> Vec<IterationRecord
 /// log records the backtracked acceptances.
 #[test]
 fn backtracking_accepts_a_shortened_step_short_of_a_kink() {
-    let with_steps = |steps| Settings {
-        backtracking_steps: steps,
+    let steps = |backtracking_steps| Settings {
+        backtracking_steps,
         ..accurate()
     };
-    let plain_log = kinked_at_the_optimum("backtracking 0", with_steps(0));
-    let log = kinked_at_the_optimum("backtracking 2", with_steps(2));
+    let [plain_log, log] = kinked_logs("backtracking", steps, [0, 2]);
     assert!(plain_log.iter().all(|r| r.backtracks == 0));
     assert_longer_copies_cut_iterations(&plain_log, &log, 0);
 }
@@ -762,12 +769,11 @@ fn backtracking_accepts_a_shortened_step_short_of_a_kink() {
 /// iterations than with the halvings alone.
 #[test]
 fn bisections_lengthen_a_passing_halving_towards_the_kink() {
-    let with_bisections = |bisections| Settings {
-        backtracking_bisections: bisections,
+    let bisections = |backtracking_bisections| Settings {
+        backtracking_bisections,
         ..accurate()
     };
-    let halved_log = kinked_at_the_optimum("bisections 0", with_bisections(0));
-    let log = kinked_at_the_optimum("bisections 3", with_bisections(3));
+    let [halved_log, log] = kinked_logs("bisections", bisections, [0, 3]);
     let steps = Settings::default().backtracking_steps;
     assert!(halved_log.iter().all(|r| r.backtracks <= steps));
     assert_longer_copies_cut_iterations(&halved_log, &log, steps);
