@@ -73,6 +73,13 @@ fn apply(variant: &str, sqp: &mut uaav_auv_bench::scenario::SqpSettings) {
                 r.phase1_stall_iterations = settings.stall_iterations;
             }
             "phase1-below-0.5" => sqp.refinement.phase1_correction_below_ratio = 0.5,
+            "floor-1e4" => settings.correction_ratio_floor = -1e4,
+            "floor-1e3" => settings.correction_ratio_floor = -1e3,
+            "phase1-floor-off" => sqp.refinement.phase1_correction_ratio_floor = f64::NEG_INFINITY,
+            "phase1-floor-1e3" => sqp.refinement.phase1_correction_ratio_floor = -1e3,
+            "phase1-floor-3e3" => sqp.refinement.phase1_correction_ratio_floor = -3e3,
+            "phase1-floor-3e4" => sqp.refinement.phase1_correction_ratio_floor = -3e4,
+            "phase1-floor-1e5" => sqp.refinement.phase1_correction_ratio_floor = -1e5,
             "phase1-rounds-2" => sqp.refinement.phase1_correction_rounds = 2,
             "phase1-rounds-3" => sqp.refinement.phase1_correction_rounds = 3,
             "phase1-no-bisect" => sqp.refinement.phase1_backtracking_bisections = 0,

@@ -86,6 +86,7 @@ impl RefinementStage {
         if self == RefinementStage::Phase1 {
             settings.halvings_first |= refinement.phase1_halvings_first;
             settings.correction_below_ratio = refinement.phase1_correction_below_ratio;
+            settings.correction_ratio_floor = refinement.phase1_correction_ratio_floor;
             settings.correction_rounds = refinement.phase1_correction_rounds;
             settings.stall_iterations = refinement.phase1_stall_iterations;
             settings.backtracking_bisections = refinement.phase1_backtracking_bisections;
@@ -507,10 +508,12 @@ mod tests {
                 s.correction_rounds,
                 s.stall_iterations,
                 s.backtracking_bisections,
+                s.correction_ratio_floor,
             )
         };
-        assert_eq!(keys(&p1), (0.75, 4, 4, 3));
-        assert_eq!(keys(&p2), (0.0, 1, 12, 0));
-        assert_eq!(keys(&whole), (0.0, 1, 12, 0));
+        let off = f64::NEG_INFINITY;
+        assert_eq!(keys(&p1), (0.75, 4, 4, 3, -1e4));
+        assert_eq!(keys(&p2), (0.0, 1, 12, 0, off));
+        assert_eq!(keys(&whole), (0.0, 1, 12, 0, off));
     }
 }

@@ -455,6 +455,14 @@ pub struct Refinement {
     /// of four scenarios; README, "Correcting accepted steps").
     #[serde(default = "phase1_correction_below")]
     pub phase1_correction_below_ratio: f64,
+    /// Phase 1's `sqp::Settings::correction_ratio_floor`: a full step
+    /// rejected with a merit ratio below this is not corrected (phase 2
+    /// and the whole method keep the scenario's
+    /// `sqp.correction_ratio_floor`). Default -1e4 (measured on 30 seeds of
+    /// the six study scenarios; README, "Corrections only where they can
+    /// pass"); `-inf` corrects every rejected step, as before.
+    #[serde(default = "phase1_correction_floor")]
+    pub phase1_correction_ratio_floor: f64,
     /// Phase 1's `sqp::Settings::correction_rounds`. Default 4 (README,
     /// "Correcting accepted steps").
     #[serde(default = "four")]
@@ -495,7 +503,7 @@ pub struct Refinement {
 }
 
 impl Refinement {
-    const KEYS: [&'static str; 18] = [
+    const KEYS: [&'static str; 19] = [
         "constraint_rows",
         "starts",
         "chain_phase1",
@@ -509,6 +517,7 @@ impl Refinement {
         "phase1_subproblem_tolerance_far",
         "phase1_halvings_first",
         "phase1_correction_below_ratio",
+        "phase1_correction_ratio_floor",
         "phase1_correction_rounds",
         "phase1_stall_iterations",
         "phase1_backtracking_bisections",
@@ -566,6 +575,10 @@ fn four() -> usize {
 
 fn phase1_correction_below() -> f64 {
     0.75
+}
+
+fn phase1_correction_floor() -> f64 {
+    -1e4
 }
 
 fn yes() -> bool {

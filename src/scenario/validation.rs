@@ -318,6 +318,13 @@ fn transcription(s: &Scenario) -> Check {
             format!("must lie in [0, 1), got {below}"),
         );
     }
+    let floor = s.sqp.refinement.phase1_correction_ratio_floor;
+    if floor.is_nan() || floor > s.sqp.solver.ratio_reject {
+        return fail(
+            "sqp.phase1_correction_ratio_floor",
+            format!("must be a number at most sqp.ratio_reject (-inf corrects every rejected step), got {floor}"),
+        );
+    }
     if s.sqp.refinement.phase1_correction_rounds < 1 {
         return fail("sqp.phase1_correction_rounds", "must be at least 1");
     }

@@ -43,6 +43,36 @@ fn refined_static_strike_reaches_the_bound() {
     assert!(refined.phase1_refinement.is_none());
 }
 
+/// Phase 1's correction floor (`sqp.phase1_correction_ratio_floor`): a
+/// full step rejected with a merit ratio below it is not corrected, while
+/// without the floor such steps are (static's seed 0 has several, rejected
+/// at ratios of -1e4 to -5e4 after its halvings failed).
+#[test]
+fn phase1_corrects_no_step_rejected_below_its_floor() {
+    let mut s = bundled("static");
+    let floor = s.sqp.refinement.phase1_correction_ratio_floor;
+    assert!(floor.is_finite(), "the default floor is set");
+    let settings = RunSettings::new(&s, &Overrides::default());
+    let pso = run_two_phase(&s, &settings).unwrap();
+    let corrected_below = |s: &uaav_auv_bench::scenario::Scenario| {
+        let refined = refine_two_phase(s, &settings, &pso).unwrap();
+        let log = &refined.phases[0].refinement.as_ref().unwrap().log;
+        let below: Vec<usize> = log
+            .iter()
+            .filter(|r| !r.accepted && r.ratio < floor)
+            .map(|r| r.corrections)
+            .collect();
+        assert!(
+            !below.is_empty(),
+            "some full step is rejected below the floor"
+        );
+        below.iter().filter(|&&c| c > 0).count()
+    };
+    assert_eq!(corrected_below(&s), 0);
+    s.sqp.refinement.phase1_correction_ratio_floor = f64::NEG_INFINITY;
+    assert!(corrected_below(&s) > 0);
+}
+
 /// Issue 9: a seed whose PSO phase 1 is infeasible is not lost before the
 /// refinement. The `pso` record stops after phase 1 and says why;
 /// `pso+sqp` refines that phase 1 from the PSO's point and either repairs

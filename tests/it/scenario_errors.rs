@@ -1060,6 +1060,15 @@ fn whole_refinement_keys_are_validated() {
         "[sqp]\nphase1_correction_rounds = 0\n",
     );
     expect(&text, "sqp.phase1_correction_rounds", &["at least 1"]);
+    for (bad, shown) in [("0.5", "got 0.5"), ("nan", "NaN")] {
+        let line = format!("[sqp]\nphase1_correction_ratio_floor = {bad}\n");
+        let text = edit(&static_text(), "[sqp]\n", &line);
+        expect(
+            &text,
+            "sqp.phase1_correction_ratio_floor",
+            &["at most sqp.ratio_reject", shown],
+        );
+    }
     let text = edit(
         &static_text(),
         "[sqp]\n",

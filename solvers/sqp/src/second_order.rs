@@ -17,7 +17,8 @@
 //! A rejected step gets a second-order correction (the step's subproblem
 //! with its values shifted, re-solved on the step's Clarabel solver:
 //! [`Settings::correction_keeps_solver`]; a full step accepted with a
-//! ratio below [`Settings::correction_below_ratio`] gets one too), then,
+//! ratio below [`Settings::correction_below_ratio`] gets one too; one
+//! rejected below [`Settings::correction_ratio_floor`] does not), then,
 //! if still rejected, is tried at fractions of its length judged by value
 //! ([`Settings::backtracking_steps`]): a model exact up to a kink inside
 //! the step passes there, where no correction helps. The best point seen
@@ -629,7 +630,8 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
         } else {
             self.settings.correction_ratio()
         };
-        if trial.ratio >= threshold || !self.settings.second_order_correction {
+        let hopeless = trial.ratio < self.settings.correction_ratio_floor;
+        if trial.ratio >= threshold || !self.settings.second_order_correction || hopeless {
             return Ok(Correction::default());
         }
         let mut correction = self.correct(rows, d, data, predicted, kept)?;

@@ -88,6 +88,15 @@ pub struct Settings {
     /// Default `0` (the harness gives phase 1 its own value; README,
     /// "Correcting accepted steps").
     pub correction_below_ratio: f64,
+    /// Second-order solver: a rejected full step whose merit ratio is
+    /// below this gets no second-order correction (it is halved, or the
+    /// trust region shrinks, as without one). The correction removes the
+    /// second-order error of the rows' linearisation; a trial whose merit
+    /// rose thousands of times the predicted gain is far beyond that
+    /// error, and its corrections seldom pass. Default `-∞` (every
+    /// rejected step corrected; the harness gives phase 1 its own value;
+    /// README, "Corrections only where they can pass").
+    pub correction_ratio_floor: f64,
     /// Second-order solver: a correction subproblem, which differs from its
     /// step's only in its values (Clarabel's right-hand side), reuses that
     /// step's Clarabel solver and rows instead of a new set-up and row
@@ -275,6 +284,7 @@ impl Default for Settings {
             second_order_correction: true,
             correction_rounds: 1,
             correction_below_ratio: 0.0,
+            correction_ratio_floor: f64::NEG_INFINITY,
             start_multipliers: false,
             ratio_reject: 1e-4,
             ratio_shrink: 0.25,
@@ -444,6 +454,12 @@ impl Settings {
         if !(self.correction_below_ratio >= 0.0 && self.correction_below_ratio < 1.0) {
             return Err(invalid("correction_below_ratio", "must lie in [0, 1)"));
         }
+        if self.correction_ratio_floor.is_nan() || self.correction_ratio_floor > self.ratio_reject {
+            return Err(invalid(
+                "correction_ratio_floor",
+                "must be a number at most ratio_reject (-inf corrects every rejected step)",
+            ));
+        }
         if !(self.shrink_factor > 0.0 && self.shrink_factor < 1.0) {
             return Err(invalid("shrink_factor", "must lie in (0, 1)"));
         }
@@ -579,6 +595,20 @@ mod tests {
                 "correction_rounds",
                 Settings {
                     correction_rounds: 0,
+                    ..Default::default()
+                },
+            ),
+            (
+                "correction_ratio_floor",
+                Settings {
+                    correction_ratio_floor: f64::NAN,
+                    ..Default::default()
+                },
+            ),
+            (
+                "correction_ratio_floor",
+                Settings {
+                    correction_ratio_floor: 0.5,
                     ..Default::default()
                 },
             ),
