@@ -17,7 +17,7 @@ use std::time::Instant;
 use uaav_auv_bench::harness::{row_budget, run_two_phase, Overrides, RefinementStage, RunSettings};
 use uaav_auv_bench::report::stats::quantile;
 use uaav_auv_bench::scenario::Scenario;
-use uaav_auv_bench::transcription::{Phase1, Phase1FreeTime, Transcription};
+use uaav_auv_bench::transcription::Phase1FreeTime;
 
 /// Each iteration's wall time since the start, objective and violation.
 struct Clocked {
@@ -86,11 +86,8 @@ fn main() -> Result<(), Error> {
         };
         let run = RunSettings::new(&scenario, &overrides);
         let pso = run_two_phase(&scenario, &run)?;
-        let x = &pso.phases[0].x;
-        let phase1 = Phase1::new(&scenario, run.points);
-        let tf1 = phase1.record(x).0.contact_time;
         let free = Phase1FreeTime::new(&scenario, run.points).with_rows(row_budget(&scenario));
-        let x0 = Phase1FreeTime::extend(x, tf1.unwrap_or(scenario.phase1.max_time_s));
+        let x0 = free.start(&pso.phases[0].x);
         let mut clock = Clocked {
             start: Instant::now(),
             iterations: Vec::new(),

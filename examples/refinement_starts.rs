@@ -21,7 +21,7 @@ use uaav_auv_bench::harness::{
 };
 use uaav_auv_bench::model::{Family, State};
 use uaav_auv_bench::scenario::Scenario;
-use uaav_auv_bench::transcription::{Phase1, Phase1FreeTime, Phase2, Transcription, Violations};
+use uaav_auv_bench::transcription::{Phase1FreeTime, Phase2, Transcription, Violations};
 
 /// One seed's two-phase `pso+sqp` run and the problem of the chosen phase.
 struct Start {
@@ -66,11 +66,8 @@ fn start(scenario: &Scenario, phase: usize, seed: u64) -> Start {
     let pso = run_two_phase(scenario, &run).expect("the PSO runs");
     let refined = refine_two_phase(scenario, &run, &pso).expect("the refinement runs");
     let (problem, x_pso) = if phase == 1 {
-        let x = &pso.phases[0].x;
-        let phase1 = Phase1::new(scenario, run.points);
-        let tf1 = phase1.record(x).0.contact_time;
-        let x_pso = Phase1FreeTime::extend(x, tf1.unwrap_or(scenario.phase1.max_time_s));
         let free = Phase1FreeTime::new(scenario, run.points);
+        let x_pso = free.start(&pso.phases[0].x);
         (Problem::Phase1(free), x_pso)
     } else {
         let phase2 = phase2_from_refined_phase1(scenario, &run, &refined);

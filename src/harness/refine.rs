@@ -310,24 +310,18 @@ fn repaired_phase1(
 const PHASE1_RESTART_STAGE: u64 = 4;
 
 /// Phase 1 refined to a continuous contact time (Eq. 15 with a free tf1),
-/// from the PSO's best and then its runners-up until one ends feasible.
-/// Each start's tf1 is its own first contact, or `phase1.max_time_s` when
-/// it makes none (Eq. 7 is then the violation the slacks work on).
+/// from the PSO's best and then its runners-up until one ends feasible,
+/// each with its own tf1 ([`Phase1FreeTime::start`]).
 fn refine_phase1(
     scenario: &Scenario,
     settings: &RunSettings,
     pso_run1: &PhaseRun,
 ) -> Result<(PhaseRun, f64), nlp::Error> {
-    let phase1 = Phase1::new(scenario, settings.points);
     let free =
         Phase1FreeTime::new(scenario, settings.points).with_rows(super::row_budget(scenario));
-    let with_tf1 = |x: &Vec<f64>| {
-        let tf1 = phase1.record(x).0.contact_time;
-        Phase1FreeTime::extend(x, tf1.unwrap_or(scenario.phase1.max_time_s))
-    };
     let starts: Vec<Vec<f64>> = swarm_starts(pso_run1, scenario)
         .iter()
-        .map(with_tf1)
+        .map(|x| free.start(x))
         .collect();
     let (x, refinement) = refine_starts(&free, &starts, scenario, RefinementStage::Phase1)?;
     let tf1 = x[x.len() - 1];

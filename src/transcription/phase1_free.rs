@@ -53,6 +53,15 @@ impl Phase1FreeTime {
         v.push(tf1);
         v
     }
+
+    /// The refinement's start from a point `x` of the PSO's phase 1: `x`
+    /// with its own J1 as tf1, i.e. its first contact, or
+    /// `phase1.max_time_s` when it makes none (Eq. 7 is then the violation
+    /// the slacks work on).
+    pub fn start(&self, x: &[f64]) -> Vec<f64> {
+        let (end, _) = self.phase1.record(x);
+        Self::extend(x, self.phase1.objective(x, &end))
+    }
 }
 
 impl Transcription for Phase1FreeTime {
