@@ -128,13 +128,7 @@ impl Real for Lanes {
     /// beyond [`SMALL_ANGLE_RAD`].
     #[inline(always)]
     fn sin_cos_small(self) -> (Self, Self) {
-        let x2 = self * self;
-        let p = super::real::SIN_TAYLOR
-            .iter()
-            .rev()
-            .fold(Lanes::splat(0.0), |acc, &c| acc * x2 + c);
-        let mut sin = self * p;
-        let mut cos = (Lanes::splat(1.0) - sin * sin).sqrt();
+        let (mut sin, mut cos) = super::real::small_angle_sin_cos(self);
         if self.0.iter().any(|x| x.abs() > SMALL_ANGLE_RAD) {
             for i in (0..LANES).filter(|&i| self.0[i].abs() > SMALL_ANGLE_RAD) {
                 (sin.0[i], cos.0[i]) = self.0[i].sin_cos();
