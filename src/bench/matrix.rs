@@ -186,6 +186,12 @@ impl Matrix {
 /// The PSO run of a unit and, when asked for, its refinement and the
 /// paper's swarm (`Solver::PsoPaper`, a solver of its own so that reports
 /// show it beside the default `pso`).
+///
+/// Everything after the PSO run depends on it alone or on the refinement,
+/// so the refinement (with the closed loop it plans) runs beside the other
+/// solvers, which run beside each other: a unit with closed loops no
+/// longer holds one core for all of them in turn. Each result is what it
+/// would be alone, and the rows keep their order.
 pub fn solve_unit(
     scenario: &Scenario,
     method: Method,
@@ -197,48 +203,82 @@ pub fn solve_unit(
         Method::TwoPhase => run_two_phase(scenario, settings)?,
         Method::Whole => run_whole(scenario, settings)?,
     };
-    let refined = if wants(Solver::PsoSqp) || wants(Solver::PsoSqpClosedLoop) {
-        Some(match method {
-            Method::TwoPhase => refine_two_phase(scenario, settings, &pso)?,
-            Method::Whole => refine_whole(scenario, settings, &pso)?,
-        })
-    } else {
-        None
-    };
-    let mut records = Vec::new();
-    if wants(Solver::PsoPaper) {
-        let paper = settings.paper();
-        let mut record = match method {
-            Method::TwoPhase => run_two_phase(scenario, &paper)?,
-            Method::Whole => run_whole(scenario, &paper)?,
-        };
-        record.solver = Solver::PsoPaper;
-        records.push(record);
-    }
-    if wants(Solver::PsoClosedLoop) {
-        records.push(run_closed_loop(scenario, settings, &pso)?);
-    }
-    if wants(Solver::PsoSqpSubgrid) {
-        let mut safe = scenario.clone();
-        safe.sqp.refinement.subgrid_safety = true;
-        let mut record = refine_two_phase(&safe, settings, &pso)?;
-        record.solver = Solver::PsoSqpSubgrid;
-        records.push(record);
-    }
-    if let Some(refined) = refined {
-        if wants(Solver::PsoSqpClosedLoop) {
-            let plan = converged_plan(scenario, settings, &pso)?;
-            let first = plan.as_ref().unwrap_or(&refined);
-            records.push(run_closed_loop(scenario, settings, first)?);
-        }
-        if wants(Solver::PsoSqp) {
-            records.push(refined);
-        }
-    }
+    let refine = || refined_rows(scenario, method, settings, &pso, wants);
+    let others = || other_rows(scenario, method, settings, &pso, wants);
+    let (refined, others) = rayon::join(refine, others);
+    let mut records = others?;
+    records.extend(refined?);
     if wants(Solver::Pso) {
         records.insert(0, pso);
     }
     Ok(records)
+}
+
+/// The rows of the refinement: the `pso+sqp-closed-loop` run planned from
+/// it, then `pso+sqp` itself, each when asked for.
+fn refined_rows(
+    scenario: &Scenario,
+    method: Method,
+    settings: &RunSettings,
+    pso: &RunRecord,
+    wants: impl Fn(Solver) -> bool,
+) -> Result<Vec<RunRecord>, nlp::Error> {
+    if !(wants(Solver::PsoSqp) || wants(Solver::PsoSqpClosedLoop)) {
+        return Ok(Vec::new());
+    }
+    let refined = match method {
+        Method::TwoPhase => refine_two_phase(scenario, settings, pso)?,
+        Method::Whole => refine_whole(scenario, settings, pso)?,
+    };
+    let mut records = Vec::new();
+    if wants(Solver::PsoSqpClosedLoop) {
+        let plan = converged_plan(scenario, settings, pso)?;
+        let first = plan.as_ref().unwrap_or(&refined);
+        records.push(run_closed_loop(scenario, settings, first)?);
+    }
+    if wants(Solver::PsoSqp) {
+        records.push(refined);
+    }
+    Ok(records)
+}
+
+/// The rows that need the PSO run but not its refinement, in this order:
+/// the paper's swarm, the PSO's closed loop, the sub-grid refinement; each
+/// when asked for, side by side.
+fn other_rows(
+    scenario: &Scenario,
+    method: Method,
+    settings: &RunSettings,
+    pso: &RunRecord,
+    wants: impl Fn(Solver) -> bool,
+) -> Result<Vec<RunRecord>, nlp::Error> {
+    use rayon::prelude::*;
+    type Job<'a> = Box<dyn Fn() -> Result<RunRecord, nlp::Error> + Send + Sync + 'a>;
+    let mut jobs: Vec<Job> = Vec::new();
+    if wants(Solver::PsoPaper) {
+        jobs.push(Box::new(move || {
+            let paper = settings.paper();
+            let mut record = match method {
+                Method::TwoPhase => run_two_phase(scenario, &paper)?,
+                Method::Whole => run_whole(scenario, &paper)?,
+            };
+            record.solver = Solver::PsoPaper;
+            Ok(record)
+        }));
+    }
+    if wants(Solver::PsoClosedLoop) {
+        jobs.push(Box::new(move || run_closed_loop(scenario, settings, pso)));
+    }
+    if wants(Solver::PsoSqpSubgrid) {
+        jobs.push(Box::new(move || {
+            let mut safe = scenario.clone();
+            safe.sqp.refinement.subgrid_safety = true;
+            let mut record = refine_two_phase(&safe, settings, pso)?;
+            record.solver = Solver::PsoSqpSubgrid;
+            Ok(record)
+        }));
+    }
+    jobs.par_iter().map(|job| job()).collect()
 }
 
 /// The first plan of the `pso+sqp` closed loop: the two-phase refinement

@@ -2,7 +2,10 @@
 //! count, and the reports are generated from the run records.
 
 use crate::support::bundled;
-use uaav_auv_bench::harness::{run_two_phase, run_whole, Overrides, RunRecord, RunSettings};
+use uaav_auv_bench::bench::matrix::solve_unit;
+use uaav_auv_bench::harness::{
+    run_two_phase, run_whole, Method, Overrides, RunRecord, RunSettings, Solver,
+};
 use uaav_auv_bench::report::summary_markdown;
 
 fn small(seed: u64) -> Overrides {
@@ -211,4 +214,39 @@ fn each_stage_takes_its_own_ring_radius() {
     assert_eq!(radii(&RunSettings::new(&s, &paper)), [0, 0, 0]);
     let default = RunSettings::new(&s, &Overrides::default());
     assert_eq!(radii(&default.paper()), [0, 0, 0]);
+}
+
+/// A unit's rows come in the solvers' fixed order, whichever way they are
+/// asked for, and each is the row its solver gives alone: running the
+/// refinement beside the other solvers changes no result.
+#[test]
+fn a_units_solvers_side_by_side_give_their_own_rows_in_order() {
+    let s = bundled("moving-kalman");
+    let settings = RunSettings::new(&s, &small(3));
+    let order = [
+        Solver::Pso,
+        Solver::PsoPaper,
+        Solver::PsoClosedLoop,
+        Solver::PsoSqpSubgrid,
+        Solver::PsoSqpClosedLoop,
+        Solver::PsoSqp,
+    ];
+    let mut asked = order;
+    asked.reverse();
+    let rows = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap()
+        .install(|| solve_unit(&s, Method::TwoPhase, &settings, &asked).unwrap());
+    let solvers: Vec<Solver> = rows.iter().map(|r| r.solver).collect();
+    assert_eq!(solvers, order);
+    assert!(
+        rows[1..].iter().any(|r| r.outcome.j2.is_some()),
+        "some row reaches phase 2"
+    );
+    for row in &rows {
+        let alone = solve_unit(&s, Method::TwoPhase, &settings, &[row.solver]).unwrap();
+        assert_eq!(alone.len(), 1, "{:?}", row.solver);
+        assert_eq!(fingerprint(&alone[0]), fingerprint(row), "{:?}", row.solver);
+    }
 }
