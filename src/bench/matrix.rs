@@ -203,9 +203,13 @@ pub fn solve_unit(
         Method::TwoPhase => run_two_phase(scenario, settings)?,
         Method::Whole => run_whole(scenario, settings)?,
     };
-    let refine = || refined_rows(scenario, method, settings, &pso, wants);
-    let others = || other_rows(scenario, method, settings, &pso, wants);
-    let (refined, others) = rayon::join(refine, others);
+    let after = AfterPso {
+        scenario,
+        method,
+        settings,
+        pso: &pso,
+    };
+    let (refined, others) = rayon::join(|| after.refined_rows(wants), || after.other_rows(wants));
     let mut records = others?;
     records.extend(refined?);
     if wants(Solver::Pso) {
@@ -214,71 +218,77 @@ pub fn solve_unit(
     Ok(records)
 }
 
-/// The rows of the refinement: the `pso+sqp-closed-loop` run planned from
-/// it, then `pso+sqp` itself, each when asked for.
-fn refined_rows(
-    scenario: &Scenario,
+/// What a unit's solvers after its PSO run start from.
+#[derive(Clone, Copy)]
+struct AfterPso<'a> {
+    scenario: &'a Scenario,
     method: Method,
-    settings: &RunSettings,
-    pso: &RunRecord,
-    wants: impl Fn(Solver) -> bool,
-) -> Result<Vec<RunRecord>, nlp::Error> {
-    if !(wants(Solver::PsoSqp) || wants(Solver::PsoSqpClosedLoop)) {
-        return Ok(Vec::new());
-    }
-    let refined = match method {
-        Method::TwoPhase => refine_two_phase(scenario, settings, pso)?,
-        Method::Whole => refine_whole(scenario, settings, pso)?,
-    };
-    let mut records = Vec::new();
-    if wants(Solver::PsoSqpClosedLoop) {
-        let plan = converged_plan(scenario, settings, pso)?;
-        let first = plan.as_ref().unwrap_or(&refined);
-        records.push(run_closed_loop(scenario, settings, first)?);
-    }
-    if wants(Solver::PsoSqp) {
-        records.push(refined);
-    }
-    Ok(records)
+    settings: &'a RunSettings,
+    pso: &'a RunRecord,
 }
 
-/// The rows that need the PSO run but not its refinement, in this order:
-/// the paper's swarm, the PSO's closed loop, the sub-grid refinement; each
-/// when asked for, side by side.
-fn other_rows(
-    scenario: &Scenario,
-    method: Method,
-    settings: &RunSettings,
-    pso: &RunRecord,
-    wants: impl Fn(Solver) -> bool,
-) -> Result<Vec<RunRecord>, nlp::Error> {
-    use rayon::prelude::*;
-    type Job<'a> = Box<dyn Fn() -> Result<RunRecord, nlp::Error> + Send + Sync + 'a>;
-    let mut jobs: Vec<Job> = Vec::new();
-    if wants(Solver::PsoPaper) {
-        jobs.push(Box::new(move || {
-            let paper = settings.paper();
-            let mut record = match method {
-                Method::TwoPhase => run_two_phase(scenario, &paper)?,
-                Method::Whole => run_whole(scenario, &paper)?,
-            };
-            record.solver = Solver::PsoPaper;
-            Ok(record)
-        }));
+impl AfterPso<'_> {
+    /// The rows of the refinement: the `pso+sqp-closed-loop` run planned
+    /// from it, then `pso+sqp` itself, each when asked for.
+    fn refined_rows(&self, wants: impl Fn(Solver) -> bool) -> Result<Vec<RunRecord>, nlp::Error> {
+        if !(wants(Solver::PsoSqp) || wants(Solver::PsoSqpClosedLoop)) {
+            return Ok(Vec::new());
+        }
+        let (scenario, settings, pso) = (self.scenario, self.settings, self.pso);
+        let refined = match self.method {
+            Method::TwoPhase => refine_two_phase(scenario, settings, pso)?,
+            Method::Whole => refine_whole(scenario, settings, pso)?,
+        };
+        let mut records = Vec::new();
+        if wants(Solver::PsoSqpClosedLoop) {
+            let plan = converged_plan(scenario, settings, pso)?;
+            let first = plan.as_ref().unwrap_or(&refined);
+            records.push(run_closed_loop(scenario, settings, first)?);
+        }
+        if wants(Solver::PsoSqp) {
+            records.push(refined);
+        }
+        Ok(records)
     }
-    if wants(Solver::PsoClosedLoop) {
-        jobs.push(Box::new(move || run_closed_loop(scenario, settings, pso)));
+
+    /// The rows that need the PSO run but not its refinement, in this
+    /// order: the paper's swarm, the PSO's closed loop, the sub-grid
+    /// refinement; each when asked for, side by side.
+    fn other_rows(&self, wants: impl Fn(Solver) -> bool) -> Result<Vec<RunRecord>, nlp::Error> {
+        use rayon::prelude::*;
+        type Job<'a> = Box<dyn Fn() -> Result<RunRecord, nlp::Error> + Send + Sync + 'a>;
+        let Self {
+            scenario,
+            method,
+            settings,
+            pso,
+        } = *self;
+        let mut jobs: Vec<Job> = Vec::new();
+        if wants(Solver::PsoPaper) {
+            jobs.push(Box::new(move || {
+                let paper = settings.paper();
+                let mut record = match method {
+                    Method::TwoPhase => run_two_phase(scenario, &paper)?,
+                    Method::Whole => run_whole(scenario, &paper)?,
+                };
+                record.solver = Solver::PsoPaper;
+                Ok(record)
+            }));
+        }
+        if wants(Solver::PsoClosedLoop) {
+            jobs.push(Box::new(move || run_closed_loop(scenario, settings, pso)));
+        }
+        if wants(Solver::PsoSqpSubgrid) {
+            jobs.push(Box::new(move || {
+                let mut safe = scenario.clone();
+                safe.sqp.refinement.subgrid_safety = true;
+                let mut record = refine_two_phase(&safe, settings, pso)?;
+                record.solver = Solver::PsoSqpSubgrid;
+                Ok(record)
+            }));
+        }
+        jobs.par_iter().map(|job| job()).collect()
     }
-    if wants(Solver::PsoSqpSubgrid) {
-        jobs.push(Box::new(move || {
-            let mut safe = scenario.clone();
-            safe.sqp.refinement.subgrid_safety = true;
-            let mut record = refine_two_phase(&safe, settings, pso)?;
-            record.solver = Solver::PsoSqpSubgrid;
-            Ok(record)
-        }));
-    }
-    jobs.par_iter().map(|job| job()).collect()
 }
 
 /// The first plan of the `pso+sqp` closed loop: the two-phase refinement
