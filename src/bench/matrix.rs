@@ -234,13 +234,8 @@ impl AfterPso<'_> {
         if !(wants(Solver::PsoSqp) || wants(Solver::PsoSqpClosedLoop)) {
             return Ok(Vec::new());
         }
-        let Self {
-            scenario,
-            method,
-            settings,
-            pso,
-        } = *self;
-        let refined = match method {
+        let (scenario, settings, pso) = (self.scenario, self.settings, self.pso);
+        let refined = match self.method {
             Method::TwoPhase => refine_two_phase(scenario, settings, pso)?,
             Method::Whole => refine_whole(scenario, settings, pso)?,
         };
