@@ -204,6 +204,7 @@ fn add_timing(a: sqp::Timing, b: sqp::Timing) -> sqp::Timing {
         values_s: a.values_s + b.values_s,
         subproblem_setup_s: a.subproblem_setup_s + b.subproblem_setup_s,
         subproblem_solve_s: a.subproblem_solve_s + b.subproblem_solve_s,
+        subproblem_set_ups: a.subproblem_set_ups + b.subproblem_set_ups,
         total_s: a.total_s + b.total_s,
     }
 }

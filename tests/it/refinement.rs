@@ -236,9 +236,9 @@ fn refined_mission_is_identical_at_one_and_two_threads() {
 
 /// Issue 11 part 5: with `sqp.subgrid_safety` the refined plan keeps
 /// Eqs. 9, 11, 12 and 13 between samples too (the harness's sub-grid
-/// check), still at the bound. Static seed 4 is a seed whose refined plan
-/// without it breaks a between-samples row by a metre (`reports/runs.csv`:
-/// 1.12 m; with it −1.08 m).
+/// check), still at the bound. The seed is the first of static's whose
+/// refined plan without it breaks a between-samples row by more than 5 cm
+/// (`reports/runs.csv` has several, by up to a metre).
 #[test]
 fn subgrid_safety_keeps_the_refined_plan_safe_between_samples() {
     use uaav_auv_bench::model::Family;
@@ -248,23 +248,25 @@ fn subgrid_safety_keeps_the_refined_plan_safe_between_samples() {
         Family::Seabed,
         Family::Separation,
     ];
-    let mut s = bundled("static");
-    let settings = RunSettings::new(
-        &s,
-        &Overrides {
-            seed: Some(4),
-            ..Overrides::default()
-        },
-    );
-    let pso = run_two_phase(&s, &settings).unwrap();
     let worst = |r: &uaav_auv_bench::harness::RunRecord| {
         between
             .map(|f| r.outcome.between_samples.worst(f))
             .into_iter()
             .fold(f64::NEG_INFINITY, f64::max)
     };
-    let plain = refine_two_phase(&s, &settings, &pso).unwrap();
-    assert!(worst(&plain) > 0.05, "{}", worst(&plain));
+    let mut s = bundled("static");
+    let (settings, pso) = (0..15)
+        .map(|seed| {
+            let overrides = Overrides {
+                seed: Some(seed),
+                ..Overrides::default()
+            };
+            let settings = RunSettings::new(&s, &overrides);
+            let pso = run_two_phase(&s, &settings).unwrap();
+            (settings, pso)
+        })
+        .find(|(settings, pso)| worst(&refine_two_phase(&s, settings, pso).unwrap()) > 0.05)
+        .expect("a seed of 15 whose refined plan is unsafe between samples");
     s.sqp.refinement.subgrid_safety = true;
     let safe = refine_two_phase(&s, &settings, &pso).unwrap();
     assert!(worst(&safe) <= 0.0, "{}", worst(&safe));

@@ -1,9 +1,10 @@
 //! The convex subproblem of the second-order solver, in Clarabel's standard
-//! form, built afresh from a [`SparseModel`] every iteration (the lifted
-//! problem's rows and sparsity may change from one point to the next), on
-//! the inequality rows a screen keeps ([`solve_qp`]); a second-order
-//! correction, which changes only its values, re-solves the iteration's
-//! Clarabel solver ([`KeptSolver`]).
+//! form, built from a [`SparseModel`] every iteration on the inequality
+//! rows a screen keeps ([`solve_qp`]). The lifted problem's rows and
+//! sparsity may change from one point to the next; when they do not, the
+//! last iteration's Clarabel solver is refilled with the new values
+//! instead of a new set-up, and a second-order correction, which changes
+//! only the values, re-solves its iteration's solver ([`KeptSolver`]).
 //!
 //! Clarabel solves `min ½ v'Pv + q'v` subject to `b − Av ∈ K`. With every
 //! lifted variable scaled, `d_j = S_j z_j`, the variables are
@@ -26,7 +27,8 @@
 
 use crate::csc::csc_from_triplets;
 use crate::model::term_ranges;
-use clarabel::solver::{DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use nalgebra::{DMatrix, SymmetricEigen};
 use nlp::{Error, HessianBlock, Multipliers, SparseModel, Triplets};
 use std::time::Instant;
@@ -58,6 +60,9 @@ pub(crate) struct QpSolution {
     pub iterations: u32,
     /// Clarabel set-up (equilibration, KKT assembly, symbolic factorisation), s.
     pub setup_time_s: f64,
+    /// New Clarabel solvers this answer cost (0 when a kept solver was
+    /// refilled or re-solved).
+    pub set_ups: usize,
     /// Clarabel's interior-point solve, s.
     pub solve_time_s: f64,
     /// Scaled step of every lifted column.
@@ -72,6 +77,7 @@ pub(crate) struct QpSolution {
 }
 
 /// Row offsets of the standard form.
+#[derive(PartialEq)]
 struct Rows {
     equalities: usize,
     inequalities: usize,
@@ -138,7 +144,10 @@ fn push_scaled(a: &mut Triplets, m: &Triplets, scale: &[f64], offset: usize, sig
     }
 }
 
-/// Upper triangle of `S H S` plus the proximal diagonal.
+/// Upper triangle of `S H S` plus the proximal diagonal. Zero entries of
+/// the blocks are kept as structure, so that a subproblem whose curvature
+/// happens to vanish somewhere still fits an earlier solver's pattern
+/// ([`KeptSolver::fits`]).
 fn hessian_triplets(data: &QpData<'_>, columns: usize) -> Triplets {
     let mut p = Triplets::default();
     for block in data.hessian {
@@ -146,7 +155,7 @@ fn hessian_triplets(data: &QpData<'_>, columns: usize) -> Triplets {
         for (a, &va) in block.variables.iter().enumerate() {
             for (c, &vc) in block.variables.iter().enumerate() {
                 let v = block.values[a * k + c] * data.scale[va] * data.scale[vc];
-                if va <= vc && v != 0.0 {
+                if va <= vc {
                     p.push(va, vc, v);
                 }
             }
@@ -186,33 +195,67 @@ pub(crate) fn solve_qp(
     settings: &crate::Settings,
     hint: &Hint<'_>,
 ) -> Result<QpSolution, Error> {
-    solve_qp_kept(model, data, settings, hint).map(|(qp, _)| qp)
+    solve_qp_kept(model, data, settings, hint, None).map(|(qp, _)| qp)
 }
 
 /// [`solve_qp`], with the solver of its last solve kept for
-/// [`KeptSolver::solve_shifted`].
+/// [`KeptSolver::solve_shifted`] and for the next subproblem. A `spare`
+/// solver (an earlier subproblem's of the same problem) whose rows cover
+/// the screen's ([`covers`]) lends them, and is refilled rather than set
+/// up again when the subproblem's sparsity is its own: a screen that
+/// keeps more rows changes the cost, not the step.
 pub(crate) fn solve_qp_kept(
     model: &SparseModel,
     data: &QpData<'_>,
     settings: &crate::Settings,
     hint: &Hint<'_>,
+    spare: Option<KeptSolver>,
 ) -> Result<(QpSolution, KeptSolver), Error> {
     let m = model.inequalities.len();
     let margins = row_margins(model, settings.row_margin);
-    let keep = if settings.screen_rows && hint.step.len() == model.columns(data.dim) {
+    let mut keep = if settings.screen_rows && hint.step.len() == model.columns(data.dim) {
         screened(model, hint, &margins)
     } else {
         vec![true; m]
     };
-    solve_screened(model, data, settings, keep, &margins, Cost::default())
+    if let Some(spare) = &spare {
+        if covers(&spare.layout.keep, &keep) {
+            keep.clone_from(&spare.layout.keep);
+        }
+    }
+    solve_screened(
+        model,
+        data,
+        settings,
+        keep,
+        &margins,
+        Cost::default(),
+        spare,
+    )
 }
 
-/// Clarabel's set-up and solve times and iterations, summed over solves.
+/// `spare` keeps every row of `keep` and not many more: at most twice as
+/// many plus [`SPARE_ROWS`]. A spare that kept every row it ever saw would
+/// grow to several times the screen's rows (measured on phase 1: 50–70
+/// rows against 5–15) and slow every interior-point iteration.
+fn covers(spare: &[bool], keep: &[bool]) -> bool {
+    let count = |v: &[bool]| v.iter().filter(|&&k| k).count();
+    spare.len() == keep.len()
+        && keep.iter().zip(spare).all(|(&k, &s)| s || !k)
+        && count(spare) <= 2 * count(keep) + SPARE_ROWS
+}
+
+/// Rows a spare solver may keep beyond twice the screen's ([`covers`]).
+const SPARE_ROWS: usize = 4;
+
+/// Clarabel's set-up and solve times, iterations and set-ups, summed over
+/// solves.
 #[derive(Clone, Copy, Debug, Default)]
 struct Cost {
     setup: f64,
     solve: f64,
     iterations: u32,
+    set_ups: usize,
 }
 
 impl Cost {
@@ -221,12 +264,13 @@ impl Cost {
             setup: self.setup + qp.setup_time_s,
             solve: self.solve + qp.solve_time_s,
             iterations: self.iterations + qp.iterations,
+            set_ups: self.set_ups + qp.set_ups,
         }
     }
 }
 
 /// The screened solves of [`solve_qp`] from the rows in `keep`, charged
-/// `spent` beforehand.
+/// `spent` beforehand, the first on `spare` if it fits.
 fn solve_screened(
     model: &SparseModel,
     data: &QpData<'_>,
@@ -234,15 +278,16 @@ fn solve_screened(
     mut keep: Vec<bool>,
     margins: &[f64],
     spent: Cost,
+    mut spare: Option<KeptSolver>,
 ) -> Result<(QpSolution, KeptSolver), Error> {
     let mut cost = spent;
     let mut round = 0;
     loop {
-        let (mut qp, kept) = solve_rows(model, data, settings, &keep, margins)?;
+        let (mut qp, kept) = solve_rows(model, data, settings, &keep, margins, spare.take())?;
         cost = cost.add(&qp);
         let Some(broken) = kept.rows_to_add(model, data, &qp) else {
-            (qp.setup_time_s, qp.solve_time_s, qp.iterations) =
-                (cost.setup, cost.solve, cost.iterations);
+            (qp.setup_time_s, qp.solve_time_s, qp.iterations, qp.set_ups) =
+                (cost.setup, cost.solve, cost.iterations, cost.set_ups);
             return Ok((qp, kept));
         };
         round += 1;
@@ -333,81 +378,103 @@ fn broken_rows(
 
 /// Builds and solves the subproblem at `model` on the inequality rows
 /// marked in `keep` (the others get zero multipliers), each tightened by
-/// its entry of `margins` ([`row_margins`]).
+/// its entry of `margins` ([`row_margins`]). A `spare` solver whose
+/// subproblem had the same rows and sparsity is refilled with this one's
+/// values ([`KeptSolver::refill`]) instead of a new set-up.
 fn solve_rows(
     model: &SparseModel,
     data: &QpData<'_>,
     settings: &crate::Settings,
     keep: &[bool],
     margins: &[f64],
+    spare: Option<KeptSolver>,
 ) -> Result<(QpSolution, KeptSolver), Error> {
     let clock = Instant::now();
     let layout = Layout::new(model, data, keep);
-    let (columns, rows) = (layout.columns, &layout.rows);
-    let (s_col, sigma_col) = (columns, columns + 1);
-    let mut a = Triplets::default();
-    push_scaled(&mut a, &model.equalities_jacobian, data.scale, 0, 1.0);
-    let c = &model.inequalities_jacobian;
-    for ((&r, &col), &v) in c.rows.iter().zip(&c.cols).zip(&c.values) {
-        if keep[r] {
-            a.push(rows.inequality(layout.slot[r]), col, v * data.scale[col]);
-        }
-    }
-    for k in 0..rows.inequalities {
-        a.push(rows.inequality(k), sigma_col, -1.0);
-    }
-    a.push(rows.sigma(), sigma_col, -1.0);
-    for j in 0..data.dim {
-        a.push(rows.upper(j), j, 1.0);
-        a.push(rows.lower(j), j, -1.0);
-    }
-    cone_rows(&mut a, model, data, &layout, s_col);
-    let b = layout.right_hand_side(model, data, margins);
-    let mut p = hessian_triplets(data, columns);
-    p.values
-        .iter_mut()
-        .for_each(|v| *v /= data.penalty.max(1.0));
-    let mut q = vec![0.0; columns + 2];
-    let cost = 1.0 / data.penalty.max(1.0);
-    q[s_col] = cost;
-    q[sigma_col] = data.penalty * cost;
-    let mut cones = Vec::new();
-    if rows.equalities > 0 {
-        cones.push(SupportedConeT::ZeroConeT(rows.equalities));
-    }
-    cones.push(SupportedConeT::NonnegativeConeT(
-        rows.cones_start() - rows.equalities,
-    ));
-    cones.extend(
-        data.term_dims
-            .iter()
-            .map(|&t| SupportedConeT::SecondOrderConeT(t + 1)),
-    );
-    let a = csc_from_triplets(layout.n_rows, columns + 2, &a);
-    let p = csc_from_triplets(columns + 2, columns + 2, &p);
-    let solver = DefaultSolver::new(
-        &p,
-        &q,
-        &a,
-        &b,
-        &cones,
-        crate::subproblem::clarabel_settings(settings, false)?,
-    )
-    .map_err(|e| Error::InvalidProblem(format!("building the Clarabel subproblem: {e}")))?;
-    let mut kept = KeptSolver {
-        solver,
-        layout,
-        unscale: 1.0 / cost,
-        margins: margins.to_vec(),
-        set_ups: 1,
+    let standard = StandardForm::assemble(model, data, &layout, margins);
+    let clarabel = crate::subproblem::clarabel_settings(settings, false)?;
+    let refilled = spare
+        .filter(|spare| spare.layout == layout && spare.fits(&standard))
+        .and_then(|spare| spare.refill(&standard, margins, clarabel.clone()));
+    let (mut kept, set_ups) = match refilled {
+        Some(kept) => (kept, 0),
+        None => (KeptSolver::new(standard, layout, margins, clarabel)?, 1),
     };
     let setup_time_s = clock.elapsed().as_secs_f64();
-    let qp = kept.solve(setup_time_s);
+    let qp = QpSolution {
+        set_ups,
+        ..kept.solve(setup_time_s)
+    };
     Ok((qp, kept))
+}
+
+/// A subproblem in Clarabel's standard form `min ½ v'Pv + q'v`,
+/// `b − Av ∈ K`.
+struct StandardForm {
+    p: CscMatrix<f64>,
+    q: Vec<f64>,
+    a: CscMatrix<f64>,
+    b: Vec<f64>,
+    cones: Vec<SupportedConeT<f64>>,
+    /// Clarabel's duals times this are the model's multipliers.
+    unscale: f64,
+}
+
+impl StandardForm {
+    fn assemble(model: &SparseModel, data: &QpData<'_>, layout: &Layout, margins: &[f64]) -> Self {
+        let (columns, rows) = (layout.columns, &layout.rows);
+        let (s_col, sigma_col) = (columns, columns + 1);
+        let mut a = Triplets::default();
+        push_scaled(&mut a, &model.equalities_jacobian, data.scale, 0, 1.0);
+        let c = &model.inequalities_jacobian;
+        for ((&r, &col), &v) in c.rows.iter().zip(&c.cols).zip(&c.values) {
+            if layout.keep[r] {
+                a.push(rows.inequality(layout.slot[r]), col, v * data.scale[col]);
+            }
+        }
+        for k in 0..rows.inequalities {
+            a.push(rows.inequality(k), sigma_col, -1.0);
+        }
+        a.push(rows.sigma(), sigma_col, -1.0);
+        for j in 0..data.dim {
+            a.push(rows.upper(j), j, 1.0);
+            a.push(rows.lower(j), j, -1.0);
+        }
+        cone_rows(&mut a, model, data, layout, s_col);
+        let mut p = hessian_triplets(data, columns);
+        p.values
+            .iter_mut()
+            .for_each(|v| *v /= data.penalty.max(1.0));
+        let mut q = vec![0.0; columns + 2];
+        let cost = 1.0 / data.penalty.max(1.0);
+        q[s_col] = cost;
+        q[sigma_col] = data.penalty * cost;
+        let mut cones = Vec::new();
+        if rows.equalities > 0 {
+            cones.push(SupportedConeT::ZeroConeT(rows.equalities));
+        }
+        cones.push(SupportedConeT::NonnegativeConeT(
+            rows.cones_start() - rows.equalities,
+        ));
+        cones.extend(
+            data.term_dims
+                .iter()
+                .map(|&t| SupportedConeT::SecondOrderConeT(t + 1)),
+        );
+        StandardForm {
+            a: csc_from_triplets(layout.n_rows, columns + 2, &a),
+            p: csc_from_triplets(columns + 2, columns + 2, &p),
+            q,
+            b: layout.right_hand_side(model, data, margins),
+            cones,
+            unscale: 1.0 / cost,
+        }
+    }
 }
 
 /// Where every part of a subproblem sits in Clarabel's standard form:
 /// the kept inequality rows and the stacked terms' rows.
+#[derive(PartialEq)]
 struct Layout {
     rows: Rows,
     /// Lifted columns (the step's length).
@@ -493,11 +560,71 @@ pub(crate) struct KeptSolver {
     /// Clarabel's duals times this are the model's multipliers.
     unscale: f64,
     margins: Vec<f64>,
-    /// Clarabel set-ups this solver's answers have cost so far.
-    set_ups: usize,
+    /// Sparsity of the set-up's `A` and `P` (column pointers, row indices).
+    a_pattern: (Vec<usize>, Vec<usize>),
+    p_pattern: (Vec<usize>, Vec<usize>),
 }
 
 impl KeptSolver {
+    fn new(
+        standard: StandardForm,
+        layout: Layout,
+        margins: &[f64],
+        clarabel: DefaultSettings<f64>,
+    ) -> Result<Self, Error> {
+        let StandardForm {
+            p,
+            q,
+            a,
+            b,
+            cones,
+            unscale,
+        } = standard;
+        let solver = DefaultSolver::new(&p, &q, &a, &b, &cones, clarabel)
+            .map_err(|e| Error::InvalidProblem(format!("building the Clarabel subproblem: {e}")))?;
+        Ok(KeptSolver {
+            solver,
+            layout,
+            unscale,
+            margins: margins.to_vec(),
+            a_pattern: (a.colptr, a.rowval),
+            p_pattern: (p.colptr, p.rowval),
+        })
+    }
+
+    /// `standard` has this solver's sparsity (its layout checked apart)
+    /// and its penalty, by which the cost is divided: a cost scaled
+    /// anew would leave the set-up's equilibration far off.
+    fn fits(&self, standard: &StandardForm) -> bool {
+        let same = |m: &CscMatrix<f64>, (colptr, rowval): &(Vec<usize>, Vec<usize>)| {
+            m.colptr == *colptr && m.rowval == *rowval
+        };
+        same(&standard.a, &self.a_pattern)
+            && same(&standard.p, &self.p_pattern)
+            && standard.unscale == self.unscale
+    }
+
+    /// This solver with `standard`'s values and `clarabel`'s tolerances,
+    /// its ordering and symbolic factorisation kept, and with them the
+    /// equilibration of its set-up; `None` when Clarabel refuses the
+    /// update (a presolved problem).
+    fn refill(
+        mut self,
+        standard: &StandardForm,
+        margins: &[f64],
+        clarabel: DefaultSettings<f64>,
+    ) -> Option<Self> {
+        let solver = &mut self.solver;
+        solver.update_settings(clarabel).ok()?;
+        solver.update_P(&standard.p.nzval).ok()?;
+        solver.update_A(&standard.a.nzval).ok()?;
+        solver.update_q(&standard.q).ok()?;
+        solver.update_b(&standard.b).ok()?;
+        self.unscale = standard.unscale;
+        self.margins = margins.to_vec();
+        Some(self)
+    }
+
     /// The subproblem of `model`, whose derivatives must be those this
     /// solver was built from (only the values of the terms, the
     /// equalities and the inequality rows differ), first on the same rows
@@ -524,10 +651,8 @@ impl KeptSolver {
             spent = spent.add(&qp);
         }
         let margins = std::mem::take(&mut self.margins);
-        let set_ups = self.set_ups;
-        let (qp, kept) = solve_screened(model, data, settings, keep, &margins, spent)?;
+        let (qp, kept) = solve_screened(model, data, settings, keep, &margins, spent, None)?;
         *self = kept;
-        self.set_ups += set_ups;
         Ok(qp)
     }
 
@@ -585,6 +710,7 @@ impl KeptSolver {
             usable,
             iterations: solution.iterations,
             setup_time_s,
+            set_ups: 0,
             solve_time_s,
             z: solution.x[..layout.columns].to_vec(),
             sigma: solution.x[layout.columns + 1].max(0.0),
@@ -700,6 +826,7 @@ mod tests {
             &crate::Settings::default(),
             keep,
             &no_margins(model),
+            None,
         )
         .expect("the subproblem solves")
         .0
@@ -818,7 +945,8 @@ mod tests {
             step: &[0.5, 0.5],
             multipliers: &[],
         };
-        let (first, mut kept) = solve_qp_kept(&fan(), &data(), &settings, &hint).expect("solves");
+        let (first, mut kept) =
+            solve_qp_kept(&fan(), &data(), &settings, &hint, None).expect("solves");
         assert!(
             first.usable && kept.layout.keep.iter().any(|&k| !k),
             "some rows left out"
@@ -827,13 +955,14 @@ mod tests {
         let reused = kept
             .solve_shifted(&shifted, &data(), &settings)
             .expect("solves");
-        assert_eq!(kept.set_ups, 1, "only the right-hand side changed");
+        assert_eq!(reused.set_ups, 0, "only the right-hand side changed");
         let same_rows = solve_rows(
             &shifted,
             &data(),
             &settings,
             &kept.layout.keep,
             &no_margins(&shifted),
+            None,
         )
         .expect("solves")
         .0;
@@ -849,18 +978,71 @@ mod tests {
             .any(|(a, b)| (a - b).abs() > 1e-3));
     }
 
+    /// The fan with its rows turned a little and its target moved: every
+    /// value differs, the sparsity does not.
+    fn turned_fan() -> SparseModel {
+        let mut model = fan();
+        model.terms = vec![-3.1, -1.9];
+        let c = &mut model.inequalities_jacobian;
+        for (value, &col) in c.values.iter_mut().zip(&c.cols) {
+            *value += if col == 0 { 0.03 } else { -0.02 };
+        }
+        model
+    }
+
+    #[test]
+    fn a_spare_solver_of_the_same_sparsity_is_refilled_and_matches_a_fresh_solve() {
+        let settings = crate::Settings::default();
+        let hint = Hint {
+            step: &[0.5, 0.5],
+            multipliers: &[],
+        };
+        let (_, spare) = solve_qp_kept(&fan(), &data(), &settings, &hint, None).expect("solves");
+        let turned = turned_fan();
+        let (refilled, kept) =
+            solve_qp_kept(&turned, &data(), &settings, &hint, Some(spare)).expect("solves");
+        assert_eq!(refilled.set_ups, 0, "the spare was refilled");
+        assert_same_step(&refilled, &solve(&turned, false, &[1e-3, 1e-3]));
+        // A new nonzero changes the sparsity: a new solver, the same step.
+        let mut wider = turned_fan();
+        wider.terms_jacobian.push(0, 1, 0.1);
+        let (fresh, _) =
+            solve_qp_kept(&wider, &data(), &settings, &hint, Some(kept)).expect("solves");
+        assert!(fresh.set_ups > 0);
+        assert_same_step(&fresh, &solve(&wider, false, &[1e-3, 1e-3]));
+    }
+
+    #[test]
+    fn a_spare_lends_its_rows_only_when_it_keeps_the_screens_and_few_more() {
+        let rows = |marks: &str| marks.chars().map(|c| c == '1').collect::<Vec<bool>>();
+        assert!(covers(&rows("1100"), &rows("1000")));
+        assert!(covers(&rows("1100"), &rows("1100")));
+        assert!(
+            !covers(&rows("1100"), &rows("0010")),
+            "a screened row missing"
+        );
+        assert!(
+            !covers(&rows("110"), &rows("1100")),
+            "another problem's rows"
+        );
+        // Twice the screen's rows plus SPARE_ROWS at most.
+        assert!(covers(&rows("1111110"), &rows("1000000")));
+        assert!(!covers(&rows("1111111"), &rows("1000000")));
+    }
+
     #[test]
     fn a_shifted_subproblem_takes_in_the_rows_its_step_breaks() {
         let settings = crate::Settings::default();
         let model = fan();
         let none = vec![false; model.inequalities.len()];
         let (_, mut kept) =
-            solve_rows(&model, &data(), &settings, &none, &no_margins(&model)).expect("solves");
+            solve_rows(&model, &data(), &settings, &none, &no_margins(&model), None)
+                .expect("solves");
         let shifted = shifted_fan(0.5);
         let qp = kept
             .solve_shifted(&shifted, &data(), &settings)
             .expect("solves");
-        assert!(kept.set_ups > 1, "rows were screened in");
+        assert!(qp.set_ups > 0, "rows were screened in");
         assert!(kept.layout.keep.iter().any(|&k| k));
         assert_same_step(&qp, &solve(&shifted, false, &[1e-3, 1e-3]));
     }

@@ -51,6 +51,11 @@ pub struct Timing {
     pub subproblem_setup_s: f64,
     /// Clarabel's interior-point iterations.
     pub subproblem_solve_s: f64,
+    /// New Clarabel solvers set up (second-order solver; fewer than its
+    /// subproblems where a solver is re-solved or refilled,
+    /// `Settings::correction_keeps_solver` and `Settings::subproblem_reuse`).
+    /// Not counted by the first-order solver: 0.
+    pub subproblem_set_ups: usize,
     /// The whole solve; the rest is the solver's own bookkeeping.
     pub total_s: f64,
 }

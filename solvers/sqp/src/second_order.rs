@@ -276,6 +276,10 @@ struct Run<'a, P: ?Sized> {
     /// Set once an inexact subproblem's step has looked stationary: every
     /// later subproblem is solved to `Settings::subproblem_tolerance`.
     exact: bool,
+    /// The last iteration's Clarabel solver, refilled by the next one's
+    /// subproblem when its rows and sparsity match
+    /// ([`Settings::subproblem_reuse`]).
+    spare: Option<KeptSolver>,
 }
 
 impl<'a, P: Lifted + ?Sized> Run<'a, P> {
@@ -320,6 +324,7 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             accepted_since_rejection: usize::MAX,
             last_predicted: f64::INFINITY,
             exact: false,
+            spare: None,
         })
     }
 
@@ -455,6 +460,7 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             &hint,
         )?;
         self.timing.subproblem_setup_s += qp.setup_time_s;
+        self.timing.subproblem_set_ups += qp.set_ups;
         self.timing.subproblem_solve_s += qp.solve_time_s;
         if qp.usable {
             self.last_step = Some(qp.z.iter().zip(&scale).map(|(z, s)| z * s).collect());
@@ -468,6 +474,7 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
 
     fn iteration(&mut self, k: usize) -> Result<(IterationRecord, Option<Status>), Error> {
         let radius = self.radius;
+        let spare = self.spare.take().filter(|_| self.settings.subproblem_reuse);
         let scale = self.scales();
         let limits = self.step_limits();
         let (step_lower, step_upper) = (&limits.step_lower, &limits.step_upper);
@@ -485,10 +492,11 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             multipliers: &self.last_multipliers,
         };
         let settings = self.subproblem_settings();
-        let (qp, kept) = solve_qp_kept(&self.current.model, &data, &settings, &hint)?;
-        let mut kept = self.settings.correction_keeps_solver.then_some(kept);
+        let (qp, kept) = solve_qp_kept(&self.current.model, &data, &settings, &hint, spare)?;
+        let mut kept = Some(kept);
         let data = data_owned(&data);
         self.timing.subproblem_setup_s += qp.setup_time_s;
+        self.timing.subproblem_set_ups += qp.set_ups;
         self.timing.subproblem_solve_s += qp.solve_time_s;
         if !qp.usable {
             let status = self.on_failure();
@@ -512,6 +520,9 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
         let (x, crossing) = self.trial_point(&d, &limits, &qp);
         let stationary =
             !binding && (predicted <= tolerance || step_norm <= self.settings.step_tolerance);
+        if stationary {
+            self.spare = kept.take();
+        }
         if stationary && settings.subproblem_tolerance > self.settings.subproblem_tolerance {
             return self.again_exactly(k, &qp);
         }
@@ -530,15 +541,22 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             backtracks: 0,
             shortened: false,
         };
+        let mut no_solver = None;
+        let for_corrections = if self.settings.correction_keeps_solver {
+            &mut kept
+        } else {
+            &mut no_solver
+        };
         let correction = if self.settings.halvings_first {
             self.try_halvings(&d, &limits, &mut trial);
-            self.try_correction(&rows, &d, &data, predicted, &mut trial, &mut kept)?
+            self.try_correction(&rows, &d, &data, predicted, &mut trial, for_corrections)?
         } else {
             let correction =
-                self.try_correction(&rows, &d, &data, predicted, &mut trial, &mut kept)?;
+                self.try_correction(&rows, &d, &data, predicted, &mut trial, for_corrections)?;
             self.try_halvings(&d, &limits, &mut trial);
             correction
         };
+        self.spare = kept.take();
         if trial.ratio < self.settings.ratio_reject && self.settings.shrink_past_backtracks {
             trial.taken = step_norm * self.settings.shrink_factor.powi(trial.backtracks as i32);
         }
@@ -931,6 +949,7 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             )?,
         };
         self.timing.subproblem_setup_s += qp.setup_time_s;
+        self.timing.subproblem_set_ups += qp.set_ups;
         self.timing.subproblem_solve_s += qp.solve_time_s;
         correction.rounds += 1;
         correction.iterations += qp.iterations;

@@ -103,6 +103,18 @@ pub struct Settings {
     /// screen; rows its step breaks are screened in as usual. Default
     /// `true` (README, "A correction on the step's solver").
     pub correction_keeps_solver: bool,
+    /// Second-order solver: an iteration's subproblem refills the last
+    /// iteration's Clarabel solver (`update_P`, `update_A`, `update_q`,
+    /// `update_b`) when its rows, sparsity and penalty are the same,
+    /// keeping that solver's ordering, symbolic factorisation and
+    /// equilibration instead of a new set-up; a screen whose rows the last
+    /// subproblem kept, with few more, takes its rows. The step is the
+    /// same to Clarabel's tolerance, but where a subproblem's multipliers
+    /// are not unique the stale equilibration picks others, and the path
+    /// changes. Default `false`; phase 1 of the benchmark takes `true`
+    /// from `sqp.phase1_subproblem_reuse` (README, "The last iteration's
+    /// Clarabel solver, refilled").
+    pub subproblem_reuse: bool,
     /// Second-order solver: before its first step, solve the subproblem
     /// once on the start's model without curvature (no multipliers are
     /// known there) and model the start again with that subproblem's
@@ -297,6 +309,7 @@ impl Default for Settings {
             shrink_past_backtracks: false,
             halvings_first: false,
             correction_keeps_solver: true,
+            subproblem_reuse: false,
             row_margin: 0.0,
             max_subproblem_failures: 3,
             subproblem_max_iterations: 200,

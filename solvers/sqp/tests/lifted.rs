@@ -1139,3 +1139,41 @@ fn inexact_subproblems_still_converge_near_the_optimum() {
     // above the exact J), which an ignored setting would not.
     assert_ne!(loose.objective.to_bits(), exact.objective.to_bits());
 }
+
+/// A refilled Clarabel solver answers as a new one would: with
+/// `subproblem_reuse` HS71 and HS35 reach their optima as without it, on
+/// fewer new solvers than iterations.
+#[test]
+fn refilled_subproblem_solvers_reach_the_same_optima_on_fewer_set_ups() {
+    fn with_reuse<P: Lifted>(p: &P, start: &[f64], reuse: bool) -> Outcome {
+        let settings = Settings {
+            subproblem_reuse: reuse,
+            ..accurate()
+        };
+        solve_lifted(p, start, &settings, &mut Trace).unwrap()
+    }
+    fn check<P: Lifted>(name: &str, p: &P, start: &[f64]) {
+        let (kept, fresh) = (with_reuse(p, start, true), with_reuse(p, start, false));
+        for outcome in [&kept, &fresh] {
+            assert_eq!(outcome.solution.status, Status::Converged, "{name}");
+        }
+        assert!(
+            (kept.objective - fresh.objective).abs() < 1e-7,
+            "{name}: J {} with reuse, {} without",
+            kept.objective,
+            fresh.objective
+        );
+        let set_ups = |o: &Outcome| o.timing.subproblem_set_ups;
+        eprintln!(
+            "{name}: {} iterations, {} set-ups with reuse; {} iterations, {} set-ups without",
+            kept.solution.iterations,
+            set_ups(&kept),
+            fresh.solution.iterations,
+            set_ups(&fresh)
+        );
+        assert!(set_ups(&kept) < kept.solution.iterations, "{name}");
+        assert!(set_ups(&fresh) >= fresh.solution.iterations, "{name}");
+    }
+    check("hs71", &Hs71::problem(), &Hs71::START);
+    check("hs35", &Hs35::problem(), &Hs35::START);
+}
