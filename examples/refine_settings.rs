@@ -66,6 +66,8 @@ fn apply(variant: &str, sqp: &mut uaav_auv_bench::scenario::SqpSettings) {
             "shrink-past-backtracks" => settings.shrink_past_backtracks = true,
             "halvings-first" => settings.halvings_first = true,
             "correction-new-solver" => settings.correction_keeps_solver = false,
+            "reuse" => settings.subproblem_reuse = true,
+            "phase1-no-reuse" => sqp.refinement.phase1_subproblem_reuse = false,
             "phase1-corrections-first" => sqp.refinement.phase1_halvings_first = false,
             "phase1-rejected-only" => {
                 let r = &mut sqp.refinement;
@@ -130,6 +132,8 @@ struct Phase {
     objective: Vec<f64>,
     interior_point: Vec<f64>,
     corrections: Vec<f64>,
+    /// New Clarabel solvers, summed.
+    set_ups: usize,
     /// Clarabel's solve time and interior-point iterations, summed.
     clarabel: (f64, u32),
     model_share: Vec<f64>,
@@ -150,6 +154,7 @@ impl Phase {
         self.clarabel.1 += qps;
         let corrections: usize = r.log.iter().map(|l| l.corrections).sum();
         self.corrections.push(corrections as f64);
+        self.set_ups += t.subproblem_set_ups;
         self.model_share.push(t.model_s / r.wall_time_s);
         self.setup_share.push(t.subproblem_setup_s / r.wall_time_s);
         self.solve_share.push(t.subproblem_solve_s / r.wall_time_s);
@@ -160,7 +165,7 @@ impl Phase {
         let total: f64 = self.wall.iter().sum();
         format!(
             "total {:.0} ms, median {:.0} ms, p95 {:.0} ms, {:.0} iterations ({:.0} in all; {} Clarabel iterations in the kept starts), \
-             {:.0} corrections, {:.1} Clarabel iterations per subproblem of {:.0} µs each; \
+             {:.0} corrections, {} Clarabel set-ups in all, {:.1} Clarabel iterations per subproblem of {:.0} µs each; \
              time: model {:.0}%, Clarabel set-up {:.0}%, solve {:.0}%; median J {:.4}, mean J {:.4}",
             1e3 * total,
             1e3 * median,
@@ -169,6 +174,7 @@ impl Phase {
             self.iterations.iter().sum::<f64>(),
             self.clarabel.1,
             quantiles(self.corrections.clone()).0,
+            self.set_ups,
             quantiles(self.interior_point.clone()).0,
             1e6 * self.clarabel.0 / f64::from(self.clarabel.1.max(1)),
             100.0 * quantiles(self.model_share.clone()).0,

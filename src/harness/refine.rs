@@ -90,6 +90,7 @@ impl RefinementStage {
             settings.correction_rounds = refinement.phase1_correction_rounds;
             settings.stall_iterations = refinement.phase1_stall_iterations;
             settings.backtracking_bisections = refinement.phase1_backtracking_bisections;
+            settings.subproblem_reuse |= refinement.phase1_subproblem_reuse;
         }
         settings
     }

@@ -482,6 +482,16 @@ pub struct Refinement {
     /// alone.
     #[serde(default = "three")]
     pub phase1_backtracking_bisections: usize,
+    /// Phase 1's second-order refinement refills the last iteration's
+    /// Clarabel solver where the subproblem's sparsity allows
+    /// (`sqp::Settings::subproblem_reuse` for that stage; phase 2 and the
+    /// whole method keep the scenario's `sqp.subproblem_reuse`). Default
+    /// `true` (measured on 30 seeds of three scenarios, four rounds side by
+    /// side: phase 1's refinement time summed over the seeds 0.5–21 %
+    /// lower in all twelve, its median within the noise, every seed at the
+    /// bound; README, "The last iteration's Clarabel solver, refilled").
+    #[serde(default = "yes")]
+    pub phase1_subproblem_reuse: bool,
     /// The second-order refinement also enforces Eqs. 9, 11, 12 and 13 at
     /// the inner moments of the between-samples sub-grid
     /// (`report.subgrid_steps` sub-steps of every interval), so that the
@@ -503,7 +513,7 @@ pub struct Refinement {
 }
 
 impl Refinement {
-    const KEYS: [&'static str; 19] = [
+    const KEYS: [&'static str; 20] = [
         "constraint_rows",
         "starts",
         "chain_phase1",
@@ -521,6 +531,7 @@ impl Refinement {
         "phase1_correction_rounds",
         "phase1_stall_iterations",
         "phase1_backtracking_bisections",
+        "phase1_subproblem_reuse",
         "subgrid_safety",
         "debris_rows_in_air",
     ];
