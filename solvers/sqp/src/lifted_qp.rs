@@ -938,13 +938,18 @@ mod tests {
         }
     }
 
-    #[test]
-    fn a_shifted_subproblem_reuses_the_solver_and_matches_a_fresh_solve() {
-        let settings = crate::Settings::default();
-        let hint = Hint {
+    /// A step of 0.5 in each variable, an eighth of the trust box: the
+    /// screen leaves the far rows out.
+    fn eighth_box_hint() -> Hint<'static> {
+        Hint {
             step: &[0.5, 0.5],
             multipliers: &[],
-        };
+        }
+    }
+
+    #[test]
+    fn a_shifted_subproblem_reuses_the_solver_and_matches_a_fresh_solve() {
+        let (settings, hint) = (crate::Settings::default(), eighth_box_hint());
         let (first, mut kept) =
             solve_qp_kept(&fan(), &data(), &settings, &hint, None).expect("solves");
         assert!(
@@ -992,11 +997,7 @@ mod tests {
 
     #[test]
     fn a_spare_solver_of_the_same_sparsity_is_refilled_and_matches_a_fresh_solve() {
-        let settings = crate::Settings::default();
-        let hint = Hint {
-            step: &[0.5, 0.5],
-            multipliers: &[],
-        };
+        let (settings, hint) = (crate::Settings::default(), eighth_box_hint());
         let (_, spare) = solve_qp_kept(&fan(), &data(), &settings, &hint, None).expect("solves");
         let turned = turned_fan();
         let (refilled, kept) =
