@@ -199,10 +199,7 @@ pub fn solve_unit(
     solvers: &[Solver],
 ) -> Result<Vec<RunRecord>, nlp::Error> {
     let wants = |solver: Solver| solvers.contains(&solver) && solver.runs_for(method);
-    let pso = match method {
-        Method::TwoPhase => run_two_phase(scenario, settings)?,
-        Method::Whole => run_whole(scenario, settings)?,
-    };
+    let pso = run_pso(scenario, method, settings)?;
     let after = AfterPso {
         scenario,
         method,
@@ -216,6 +213,18 @@ pub fn solve_unit(
         records.insert(0, pso);
     }
     Ok(records)
+}
+
+/// The swarm of `method` under `settings`.
+fn run_pso(
+    scenario: &Scenario,
+    method: Method,
+    settings: &RunSettings,
+) -> Result<RunRecord, nlp::Error> {
+    match method {
+        Method::TwoPhase => run_two_phase(scenario, settings),
+        Method::Whole => run_whole(scenario, settings),
+    }
 }
 
 /// What a unit's solvers after its PSO run start from.
@@ -266,11 +275,7 @@ impl AfterPso<'_> {
         let mut jobs: Vec<Job> = Vec::new();
         if wants(Solver::PsoPaper) {
             jobs.push(Box::new(move || {
-                let paper = settings.paper();
-                let mut record = match method {
-                    Method::TwoPhase => run_two_phase(scenario, &paper)?,
-                    Method::Whole => run_whole(scenario, &paper)?,
-                };
+                let mut record = run_pso(scenario, method, &settings.paper())?;
                 record.solver = Solver::PsoPaper;
                 Ok(record)
             }));

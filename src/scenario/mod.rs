@@ -486,10 +486,11 @@ pub struct Refinement {
     /// Clarabel solver where the subproblem's sparsity allows
     /// (`sqp::Settings::subproblem_reuse` for that stage; phase 2 and the
     /// whole method keep the scenario's `sqp.subproblem_reuse`). Default
-    /// `true` (measured on 30 seeds of three scenarios, four rounds side by
-    /// side: phase 1's refinement time summed over the seeds 0.5–21 %
-    /// lower in all twelve, its median within the noise, every seed at the
-    /// bound; README, "The last iteration's Clarabel solver, refilled").
+    /// `true` (measured on 30 seeds of four scenarios, two rounds each:
+    /// half the Clarabel set-ups, phase 1's median 0–12 % lower on three
+    /// and within the noise on moving-known, every seed at the bound, the
+    /// mean tf1 earlier on all four; README, "The last iteration's Clarabel
+    /// solver, refilled").
     #[serde(default = "yes")]
     pub phase1_subproblem_reuse: bool,
     /// The second-order refinement also enforces Eqs. 9, 11, 12 and 13 at

@@ -147,7 +147,7 @@ fn push_scaled(a: &mut Triplets, m: &Triplets, scale: &[f64], offset: usize, sig
 /// Upper triangle of `S H S` plus the proximal diagonal. Zero entries of
 /// the blocks are kept as structure, so that a subproblem whose curvature
 /// happens to vanish somewhere still fits an earlier solver's pattern
-/// ([`KeptSolver::fits`]).
+/// ([`KeptSolver::refill`]).
 fn hessian_triplets(data: &QpData<'_>, columns: usize) -> Triplets {
     let mut p = Triplets::default();
     for block in data.hessian {
@@ -394,11 +394,11 @@ fn solve_rows(
     let standard = StandardForm::assemble(model, data, &layout, margins);
     let clarabel = crate::subproblem::clarabel_settings(settings, false)?;
     let refilled = spare
-        .filter(|spare| spare.layout == layout && spare.fits(&standard))
+        .filter(|spare| spare.layout == layout && spare.unscale == standard.unscale)
         .and_then(|spare| spare.refill(&standard, margins, clarabel.clone()));
     let (mut kept, set_ups) = match refilled {
         Some(kept) => (kept, 0),
-        None => (KeptSolver::new(standard, layout, margins, clarabel)?, 1),
+        None => (KeptSolver::new(&standard, layout, margins, clarabel)?, 1),
     };
     let setup_time_s = clock.elapsed().as_secs_f64();
     let qp = QpSolution {
@@ -560,54 +560,34 @@ pub(crate) struct KeptSolver {
     /// Clarabel's duals times this are the model's multipliers.
     unscale: f64,
     margins: Vec<f64>,
-    /// Sparsity of the set-up's `A` and `P` (column pointers, row indices).
-    a_pattern: (Vec<usize>, Vec<usize>),
-    p_pattern: (Vec<usize>, Vec<usize>),
 }
 
 impl KeptSolver {
     fn new(
-        standard: StandardForm,
+        standard: &StandardForm,
         layout: Layout,
         margins: &[f64],
         clarabel: DefaultSettings<f64>,
     ) -> Result<Self, Error> {
         let StandardForm {
-            p,
-            q,
-            a,
-            b,
-            cones,
-            unscale,
+            p, q, a, b, cones, ..
         } = standard;
-        let solver = DefaultSolver::new(&p, &q, &a, &b, &cones, clarabel)
+        let solver = DefaultSolver::new(p, q, a, b, cones, clarabel)
             .map_err(|e| Error::InvalidProblem(format!("building the Clarabel subproblem: {e}")))?;
         Ok(KeptSolver {
             solver,
             layout,
-            unscale,
+            unscale: standard.unscale,
             margins: margins.to_vec(),
-            a_pattern: (a.colptr, a.rowval),
-            p_pattern: (p.colptr, p.rowval),
         })
-    }
-
-    /// `standard` has this solver's sparsity (its layout checked apart)
-    /// and its penalty, by which the cost is divided: a cost scaled
-    /// anew would leave the set-up's equilibration far off.
-    fn fits(&self, standard: &StandardForm) -> bool {
-        let same = |m: &CscMatrix<f64>, (colptr, rowval): &(Vec<usize>, Vec<usize>)| {
-            m.colptr == *colptr && m.rowval == *rowval
-        };
-        same(&standard.a, &self.a_pattern)
-            && same(&standard.p, &self.p_pattern)
-            && standard.unscale == self.unscale
     }
 
     /// This solver with `standard`'s values and `clarabel`'s tolerances,
     /// its ordering and symbolic factorisation kept, and with them the
-    /// equilibration of its set-up; `None` when Clarabel refuses the
-    /// update (a presolved problem).
+    /// equilibration of its set-up, which is why the caller asks for the
+    /// same penalty (a new one rescales the whole cost). `None` when
+    /// Clarabel refuses the update: `A` or `P` with another sparsity than
+    /// its own copy's, or a presolved problem.
     fn refill(
         mut self,
         standard: &StandardForm,
@@ -616,11 +596,10 @@ impl KeptSolver {
     ) -> Option<Self> {
         let solver = &mut self.solver;
         solver.update_settings(clarabel).ok()?;
-        solver.update_P(&standard.p.nzval).ok()?;
-        solver.update_A(&standard.a.nzval).ok()?;
+        solver.update_P(&standard.p).ok()?;
+        solver.update_A(&standard.a).ok()?;
         solver.update_q(&standard.q).ok()?;
         solver.update_b(&standard.b).ok()?;
-        self.unscale = standard.unscale;
         self.margins = margins.to_vec();
         Some(self)
     }

@@ -522,15 +522,13 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             !binding && (predicted <= tolerance || step_norm <= self.settings.step_tolerance);
         if stationary {
             self.spare = kept.take();
-        }
-        if stationary && settings.subproblem_tolerance > self.settings.subproblem_tolerance {
-            return self.again_exactly(k, &qp);
-        }
-        if stationary && !crossing {
-            let status = self.on_stationary();
-            return Ok((self.record(k, radius, false, f64::NAN, &qp), status));
-        }
-        if stationary {
+            if settings.subproblem_tolerance > self.settings.subproblem_tolerance {
+                return self.again_exactly(k, &qp);
+            }
+            if !crossing {
+                let status = self.on_stationary();
+                return Ok((self.record(k, radius, false, f64::NAN, &qp), status));
+            }
             return Ok((self.cross_kink(k, radius, x, &qp), None));
         }
         let (x, ratio, rows) = self.judge(x, predicted);
@@ -541,18 +539,12 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             backtracks: 0,
             shortened: false,
         };
-        let mut no_solver = None;
-        let for_corrections = if self.settings.correction_keeps_solver {
-            &mut kept
-        } else {
-            &mut no_solver
-        };
         let correction = if self.settings.halvings_first {
             self.try_halvings(&d, &limits, &mut trial);
-            self.try_correction(&rows, &d, &data, predicted, &mut trial, for_corrections)?
+            self.try_correction(&rows, &d, &data, predicted, &mut trial, &mut kept)?
         } else {
             let correction =
-                self.try_correction(&rows, &d, &data, predicted, &mut trial, for_corrections)?;
+                self.try_correction(&rows, &d, &data, predicted, &mut trial, &mut kept)?;
             self.try_halvings(&d, &limits, &mut trial);
             correction
         };
@@ -914,8 +906,9 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
     }
 
     /// One correction: the subproblem with the model shifted to `rows`, the
-    /// true values after the lifted `step`; its point is judged and kept in
-    /// `correction`. Returns the corrected lifted step, the rows there and
+    /// true values after the lifted `step`, re-solved on the step's solver
+    /// `kept` ([`Settings::correction_keeps_solver`]) or on a new one; its
+    /// point is judged and kept in `correction`. Returns the corrected lifted step, the rows there and
     /// its merit ratio, or `None` when the subproblem was not solved.
     fn correction_round(
         &mut self,
@@ -936,7 +929,10 @@ impl<'a, P: Lifted + ?Sized> Run<'a, P> {
             step,
         );
         let borrowed = data.borrow(&self.current.hessian, &self.dims);
-        let qp = match kept {
+        let qp = match kept
+            .as_mut()
+            .filter(|_| self.settings.correction_keeps_solver)
+        {
             Some(kept) => kept.solve_shifted(&shifted, &borrowed, self.settings)?,
             None => solve_qp(
                 &shifted,
