@@ -5,7 +5,7 @@ use super::two_phase::{phase1_failure, phase2_problem, solve_phase2, two_phase_o
 use super::{phase_run, phase_run_refined, solve_with_pso};
 use super::{PhaseRun, RunRecord, RunSettings, Solver};
 use crate::model::real::{norm3, sub3};
-use crate::scenario::{RefinementMethod, Scenario, WholeContact};
+use crate::scenario::{Phase1Tf1, RefinementMethod, Scenario, WholeContact};
 use crate::transcription::{Phase1, Phase1FreeTime, Transcription, Whole, WholeFreeContact};
 use std::time::Instant;
 
@@ -105,12 +105,21 @@ pub(crate) fn refine<P: nlp::Smooth + nlp::Lifted + Transcription>(
     scenario: &Scenario,
     stage: RefinementStage,
 ) -> Result<(Vec<f64>, Refinement), nlp::Error> {
-    let settings = stage.settings(scenario);
+    refine_with(problem, x0, scenario, &stage.settings(scenario))
+}
+
+/// [`refine`] with these solver settings.
+fn refine_with<P: nlp::Smooth + nlp::Lifted + Transcription>(
+    problem: &P,
+    x0: &[f64],
+    scenario: &Scenario,
+    settings: &sqp::Settings,
+) -> Result<(Vec<f64>, Refinement), nlp::Error> {
     let mut log = nlp::History::default();
     let start = Instant::now();
     let out = match scenario.sqp.refinement.method {
-        RefinementMethod::SecondOrder => sqp::solve_lifted(problem, x0, &settings, &mut log)?,
-        RefinementMethod::FirstOrder => sqp::solve(problem, x0, &settings, &mut log)?,
+        RefinementMethod::SecondOrder => sqp::solve_lifted(problem, x0, settings, &mut log)?,
+        RefinementMethod::FirstOrder => sqp::solve(problem, x0, settings, &mut log)?,
     };
     Ok(refinement_of(out, log, start))
 }
@@ -161,12 +170,26 @@ pub(crate) fn refine_starts<P: nlp::Smooth + nlp::Lifted + Transcription>(
     scenario: &Scenario,
     stage: RefinementStage,
 ) -> Result<(Vec<f64>, Refinement), nlp::Error> {
+    let refine_one = |x0: &[f64]| refine(problem, x0, scenario, stage);
+    refine_starts_by(problem, starts, scenario, stage, refine_one)
+}
+
+/// [`refine_starts`], each start refined by `refine_one` (phase 1 held in
+/// its start's sampling interval, or moved down from one to the next,
+/// `sqp.phase1_tf1`); `problem` judges the results.
+fn refine_starts_by<P: Transcription>(
+    problem: &P,
+    starts: &[Vec<f64>],
+    scenario: &Scenario,
+    stage: RefinementStage,
+    refine_one: impl Fn(&[f64]) -> Result<(Vec<f64>, Refinement), nlp::Error>,
+) -> Result<(Vec<f64>, Refinement), nlp::Error> {
     let bound = stage.bound(scenario);
     let mut best: Option<(bool, Vec<f64>, Refinement)> = None;
     let (mut wall, mut setup, mut evaluations, mut iterations, mut count) = (0.0, 0.0, 0, 0, 0);
     let mut timing = sqp::Timing::default();
     for x0 in starts {
-        let (x, r) = refine(problem, x0, scenario, stage)?;
+        let (x, r) = refine_one(x0)?;
         timing = add_timing(timing, r.timing);
         (wall, setup, evaluations, iterations, count) = (
             wall + r.wall_time_s,
@@ -325,13 +348,104 @@ fn refine_phase1(
         .iter()
         .map(|x| free.start(x))
         .collect();
-    let (x, refinement) = refine_starts(&free, &starts, scenario, RefinementStage::Phase1)?;
+    let stage = RefinementStage::Phase1;
+    let refine_one = |x0: &[f64]| match scenario.sqp.refinement.phase1_tf1 {
+        Phase1Tf1::Free => refine(&free, x0, scenario, stage),
+        Phase1Tf1::StartCell => refine(&free.in_cell_of(x0[x0.len() - 1]), x0, scenario, stage),
+        Phase1Tf1::Descend => refine_descending(&free, x0, scenario),
+    };
+    let (x, refinement) = refine_starts_by(&free, &starts, scenario, stage, refine_one)?;
     let tf1 = x[x.len() - 1];
     let (_, recorder) = free.record(&x);
     Ok((
         phase_run_refined(pso_run1, x, tf1, recorder, refinement),
         tf1,
     ))
+}
+
+/// Phase 1 refined in the sampling interval of `x0`'s tf1, then again one
+/// interval lower from its result while that ends feasible on its
+/// interval's lower edge and the lower interval gives an earlier feasible
+/// contact (the IPOPT reference's `--cells descend`), then once more with
+/// tf1 free, which may cross the kinks inside an interval that stopped
+/// the last round (`sqp.phase1_tf1 = "descend"`). A round in an interval
+/// stops once feasible on its lower edge (the SQP's objective target), and
+/// the next starts from the last accepted trust radius. One record for
+/// all the rounds; a round that ends infeasible or no earlier is not kept.
+fn refine_descending(
+    free: &Phase1FreeTime,
+    x0: &[f64],
+    scenario: &Scenario,
+) -> Result<(Vec<f64>, Refinement), nlp::Error> {
+    let dt = scenario.mission.dt_s;
+    let stage = RefinementStage::Phase1;
+    let in_interval = |x0: &[f64], radius: Option<f64>| {
+        let cell = free.in_cell_of(x0[x0.len() - 1]);
+        let mut settings = stage.settings(scenario);
+        settings.objective_target = Some(cell.final_time_bounds().0 + EDGE_TOLERANCE * dt);
+        if let Some(radius) = radius {
+            settings.trust_radius_initial =
+                radius.clamp(settings.trust_radius_initial, settings.trust_radius_max);
+        }
+        refine_with(&cell, x0, scenario, &settings)
+    };
+    let (mut x, mut total) = in_interval(x0, None)?;
+    if !free.violations(&x).feasible() {
+        return Ok((x, total));
+    }
+    while let Some(edge) = lower_edge(x[x.len() - 1], dt) {
+        let mut from = x.clone();
+        *from.last_mut().expect("tf1") = edge;
+        let radius = total.log.iter().rev().find(|l| l.accepted);
+        let (lower, r) = in_interval(&from, radius.map(|l| l.trust_radius))?;
+        let better = free.violations(&lower).feasible() && r.objective < total.objective - 1e-9;
+        total = merged(total, r, better);
+        if !better {
+            break;
+        }
+        x = lower;
+    }
+    let (last, r) = refine(free, &x, scenario, stage)?;
+    let better = free.violations(&last).feasible() && r.objective < total.objective - 1e-9;
+    total = merged(total, r, better);
+    Ok((if better { last } else { x }, total))
+}
+
+/// The multiple of Δt that `tf1` ends on, when that is at least 2Δt (an
+/// interval below it remains).
+fn lower_edge(tf1: f64, dt: f64) -> Option<f64> {
+    let edge = (tf1 / dt).round() * dt;
+    ((tf1 - edge).abs() <= EDGE_TOLERANCE * dt && edge >= 2.0 * dt).then_some(edge)
+}
+
+/// A tf1 this close to a multiple of Δt (in Δt) ends on that edge: the
+/// refinement's last steps creep onto an edge by about 1e-6–1e-5 s.
+const EDGE_TOLERANCE: f64 = 1e-4;
+
+/// Two refinement rounds of one start as one record: times, counts and
+/// logs summed; the result's figures `later`'s when `take_later`.
+fn merged(earlier: Refinement, later: Refinement, take_later: bool) -> Refinement {
+    let timing = add_timing(earlier.timing, later.timing);
+    let (wall, setup) = (
+        earlier.wall_time_s + later.wall_time_s,
+        earlier.setup_time_s + later.setup_time_s,
+    );
+    let (evaluations, iterations) = (
+        earlier.evaluations + later.evaluations,
+        earlier.iterations + later.iterations,
+    );
+    let mut log = earlier.log.clone();
+    log.extend(later.log.iter().cloned());
+    let result = if take_later { later } else { earlier };
+    Refinement {
+        wall_time_s: wall,
+        setup_time_s: setup,
+        evaluations,
+        iterations,
+        timing,
+        log,
+        ..result
+    }
 }
 
 /// The whole-method `pso+sqp` run. With `sqp.whole_contact = "free"` (the

@@ -493,6 +493,18 @@ pub struct Refinement {
     /// solver, refilled").
     #[serde(default = "yes")]
     pub phase1_subproblem_reuse: bool,
+    /// Where phase 1's refinement may move tf1: `free` (default), across
+    /// sampling intervals in one run; `start-cell`, inside the sampling
+    /// interval of each start's tf1, the final-time box of the IPOPT
+    /// reference's restricted form (`tools/ipopt`), so that the two are
+    /// timed on the same problem in tf1; or `descend`, that interval first
+    /// and then one lower at a time while the result ends on its lower
+    /// edge (measured on 30 seeds of four scenarios: `free` the fastest of
+    /// the two that leave the start's interval, `descend` 0.3–0.9 s
+    /// earlier contacts on average at 1.3–2.3 times its time; README,
+    /// "Phase 1 on IPOPT's problem, and below it").
+    #[serde(default)]
+    pub phase1_tf1: Phase1Tf1,
     /// The second-order refinement also enforces Eqs. 9, 11, 12 and 13 at
     /// the inner moments of the between-samples sub-grid
     /// (`report.subgrid_steps` sub-steps of every interval), so that the
@@ -514,7 +526,7 @@ pub struct Refinement {
 }
 
 impl Refinement {
-    const KEYS: [&'static str; 20] = [
+    const KEYS: [&'static str; 21] = [
         "constraint_rows",
         "starts",
         "chain_phase1",
@@ -533,6 +545,7 @@ impl Refinement {
         "phase1_stall_iterations",
         "phase1_backtracking_bisections",
         "phase1_subproblem_reuse",
+        "phase1_tf1",
         "subgrid_safety",
         "debris_rows_in_air",
     ];
@@ -575,6 +588,22 @@ pub enum WholeContact {
     /// t_c the first sampling moment at which Eq. 7 holds (the PSO's
     /// transcription; a step function of the decision vector).
     FirstSample,
+}
+
+/// Where phase 1's refinement may move the contact time tf1 (issue 8).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Phase1Tf1 {
+    /// Anywhere in [Δt, phase1.max_time_s].
+    #[default]
+    Free,
+    /// Inside the sampling interval of the start's tf1
+    /// ([`crate::transcription::Phase1FreeTime::in_cell_of`]).
+    StartCell,
+    /// Inside the start's sampling interval, then the next lower one
+    /// while the result ends on its interval's lower edge and the lower
+    /// interval gives an earlier contact.
+    Descend,
 }
 
 fn three() -> usize {

@@ -165,6 +165,13 @@ impl DecisionBox {
         self.upper[last] = self.upper[last].max(tf);
     }
 
+    /// Narrows the final time's bounds to `[lo, hi]` (kept inside them).
+    fn confine_final_time(&mut self, lo: f64, hi: f64) {
+        let last = self.lower.len() - 1;
+        self.lower[last] = self.lower[last].max(lo);
+        self.upper[last] = self.upper[last].min(hi).max(self.lower[last]);
+    }
+
     /// The bounds of the last variable, the final time.
     fn final_time(&self) -> (f64, f64) {
         (

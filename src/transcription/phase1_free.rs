@@ -47,6 +47,27 @@ impl Phase1FreeTime {
         }
     }
 
+    /// The same transcription with tf1 held in the sampling interval of
+    /// `tf1`, `[WΔt, (W + 1)Δt]` with `tf1 = WΔt + last`, `0 < last ≤ Δt`
+    /// (SPEC §2): the number of RK4 steps stays that of `tf1`. This is the
+    /// final-time box of the IPOPT reference (`tools/ipopt`, its default
+    /// `--cells start`), so that both solve the same problem in tf1
+    /// (`sqp.phase1_tf1 = "start-cell"`).
+    pub fn in_cell_of(&self, tf1: f64) -> Self {
+        let dt = self.phase1.dt();
+        let (whole, _) = split_final_time(tf1, dt);
+        let mut confined = self.clone();
+        confined
+            .bounds
+            .confine_final_time(whole as f64 * dt, (whole + 1) as f64 * dt);
+        confined
+    }
+
+    /// The box of tf1, `(lower, upper)`.
+    pub fn final_time_bounds(&self) -> (f64, f64) {
+        self.bounds.final_time()
+    }
+
     /// The decision vector of the PSO's phase 1 extended by its integer tf1.
     pub fn extend(x: &[f64], tf1: f64) -> Vec<f64> {
         let mut v = x.to_vec();

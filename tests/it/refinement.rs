@@ -73,6 +73,43 @@ fn phase1_corrects_no_step_rejected_below_its_floor() {
     assert!(corrected_below(&s) > 0);
 }
 
+/// `sqp.phase1_tf1` (issue 8): `start-cell` ends phase 1 in the sampling
+/// interval of the PSO's contact (on offset's seed 0 on its lower edge, 1 s
+/// before the PSO's); `descend` starts the same way and then refines one
+/// interval lower at a time, so it ends no later, here below that
+/// interval. Both missions stay feasible.
+#[test]
+fn phase1_start_cell_keeps_its_interval_and_descend_goes_below_it() {
+    use uaav_auv_bench::scenario::Phase1Tf1;
+    let mut s = bundled("offset");
+    let dt = s.mission.dt_s;
+    let settings = RunSettings::new(&s, &Overrides::default());
+    let pso = run_two_phase(&s, &settings).unwrap();
+    let tf1_pso = pso.outcome.tf1.unwrap();
+    let mut refined_tf1 = |tf1: Phase1Tf1| {
+        s.sqp.refinement.phase1_tf1 = tf1;
+        let refined = refine_two_phase(&s, &settings, &pso).unwrap();
+        assert!(refined.outcome.feasible, "{tf1:?}");
+        refined.outcome.tf1.unwrap()
+    };
+    let in_cell = refined_tf1(Phase1Tf1::StartCell);
+    let descended = refined_tf1(Phase1Tf1::Descend);
+    assert!(
+        in_cell >= tf1_pso - dt && in_cell <= tf1_pso,
+        "start-cell tf1 {in_cell} outside ({}, {tf1_pso})",
+        tf1_pso - dt
+    );
+    assert!(
+        in_cell - (tf1_pso - dt) < 1e-4,
+        "on this seed the interval's lower edge: {in_cell}"
+    );
+    assert!(descended <= in_cell, "descend {descended} after {in_cell}");
+    assert!(
+        descended < tf1_pso - dt - 0.01,
+        "descend {descended} stayed in the start's interval"
+    );
+}
+
 /// Issue 9: a seed whose PSO phase 1 is infeasible is not lost before the
 /// refinement. The `pso` record stops after phase 1 and says why;
 /// `pso+sqp` refines that phase 1 from the PSO's point and either repairs

@@ -1002,6 +1002,16 @@ fn whole_refinement_keys_are_validated() {
     let text = edit(
         &static_text(),
         "[sqp]\n",
+        "[sqp]\nphase1_tf1 = \"lowest\"\n",
+    );
+    expect(
+        &text,
+        "sqp.phase1_tf1",
+        &["unknown variant", "free", "start-cell", "descend"],
+    );
+    let text = edit(
+        &static_text(),
+        "[sqp]\n",
         "[sqp]\nwhole_retime_factors = [1.3, 0.5]\n",
     );
     expect(&text, "sqp.whole_retime_factors", &["at least 1", "0.5"]);

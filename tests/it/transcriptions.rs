@@ -511,3 +511,33 @@ fn whole_in_lanes_evaluates_every_point_as_alone() {
         "{contacts} of {checked} points make contact"
     );
 }
+
+/// The IPOPT reference's final-time box (`sqp.phase1_tf1 = "start-cell"`):
+/// tf1 held in the sampling interval `[WΔt, (W + 1)Δt]` of a given tf1, a
+/// tf1 on a multiple of Δt belonging to the interval below it (SPEC §2's
+/// last step of length Δt); the rest of the box unchanged.
+#[test]
+fn phase1_in_cell_of_holds_tf1_in_its_sampling_interval() {
+    use nlp::Problem;
+    let s = bundled("static");
+    let dt = s.mission.dt_s;
+    let free = uaav_auv_bench::transcription::Phase1FreeTime::new(&s, s.collocation.points);
+    assert_eq!(free.final_time_bounds(), (dt, s.phase1.max_time_s));
+    for (tf1, cell) in [
+        (18.0, (17.0, 18.0)),
+        (17.4, (17.0, 18.0)),
+        (17.0, (16.0, 17.0)),
+    ] {
+        let confined = free.in_cell_of(tf1 * dt);
+        assert_eq!(
+            confined.final_time_bounds(),
+            (cell.0 * dt, cell.1 * dt),
+            "tf1 {tf1}"
+        );
+        let n = free.dim() - 1;
+        assert_eq!(confined.lower()[..n], free.lower()[..n]);
+        assert_eq!(confined.upper()[..n], free.upper()[..n]);
+    }
+    // Cut by the free box: an interval below Δt keeps tf1 at Δt.
+    assert_eq!(free.in_cell_of(0.5 * dt).final_time_bounds(), (dt, dt));
+}
