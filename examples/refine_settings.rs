@@ -11,7 +11,9 @@
 //! A variant is `default` or `+`-joined changes of the scenario's `[sqp]`
 //! settings (see [`apply`]). With `--whole` before the scenario, the
 //! whole method's `pso+sqp` refinement instead (its PSO once per seed,
-//! every variant refining the same PSO runs).
+//! every variant refining the same PSO runs). With `--trace` first, each
+//! seed's first-phase refinement is printed too, iteration by iteration
+//! (the input of `tools/ipopt/compare_phase1.py`).
 use uaav_auv_bench::harness::{refine_two_phase, run_two_phase, Overrides, RunSettings};
 use uaav_auv_bench::harness::{refine_whole, run_whole};
 use uaav_auv_bench::harness::{Refinement, RunRecord};
@@ -68,6 +70,12 @@ fn apply(variant: &str, sqp: &mut uaav_auv_bench::scenario::SqpSettings) {
             "correction-new-solver" => settings.correction_keeps_solver = false,
             "reuse" => settings.subproblem_reuse = true,
             "phase1-no-reuse" => sqp.refinement.phase1_subproblem_reuse = false,
+            "phase1-descend" => {
+                sqp.refinement.phase1_tf1 = uaav_auv_bench::scenario::Phase1Tf1::Descend;
+            }
+            "phase1-start-cell" => {
+                sqp.refinement.phase1_tf1 = uaav_auv_bench::scenario::Phase1Tf1::StartCell;
+            }
             "phase1-corrections-first" => sqp.refinement.phase1_halvings_first = false,
             "phase1-rejected-only" => {
                 let r = &mut sqp.refinement;
@@ -186,6 +194,35 @@ impl Phase {
     }
 }
 
+/// One line for the first phase's refinement of `seed` (its time and
+/// result, as `tools/ipopt/compare_phase1.py` reads them), then one per
+/// SQP iteration of the start that was kept.
+fn print_trace(seed: u64, r: &Refinement) {
+    println!(
+        "seed {seed} refinement {:.3} ms objective {:.9} status {:?} starts {}",
+        1e3 * r.wall_time_s,
+        r.objective,
+        r.status,
+        r.starts
+    );
+    for l in &r.log {
+        println!(
+            "  it {:2} J {:.6} violation {:.2e} radius {:.3e} accepted {} ratio {:.3} {} {} interior-point iterations {:.0} µs, {} corrections, {} backtracks",
+            l.iteration,
+            l.objective,
+            l.max_violation,
+            l.trust_radius,
+            u8::from(l.accepted),
+            l.ratio,
+            l.subproblem_status,
+            l.subproblem_iterations,
+            1e6 * l.subproblem_time_s,
+            l.corrections,
+            l.backtracks
+        );
+    }
+}
+
 /// The families of the between-samples check (SPEC §3).
 const BETWEEN: [Family; 4] = [
     Family::Submerged,
@@ -215,12 +252,16 @@ fn pso_runs(scenario: &Scenario, seeds: u64, whole: bool) -> Vec<(RunSettings, R
 
 fn main() {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let trace = args.first().is_some_and(|a| a == "--trace");
+    if trace {
+        args.remove(0);
+    }
     let whole = args.first().is_some_and(|a| a == "--whole");
     if whole {
         args.remove(0);
     }
     let [path, seeds, variants @ ..] = &args[..] else {
-        panic!("usage: refine_settings [--whole] SCENARIO SEEDS VARIANT...");
+        panic!("usage: refine_settings [--trace] [--whole] SCENARIO SEEDS VARIANT...");
     };
     let scenario = Scenario::load(path.as_ref()).expect("a valid scenario");
     let seeds: u64 = seeds.parse().expect("a seed count");
@@ -247,6 +288,11 @@ fn main() {
             }
             for (w, f) in between.iter_mut().zip(BETWEEN) {
                 *w = w.max(o.between_samples.worst(f));
+            }
+            if trace {
+                if let Some(r) = record.phases[0].refinement.as_ref() {
+                    print_trace(run.seed, r);
+                }
             }
             let refinements = record.phases.iter().map(|p| p.refinement.as_ref());
             for (phase, r) in [&mut phase1, &mut phase2].into_iter().zip(refinements) {
