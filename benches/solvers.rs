@@ -8,7 +8,9 @@
 //!   as `harness::run_two_phase` solves it (same seed stream, stage 1).
 //! - `sqp_refine`: one refinement from the PSO's best point (solved once in
 //!   set-up), with the scenario's SQP settings built as the `pso+sqp`
-//!   harness builds them: `phase2`, `phase1` (free tf1) and `whole` (free
+//!   harness builds them: `phase2`, `phase1` (free tf1),
+//!   `phase1_start_cell` (tf1 held in the PSO's sampling interval, the
+//!   IPOPT reference's box, `sqp.phase1_tf1 = "start-cell"`) and `whole` (free
 //!   contact time, from the first re-timed start) by the default
 //!   second-order `sqp::solve_lifted`, `phase2_first_order` by `sqp::solve`.
 //! - `lifted_model`: one second-order linearisation (`nlp::Lifted::model`,
@@ -246,6 +248,10 @@ fn bench_sqp(c: &mut Criterion) {
     let out =
         sqp::solve_lifted(&free, &x1, &sqp_settings, &mut nlp::NoObserver).expect("sqp solves");
     describe_refinement("phase1", &out);
+    let in_cell = free.in_cell_of(contact.tf1);
+    let out =
+        sqp::solve_lifted(&in_cell, &x1, &sqp_settings, &mut nlp::NoObserver).expect("sqp solves");
+    describe_refinement("phase1_start_cell", &out);
 
     // A refinement takes tens of milliseconds to seconds: flat sampling,
     // 10 samples.
@@ -280,6 +286,17 @@ fn bench_sqp(c: &mut Criterion) {
         b.iter(|| {
             sqp::solve_lifted(
                 black_box(&free),
+                black_box(&x1),
+                &sqp_settings,
+                &mut nlp::NoObserver,
+            )
+            .unwrap()
+        })
+    });
+    group.bench_function("phase1_start_cell", |b| {
+        b.iter(|| {
+            sqp::solve_lifted(
+                black_box(&in_cell),
                 black_box(&x1),
                 &sqp_settings,
                 &mut nlp::NoObserver,
