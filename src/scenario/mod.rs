@@ -499,10 +499,11 @@ pub struct Refinement {
     /// reference's restricted form (`tools/ipopt`), so that the two are
     /// timed on the same problem in tf1; or `descend`, that interval first
     /// and then one lower at a time while the result ends on its lower
-    /// edge (measured on 30 seeds of four scenarios: `free` the fastest of
-    /// the two that leave the start's interval, `descend` 0.3–0.9 s
-    /// earlier contacts on average at 1.3–2.3 times its time; README,
-    /// "Phase 1 on IPOPT's problem, and below it").
+    /// edge, then once free (measured on 30 seeds of four scenarios:
+    /// `free` the faster of the two that leave the start's interval,
+    /// `descend` 0.31–0.94 s earlier contacts on average at 1.4–2.3 times
+    /// its time; `start-cell` 0.55–1.08 times IPOPT's median on IPOPT's
+    /// box; README, "Phase 1 on IPOPT's problem, and below it").
     #[serde(default)]
     pub phase1_tf1: Phase1Tf1,
     /// The second-order refinement also enforces Eqs. 9, 11, 12 and 13 at
