@@ -371,7 +371,9 @@ fn refine_phase1(
 /// the last round (`sqp.phase1_tf1 = "descend"`). A round in an interval
 /// stops once feasible on its lower edge (the SQP's objective target), and
 /// the next starts from the last accepted trust radius. One record for
-/// all the rounds; a round that ends infeasible or no earlier is not kept.
+/// all the rounds; a round that ends infeasible or no earlier (by more
+/// than the edge tolerance, so that a round cannot end on the edge it
+/// started from) is not kept.
 fn refine_descending(
     free: &Phase1FreeTime,
     x0: &[f64],
@@ -398,7 +400,8 @@ fn refine_descending(
         *from.last_mut().expect("tf1") = edge;
         let radius = total.log.iter().rev().find(|l| l.accepted);
         let (lower, r) = in_interval(&from, radius.map(|l| l.trust_radius))?;
-        let better = free.violations(&lower).feasible() && r.objective < total.objective - 1e-9;
+        let better = free.violations(&lower).feasible()
+            && r.objective < total.objective - EDGE_TOLERANCE * dt;
         total = merged(total, r, better);
         if !better {
             break;
