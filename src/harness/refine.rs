@@ -351,7 +351,7 @@ fn refine_phase1(
     let stage = RefinementStage::Phase1;
     let refine_one = |x0: &[f64]| match scenario.sqp.refinement.phase1_tf1 {
         Phase1Tf1::Free => refine(&free, x0, scenario, stage),
-        Phase1Tf1::StartCell => refine(&free.in_cell_of(x0[x0.len() - 1]), x0, scenario, stage),
+        Phase1Tf1::StartCell => refine_in_interval(&free, x0, scenario, None, ON_EDGE),
         Phase1Tf1::Descend => refine_descending(&free, x0, scenario),
     };
     let (x, refinement) = refine_starts_by(&free, &starts, scenario, stage, refine_one)?;
@@ -362,6 +362,34 @@ fn refine_phase1(
         tf1,
     ))
 }
+
+/// Phase 1 refined in the sampling interval of `x0`'s tf1
+/// (`sqp.phase1_tf1 = "start-cell"`), from the trust radius `radius` (the
+/// stage's first one if `None`). J1 = tf1, so a feasible point within
+/// `at_edge` Δt of the interval's lower edge is the best the interval
+/// holds: the refinement stops there (the SQP's objective target) instead
+/// of proving it stationary.
+fn refine_in_interval(
+    free: &Phase1FreeTime,
+    x0: &[f64],
+    scenario: &Scenario,
+    radius: Option<f64>,
+    at_edge: f64,
+) -> Result<(Vec<f64>, Refinement), nlp::Error> {
+    let cell = free.in_cell_of(x0[x0.len() - 1]);
+    let mut settings = RefinementStage::Phase1.settings(scenario);
+    settings.objective_target = Some(cell.final_time_bounds().0 + at_edge * scenario.mission.dt_s);
+    if let Some(radius) = radius {
+        settings.trust_radius_initial =
+            radius.clamp(settings.trust_radius_initial, settings.trust_radius_max);
+    }
+    refine_with(&cell, x0, scenario, &settings)
+}
+
+/// How near its interval's lower edge (in Δt) `start-cell`'s refinement
+/// stops: as near as IPOPT's own result on that edge, which tells the two
+/// apart by 1e-6 s.
+const ON_EDGE: f64 = 1e-7;
 
 /// Phase 1 refined in the sampling interval of `x0`'s tf1, then again one
 /// interval lower from its result while that ends feasible on its
@@ -381,16 +409,8 @@ fn refine_descending(
 ) -> Result<(Vec<f64>, Refinement), nlp::Error> {
     let dt = scenario.mission.dt_s;
     let stage = RefinementStage::Phase1;
-    let in_interval = |x0: &[f64], radius: Option<f64>| {
-        let cell = free.in_cell_of(x0[x0.len() - 1]);
-        let mut settings = stage.settings(scenario);
-        settings.objective_target = Some(cell.final_time_bounds().0 + EDGE_TOLERANCE * dt);
-        if let Some(radius) = radius {
-            settings.trust_radius_initial =
-                radius.clamp(settings.trust_radius_initial, settings.trust_radius_max);
-        }
-        refine_with(&cell, x0, scenario, &settings)
-    };
+    let in_interval =
+        |x0: &[f64], radius| refine_in_interval(free, x0, scenario, radius, EDGE_TOLERANCE);
     let (mut x, mut total) = in_interval(x0, None)?;
     if !free.violations(&x).feasible() {
         return Ok((x, total));

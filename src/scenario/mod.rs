@@ -502,7 +502,7 @@ pub struct Refinement {
     /// edge, then once free (measured on 30 seeds of four scenarios:
     /// `free` the faster of the two that leave the start's interval,
     /// `descend` 0.31–0.94 s earlier contacts on average at 1.4–2.3 times
-    /// its time; `start-cell` 0.55–1.08 times IPOPT's median on IPOPT's
+    /// its time; `start-cell` 0.42–1.08 times IPOPT's median on IPOPT's
     /// box; README, "Phase 1 on IPOPT's problem, and below it").
     #[serde(default)]
     pub phase1_tf1: Phase1Tf1,
