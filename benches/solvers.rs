@@ -46,7 +46,7 @@ use criterion::{
 use nlp::Problem;
 use uaav_auv_bench::harness::row_budget;
 use uaav_auv_bench::harness::{
-    planner_track, whole_starts, Overrides, RefinementStage, RunSettings,
+    planner_track, start_cell_settings, whole_starts, Overrides, RefinementStage, RunSettings,
 };
 use uaav_auv_bench::model::State;
 use uaav_auv_bench::scenario::Scenario;
@@ -249,8 +249,9 @@ fn bench_sqp(c: &mut Criterion) {
         sqp::solve_lifted(&free, &x1, &sqp_settings, &mut nlp::NoObserver).expect("sqp solves");
     describe_refinement("phase1", &out);
     let in_cell = free.in_cell_of(contact.tf1);
-    let out =
-        sqp::solve_lifted(&in_cell, &x1, &sqp_settings, &mut nlp::NoObserver).expect("sqp solves");
+    let in_cell_settings = start_cell_settings(&scenario, &in_cell);
+    let out = sqp::solve_lifted(&in_cell, &x1, &in_cell_settings, &mut nlp::NoObserver)
+        .expect("sqp solves");
     describe_refinement("phase1_start_cell", &out);
 
     // A refinement takes tens of milliseconds to seconds: flat sampling,
@@ -298,7 +299,7 @@ fn bench_sqp(c: &mut Criterion) {
             sqp::solve_lifted(
                 black_box(&in_cell),
                 black_box(&x1),
-                &sqp_settings,
+                &in_cell_settings,
                 &mut nlp::NoObserver,
             )
             .unwrap()

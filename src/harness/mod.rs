@@ -15,7 +15,9 @@ pub use choice::{Method, Solver};
 pub use closed_loop::{run_closed_loop, ClosedLoopLog, Replan};
 pub use knowledge::{noise_seed, planner_track, planner_track_for_seed, PlannerTrack};
 pub use record::{MissionOutcome, PhaseRun, RunRecord, SwarmCensus};
-pub use refine::{refine_two_phase, refine_whole, whole_starts, Refinement, RefinementStage};
+pub use refine::{
+    refine_two_phase, refine_whole, start_cell_settings, whole_starts, Refinement, RefinementStage,
+};
 pub use subgrid::between_samples;
 pub use two_phase::run_two_phase;
 pub use whole::run_whole;

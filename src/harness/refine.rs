@@ -377,13 +377,26 @@ fn refine_in_interval(
     at_edge: f64,
 ) -> Result<(Vec<f64>, Refinement), nlp::Error> {
     let cell = free.in_cell_of(x0[x0.len() - 1]);
-    let mut settings = RefinementStage::Phase1.settings(scenario);
-    settings.objective_target = Some(cell.final_time_bounds().0 + at_edge * scenario.mission.dt_s);
+    let mut settings = interval_settings(scenario, &cell, at_edge);
     if let Some(radius) = radius {
         settings.trust_radius_initial =
             radius.clamp(settings.trust_radius_initial, settings.trust_radius_max);
     }
     refine_with(&cell, x0, scenario, &settings)
+}
+
+/// Phase 1's settings in the interval of `cell`: they stop the
+/// refinement once feasible within `at_edge` Δt of its lower edge.
+fn interval_settings(scenario: &Scenario, cell: &Phase1FreeTime, at_edge: f64) -> sqp::Settings {
+    let mut settings = RefinementStage::Phase1.settings(scenario);
+    settings.objective_target = Some(cell.final_time_bounds().0 + at_edge * scenario.mission.dt_s);
+    settings
+}
+
+/// The settings of `sqp.phase1_tf1 = "start-cell"`'s refinement on `cell`
+/// (a [`Phase1FreeTime::in_cell_of`]), for benchmarks.
+pub fn start_cell_settings(scenario: &Scenario, cell: &Phase1FreeTime) -> sqp::Settings {
+    interval_settings(scenario, cell, ON_EDGE)
 }
 
 /// How near its interval's lower edge (in Δt) `start-cell`'s refinement
