@@ -428,7 +428,8 @@ fn refine_descending(
     if !free.violations(&x).feasible() {
         return Ok((x, total));
     }
-    while let Some(edge) = lower_edge(x[x.len() - 1], dt) {
+    let mut edge = free.in_cell_of(x0[x0.len() - 1]).final_time_bounds().0;
+    while (x[x.len() - 1] - edge).abs() <= EDGE_TOLERANCE * dt && edge >= 2.0 * dt {
         let mut from = x.clone();
         *from.last_mut().expect("tf1") = edge;
         let radius = total.log.iter().rev().find(|l| l.accepted);
@@ -440,6 +441,7 @@ fn refine_descending(
             break;
         }
         x = lower;
+        edge -= dt;
     }
     let (last, r) = refine(free, &x, scenario, stage)?;
     let better = free.violations(&last).feasible() && r.objective < total.objective - 1e-9;
@@ -447,14 +449,7 @@ fn refine_descending(
     Ok((if better { last } else { x }, total))
 }
 
-/// The multiple of Δt that `tf1` ends on, when that is at least 2Δt (an
-/// interval below it remains).
-fn lower_edge(tf1: f64, dt: f64) -> Option<f64> {
-    let edge = (tf1 / dt).round() * dt;
-    ((tf1 - edge).abs() <= EDGE_TOLERANCE * dt && edge >= 2.0 * dt).then_some(edge)
-}
-
-/// A tf1 this close to a multiple of Δt (in Δt) ends on that edge: the
+/// A tf1 this close to its interval's lower edge (in Δt) ends on it: the
 /// refinement's last steps creep onto an edge by about 1e-6–1e-5 s.
 const EDGE_TOLERANCE: f64 = 1e-4;
 
