@@ -424,6 +424,10 @@ fn refine_descending(
     let stage = RefinementStage::Phase1;
     let in_interval =
         |x0: &[f64], radius| refine_in_interval(free, x0, scenario, radius, EDGE_TOLERANCE);
+    // A round is kept when it ends feasible and earlier than `total` by `by`.
+    let earlier = |x: &[f64], r: &Refinement, total: &Refinement, by: f64| {
+        free.violations(x).feasible() && r.objective < total.objective - by
+    };
     let (mut x, mut total) = in_interval(x0, None)?;
     if !free.violations(&x).feasible() {
         return Ok((x, total));
@@ -434,8 +438,7 @@ fn refine_descending(
         *from.last_mut().expect("tf1") = edge;
         let radius = total.log.iter().rev().find(|l| l.accepted);
         let (lower, r) = in_interval(&from, radius.map(|l| l.trust_radius))?;
-        let better = free.violations(&lower).feasible()
-            && r.objective < total.objective - EDGE_TOLERANCE * dt;
+        let better = earlier(&lower, &r, &total, EDGE_TOLERANCE * dt);
         total = merged(total, r, better);
         if !better {
             break;
@@ -444,7 +447,7 @@ fn refine_descending(
         edge -= dt;
     }
     let (last, r) = refine(free, &x, scenario, stage)?;
-    let better = free.violations(&last).feasible() && r.objective < total.objective - 1e-9;
+    let better = earlier(&last, &r, &total, 1e-9);
     total = merged(total, r, better);
     Ok((if better { last } else { x }, total))
 }
@@ -465,8 +468,7 @@ fn merged(earlier: Refinement, later: Refinement, take_later: bool) -> Refinemen
         earlier.evaluations + later.evaluations,
         earlier.iterations + later.iterations,
     );
-    let mut log = earlier.log.clone();
-    log.extend(later.log.iter().cloned());
+    let log = [earlier.log.as_slice(), later.log.as_slice()].concat();
     let result = if take_later { later } else { earlier };
     Refinement {
         wall_time_s: wall,
