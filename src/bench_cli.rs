@@ -13,7 +13,7 @@ use uaav_auv_bench::report::lockfile::crate_versions;
 use uaav_auv_bench::report::readme::{readme_markdown, ReadmeInputs};
 use uaav_auv_bench::report::runs_csv::{read_csv, to_csv, RowSettings, RunRow};
 use uaav_auv_bench::report::write_atomic;
-use uaav_auv_bench::scenario::{PsoPreset, Scenario};
+use uaav_auv_bench::scenario::{Phase1Tf1, PsoPreset, Scenario};
 
 /// Settings shared by the solving commands.
 #[derive(Args, Debug, Clone)]
@@ -56,6 +56,11 @@ pub struct SolveArgs {
     /// Ring radius of phase 2's social term (overrides pso.phase2.neighbourhood).
     #[arg(long)]
     pub phase2_neighbourhood: Option<usize>,
+    /// Where phase 1's refinement may move tf1 (overrides sqp.phase1_tf1):
+    /// `free`, `start-cell` (the start's sampling interval, IPOPT's box)
+    /// or `descend` (from there one interval lower while it pays).
+    #[arg(long, value_name = "MODE")]
+    pub phase1_tf1: Option<Phase1Tf1>,
     /// Worker threads (default: all cores); results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
@@ -66,6 +71,21 @@ pub struct SolveArgs {
 }
 
 impl SolveArgs {
+    /// The scenarios of `--scenario` (the bundled ones by default) with the
+    /// flags that override a scenario's own settings applied.
+    pub(crate) fn scenarios(
+        &self,
+        load: impl Fn(&[PathBuf]) -> Result<Vec<Scenario>>,
+    ) -> Result<Vec<Scenario>> {
+        let mut scenarios = load(&self.scenarios)?;
+        if let Some(mode) = self.phase1_tf1 {
+            for s in &mut scenarios {
+                s.sqp.refinement.phase1_tf1 = mode;
+            }
+        }
+        Ok(scenarios)
+    }
+
     /// The flags as overrides of the scenario's settings, with `seed`.
     pub(crate) fn overrides(&self, seed: Option<u64>) -> Overrides {
         Overrides {
@@ -183,7 +203,7 @@ pub fn bench_run(
     }
     solvers.sort();
     solvers.dedup();
-    let scenarios = load(&args.solve.scenarios)?;
+    let scenarios = args.solve.scenarios(load)?;
     let overrides = args.solve.overrides(None);
     super::check_limits(
         &super::scenario_paths(&args.solve.scenarios),
@@ -328,21 +348,35 @@ fn resumed(out: &Path, matrix: &Matrix, units: &[Unit]) -> Result<(Vec<RunRow>, 
     Ok((keep, todo))
 }
 
-/// Refuses a kept row made with other swarm, iteration or point settings.
+/// Refuses a kept row made with other swarm, iteration, point or phase-1
+/// tf1 settings.
 fn check_row_settings(out: &Path, line: usize, row: &RunRow, want: &RowSettings) -> Result<()> {
-    let had = (row.swarm_size, row.pso_iterations, row.points);
-    let now = (want.swarm_size, want.pso_iterations, want.points);
+    let had = (
+        row.swarm_size,
+        row.pso_iterations,
+        row.points,
+        row.phase1_tf1,
+    );
+    let now = (
+        want.swarm_size,
+        want.pso_iterations,
+        want.points,
+        want.phase1_tf1,
+    );
     if had != now {
         bail!(
-            "{}: line {line} was made with swarm_size {}, pso_iterations {}, points {}; \
-             this run uses {}, {}, {}: resume with the same settings, or run without --resume",
+            "{}: line {line} was made with swarm_size {}, pso_iterations {}, points {}, \
+             phase1_tf1 {}; this run uses {}, {}, {}, {}: resume with the same settings, \
+             or run without --resume",
             out.display(),
             had.0,
             had.1,
             had.2,
+            had.3.name(),
             now.0,
             now.1,
-            now.2
+            now.2,
+            now.3.name()
         );
     }
     Ok(())

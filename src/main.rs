@@ -100,7 +100,7 @@ fn main() -> ExitCode {
 fn run(args: &RunArgs) -> Result<()> {
     let solve = &args.solve;
     configure_threads(solve.threads)?;
-    let scenarios = load_scenarios(&solve.scenarios)?;
+    let scenarios = solve.scenarios(load_scenarios)?;
     let overrides = solve.overrides(args.seed);
     let solvers = bench_cli::or_all(&args.solvers, &[Solver::Pso, Solver::PsoSqp]);
     let paths = scenario_paths(&solve.scenarios);

@@ -117,15 +117,12 @@ impl Matrix {
         rows
     }
 
-    /// The settings a unit's rows record (swarm, iterations, points), to
-    /// tell whether rows of an earlier run were made with this matrix's.
+    /// The settings a unit's rows record (swarm, iterations, points,
+    /// phase 1's tf1), to tell whether rows of an earlier run were made
+    /// with this matrix's.
     pub fn row_settings(&self, unit: &Unit) -> RowSettings {
-        let settings = RunSettings::new(&self.scenarios[unit.scenario], &self.overrides);
-        RowSettings {
-            swarm_size: settings.pso.swarm_size,
-            pso_iterations: settings.pso.iterations,
-            points: settings.points,
-        }
+        let scenario = &self.scenarios[unit.scenario];
+        row_settings(scenario, &RunSettings::new(scenario, &self.overrides))
     }
 
     /// The row keys (scenario, method, seed, solver) of a unit, as
@@ -152,11 +149,7 @@ impl Matrix {
             ..self.overrides.clone()
         };
         let settings = RunSettings::new(scenario, &overrides);
-        let row_settings = RowSettings {
-            swarm_size: settings.pso.swarm_size,
-            pso_iterations: settings.pso.iterations,
-            points: settings.points,
-        };
+        let row_settings = row_settings(scenario, &settings);
         let result = catch_unwind(AssertUnwindSafe(|| {
             solve_unit(scenario, unit.method, &settings, &self.solvers)
         }));
@@ -180,6 +173,16 @@ impl Matrix {
                 )
             })
             .collect()
+    }
+}
+
+/// What the rows of `scenario` run with `settings` record of them.
+fn row_settings(scenario: &Scenario, settings: &RunSettings) -> RowSettings {
+    RowSettings {
+        swarm_size: settings.pso.swarm_size,
+        pso_iterations: settings.pso.iterations,
+        points: settings.points,
+        phase1_tf1: scenario.sqp.refinement.phase1_tf1,
     }
 }
 

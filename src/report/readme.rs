@@ -88,11 +88,13 @@ fn provenance(md: &mut String, rows: &[RunRow], inputs: &ReadmeInputs) {
     );
     let _ = writeln!(
         md,
-        "- settings: swarm {}, iterations {}, collocation points {}, constraint handling {}",
+        "- settings: swarm {}, iterations {}, collocation points {}, constraint handling {}, \
+         phase 1's refined tf1 {}",
         distinct(&|r| r.swarm_size.to_string()),
         distinct(&|r| r.pso_iterations.to_string()),
         distinct(&|r| r.points.to_string()),
-        distinct(&|r| r.constraint_handling.clone())
+        distinct(&|r| r.constraint_handling.clone()),
+        distinct(&|r| r.phase1_tf1.name().to_string())
     );
     let _ = writeln!(md, "- crates: {}", inputs.crate_versions.join(", "));
     let _ = writeln!(

@@ -3,6 +3,7 @@
 
 use crate::harness::{Method, RunRecord, Solver};
 use crate::model::{Family, FAMILY_COUNT};
+use crate::scenario::Phase1Tf1;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -69,6 +70,10 @@ pub struct RunRow {
     pub pso_iterations: usize,
     pub points: usize,
     pub constraint_handling: String,
+    /// Where phase 1's refinement moved tf1 (`sqp.phase1_tf1`); `free` in
+    /// files written before the column.
+    #[serde(default)]
+    pub phase1_tf1: Phase1Tf1,
     /// Closed-loop runs (issue 13): replans made and kept (the previous
     /// plan flew on), each replan's wall time (s) and SQP or PSO
     /// iterations, space-separated in time order, and the prediction error
@@ -153,6 +158,7 @@ pub struct RowSettings {
     pub swarm_size: usize,
     pub pso_iterations: usize,
     pub points: usize,
+    pub phase1_tf1: Phase1Tf1,
 }
 
 fn worst(r: &RunRecord, f: Family) -> Option<f64> {
@@ -319,6 +325,7 @@ impl RunRow {
             pso_iterations: settings.pso_iterations,
             points: settings.points,
             constraint_handling: r.constraint_handling.to_string(),
+            phase1_tf1: settings.phase1_tf1,
             replans: r.closed_loop.as_ref().map(|l| l.replans().len()),
             replans_kept: r
                 .closed_loop
@@ -407,6 +414,7 @@ impl RunRow {
             pso_iterations: settings.pso_iterations,
             points: settings.points,
             constraint_handling: String::new(),
+            phase1_tf1: settings.phase1_tf1,
             replans: None,
             replans_kept: None,
             replan_times_s: None,

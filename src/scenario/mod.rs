@@ -591,8 +591,10 @@ pub enum WholeContact {
     FirstSample,
 }
 
-/// Where phase 1's refinement may move the contact time tf1 (issue 8).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize)]
+/// Where phase 1's refinement may move the contact time tf1 (issue 8);
+/// also `--phase1-tf1` of the solving commands, and the `phase1_tf1`
+/// column of `reports/runs.csv`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum Phase1Tf1 {
     /// Anywhere in [Δt, phase1.max_time_s].
@@ -605,6 +607,17 @@ pub enum Phase1Tf1 {
     /// while the result ends on its interval's lower edge and the lower
     /// interval gives an earlier contact.
     Descend,
+}
+
+impl Phase1Tf1 {
+    /// The name in scenario files, on the command line and in the CSV.
+    pub fn name(self) -> &'static str {
+        match self {
+            Phase1Tf1::Free => "free",
+            Phase1Tf1::StartCell => "start-cell",
+            Phase1Tf1::Descend => "descend",
+        }
+    }
 }
 
 fn three() -> usize {

@@ -612,7 +612,9 @@ fn allow_large_runs_a_setting_beyond_the_limits() {
 
 // ---------------------------------------- resumable studies (issue 11, part 4)
 
+use uaav_auv_bench::harness::{Method, Solver};
 use uaav_auv_bench::report::runs_csv::{read_csv, RunRow};
+use uaav_auv_bench::scenario::Phase1Tf1;
 
 /// A scenario whose SQP is cut to a token budget, for quick studies.
 fn quick_scenario(dir: &Path) -> PathBuf {
@@ -785,4 +787,52 @@ fn resuming_with_other_settings_is_refused() {
         "the rows were touched"
     );
     assert!(!dir.path().join("runs.csv.lock").exists());
+}
+
+#[test]
+fn phase1_tf1_flag_reaches_the_refinement_and_its_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = quick_scenario(dir.path());
+    let rows_with = |extra: &[&str]| {
+        let out = dir.path().join("runs.csv");
+        assert_success(&run(&bench_args(&scenario, &out, extra)));
+        untimed(&out)
+    };
+    let free = rows_with(&[]);
+    let start_cell = rows_with(&["--phase1-tf1", "start-cell"]);
+    assert!(free.iter().all(|r| r.phase1_tf1 == Phase1Tf1::Free));
+    assert!(start_cell
+        .iter()
+        .all(|r| r.phase1_tf1 == Phase1Tf1::StartCell));
+    let refined = |rows: &[RunRow]| -> Vec<Option<f64>> {
+        rows.iter()
+            .filter(|r| r.solver == Solver::PsoSqp && r.method == Method::TwoPhase)
+            .map(|r| r.tf1)
+            .collect()
+    };
+    assert_ne!(
+        refined(&free),
+        refined(&start_cell),
+        "the flag left phase 1 alone"
+    );
+    let swarm_only = |rows: &[RunRow]| -> Vec<RunRow> {
+        let mut rows: Vec<RunRow> = rows
+            .iter()
+            .filter(|r| r.solver == Solver::Pso)
+            .cloned()
+            .collect();
+        rows.iter_mut().for_each(|r| r.phase1_tf1 = Phase1Tf1::Free);
+        rows
+    };
+    assert_eq!(
+        swarm_only(&free),
+        swarm_only(&start_cell),
+        "the PSO's rows changed"
+    );
+
+    let out = dir.path().join("runs.csv");
+    let o = run(&bench_args(&scenario, &out, &["--resume"]));
+    assert_refused(&o, &["runs.csv", "phase1_tf1 start-cell", "free"]);
+    let o = run(&bench_args(&scenario, &out, &["--phase1-tf1", "sideways"]));
+    assert_refused(&o, &["--phase1-tf1", "sideways"]);
 }
