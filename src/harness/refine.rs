@@ -186,18 +186,10 @@ fn refine_starts_by<P: Transcription>(
 ) -> Result<(Vec<f64>, Refinement), nlp::Error> {
     let bound = stage.bound(scenario);
     let mut best: Option<(bool, Vec<f64>, Refinement)> = None;
-    let (mut wall, mut setup, mut evaluations, mut iterations, mut count) = (0.0, 0.0, 0, 0, 0);
-    let mut timing = sqp::Timing::default();
+    let (mut spent, mut count) = (Cost::default(), 0);
     for x0 in starts {
         let (x, r) = refine_one(x0)?;
-        timing = add_timing(timing, r.timing);
-        (wall, setup, evaluations, iterations, count) = (
-            wall + r.wall_time_s,
-            setup + r.setup_time_s,
-            evaluations + r.evaluations,
-            iterations + r.iterations,
-            count + 1,
-        );
+        (spent, count) = (spent.add(Cost::of(&r)), count + 1);
         let feasible = problem.violations(&x).feasible();
         let done = feasible && r.objective - bound <= START_TOLERANCE_M;
         let better = best
@@ -210,26 +202,66 @@ fn refine_starts_by<P: Transcription>(
             break;
         }
     }
-    let (_, x, mut r) = best.expect("at least one start");
-    (
-        r.wall_time_s,
-        r.setup_time_s,
-        r.evaluations,
-        r.iterations,
-        r.starts,
-    ) = (wall, setup, evaluations, iterations, count);
-    r.timing = timing;
-    Ok((x, r))
+    let (_, x, r) = best.expect("at least one start");
+    Ok((
+        x,
+        Refinement {
+            starts: count,
+            ..spent.charge(r)
+        },
+    ))
 }
 
-fn add_timing(a: sqp::Timing, b: sqp::Timing) -> sqp::Timing {
-    sqp::Timing {
-        model_s: a.model_s + b.model_s,
-        values_s: a.values_s + b.values_s,
-        subproblem_setup_s: a.subproblem_setup_s + b.subproblem_setup_s,
-        subproblem_solve_s: a.subproblem_solve_s + b.subproblem_solve_s,
-        subproblem_set_ups: a.subproblem_set_ups + b.subproblem_set_ups,
-        total_s: a.total_s + b.total_s,
+/// What refinements cost, summed: wall and Clarabel set-up time,
+/// evaluations, iterations and the split of the time.
+#[derive(Clone, Copy, Default)]
+struct Cost {
+    wall_time_s: f64,
+    setup_time_s: f64,
+    evaluations: usize,
+    iterations: usize,
+    timing: sqp::Timing,
+}
+
+impl Cost {
+    fn of(r: &Refinement) -> Cost {
+        Cost {
+            wall_time_s: r.wall_time_s,
+            setup_time_s: r.setup_time_s,
+            evaluations: r.evaluations,
+            iterations: r.iterations,
+            timing: r.timing,
+        }
+    }
+
+    fn add(self, other: Cost) -> Cost {
+        let (a, b) = (self.timing, other.timing);
+        Cost {
+            wall_time_s: self.wall_time_s + other.wall_time_s,
+            setup_time_s: self.setup_time_s + other.setup_time_s,
+            evaluations: self.evaluations + other.evaluations,
+            iterations: self.iterations + other.iterations,
+            timing: sqp::Timing {
+                model_s: a.model_s + b.model_s,
+                values_s: a.values_s + b.values_s,
+                subproblem_setup_s: a.subproblem_setup_s + b.subproblem_setup_s,
+                subproblem_solve_s: a.subproblem_solve_s + b.subproblem_solve_s,
+                subproblem_set_ups: a.subproblem_set_ups + b.subproblem_set_ups,
+                total_s: a.total_s + b.total_s,
+            },
+        }
+    }
+
+    /// `r` with this cost in place of its own.
+    fn charge(self, r: Refinement) -> Refinement {
+        Refinement {
+            wall_time_s: self.wall_time_s,
+            setup_time_s: self.setup_time_s,
+            evaluations: self.evaluations,
+            iterations: self.iterations,
+            timing: self.timing,
+            ..r
+        }
     }
 }
 
@@ -456,28 +488,15 @@ fn refine_descending(
 /// refinement's last steps creep onto an edge by about 1e-6–1e-5 s.
 const EDGE_TOLERANCE: f64 = 1e-4;
 
-/// Two refinement rounds of one start as one record: times, counts and
-/// logs summed; the result's figures `later`'s when `take_later`.
+/// Two refinement rounds of one start as one record: costs summed, logs
+/// concatenated; the result's figures `later`'s when `take_later`.
 fn merged(earlier: Refinement, later: Refinement, take_later: bool) -> Refinement {
-    let timing = add_timing(earlier.timing, later.timing);
-    let (wall, setup) = (
-        earlier.wall_time_s + later.wall_time_s,
-        earlier.setup_time_s + later.setup_time_s,
-    );
-    let (evaluations, iterations) = (
-        earlier.evaluations + later.evaluations,
-        earlier.iterations + later.iterations,
-    );
+    let cost = Cost::of(&earlier).add(Cost::of(&later));
     let log = [earlier.log.as_slice(), later.log.as_slice()].concat();
     let result = if take_later { later } else { earlier };
     Refinement {
-        wall_time_s: wall,
-        setup_time_s: setup,
-        evaluations,
-        iterations,
-        timing,
         log,
-        ..result
+        ..cost.charge(result)
     }
 }
 

@@ -757,3 +757,19 @@ fn one_line(message: &str) -> String {
         .collect::<Vec<_>>()
         .join(" ")
 }
+
+#[cfg(test)]
+mod tests {
+    use super::Phase1Tf1;
+    use clap::ValueEnum;
+
+    #[test]
+    fn phase1_tf1_has_one_spelling_for_files_the_command_line_and_the_csv() {
+        for mode in Phase1Tf1::value_variants() {
+            let value = mode.to_possible_value().expect("not skipped");
+            assert_eq!(value.get_name(), mode.name());
+            let serde = toml::Value::try_from(mode).expect("a unit variant serialises");
+            assert_eq!(serde.as_str(), Some(mode.name()));
+        }
+    }
+}

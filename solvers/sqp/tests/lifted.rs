@@ -1164,13 +1164,6 @@ fn refilled_subproblem_solvers_reach_the_same_optima_on_fewer_set_ups() {
             fresh.objective
         );
         let set_ups = |o: &Outcome| o.timing.subproblem_set_ups;
-        eprintln!(
-            "{name}: {} iterations, {} set-ups with reuse; {} iterations, {} set-ups without",
-            kept.solution.iterations,
-            set_ups(&kept),
-            fresh.solution.iterations,
-            set_ups(&fresh)
-        );
         assert!(set_ups(&kept) < kept.solution.iterations, "{name}");
         assert!(set_ups(&fresh) >= fresh.solution.iterations, "{name}");
     }
