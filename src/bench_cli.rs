@@ -6,7 +6,7 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use uaav_auv_bench::bench::gate::{judge, GateConfig};
-use uaav_auv_bench::bench::matrix::{merge, Matrix, Shard, Unit};
+use uaav_auv_bench::bench::matrix::{check_shards, merge, Matrix, Shard, Unit};
 use uaav_auv_bench::harness::{Method, Overrides, Solver};
 use uaav_auv_bench::report::journal::{read_finished_rows, Journal, OutputLock};
 use uaav_auv_bench::report::lockfile::crate_versions;
@@ -351,32 +351,12 @@ fn resumed(out: &Path, matrix: &Matrix, units: &[Unit]) -> Result<(Vec<RunRow>, 
 /// Refuses a kept row made with other swarm, iteration, point or phase-1
 /// tf1 settings.
 fn check_row_settings(out: &Path, line: usize, row: &RunRow, want: &RowSettings) -> Result<()> {
-    let had = (
-        row.swarm_size,
-        row.pso_iterations,
-        row.points,
-        row.phase1_tf1,
-    );
-    let now = (
-        want.swarm_size,
-        want.pso_iterations,
-        want.points,
-        want.phase1_tf1,
-    );
-    if had != now {
+    let had = row.settings();
+    if had != *want {
         bail!(
-            "{}: line {line} was made with swarm_size {}, pso_iterations {}, points {}, \
-             phase1_tf1 {}; this run uses {}, {}, {}, {}: resume with the same settings, \
-             or run without --resume",
+            "{}: line {line} was made with {had}; this run uses {want}: resume with the same \
+             settings, or run without --resume",
             out.display(),
-            had.0,
-            had.1,
-            had.2,
-            had.3.name(),
-            now.0,
-            now.1,
-            now.2,
-            now.3.name()
         );
     }
     Ok(())
@@ -474,11 +454,14 @@ fn plot_files(dir: &Path) -> Vec<String> {
 
 /// Joins shard files.
 pub fn merge_files(args: &MergeArgs) -> Result<()> {
-    let mut rows = Vec::new();
-    for path in &args.inputs {
-        rows.extend(read_csv(path)?);
-    }
-    let rows = merge(rows);
+    let shards = args
+        .inputs
+        .iter()
+        .map(|path| Ok((path.as_path(), read_csv(path)?)))
+        .collect::<Result<Vec<_>>>()?;
+    let views: Vec<(&Path, &[RunRow])> = shards.iter().map(|(p, r)| (*p, r.as_slice())).collect();
+    check_shards(&views)?;
+    let rows = merge(shards.into_iter().flat_map(|(_, rows)| rows).collect());
     write_rows(&args.out, &rows)?;
     super::say(&format!(
         "merged {} rows into {}",

@@ -10,7 +10,9 @@ use crate::harness::{
 };
 use crate::report::runs_csv::{Provenance, RowSettings, RunRow};
 use crate::scenario::Scenario;
+use std::collections::HashMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
 /// One unit of work: a scenario, a method and a seed.
@@ -334,6 +336,76 @@ pub fn merge(mut rows: Vec<RunRow>) -> Vec<RunRow> {
     rows
 }
 
+/// Why shards cannot be joined into one study.
+#[derive(Debug, thiserror::Error)]
+pub enum MergeError {
+    /// One run (scenario, method, seed, solver) in two places.
+    #[error(
+        "{file}: line {line} repeats the run {run} of {first}: merge each shard once, \
+         and only shards of one study"
+    )]
+    Repeated {
+        file: PathBuf,
+        line: usize,
+        run: String,
+        first: String,
+    },
+    /// Rows of one scenario made with other settings: its tables would mix
+    /// them, and the row key cannot tell them apart.
+    #[error(
+        "{file}: line {line} ({scenario}) was made with {had}, but {first} with {want}: \
+         merge shards run with the same settings"
+    )]
+    Settings {
+        file: PathBuf,
+        line: usize,
+        scenario: String,
+        had: RowSettings,
+        first: String,
+        want: RowSettings,
+    },
+}
+
+/// Refuses shards that [`merge`] cannot join into one study: a scenario
+/// whose rows were made with different settings, or a run that appears
+/// twice (`--phase1-tf1`, swarm size, iterations, points). Each shard is
+/// a file and its rows; lines are counted as in the file, header first.
+pub fn check_shards(shards: &[(&Path, &[RunRow])]) -> Result<(), MergeError> {
+    let mut runs = HashMap::new();
+    let mut settings: HashMap<&str, (RowSettings, String)> = HashMap::new();
+    for &(file, rows) in shards {
+        for (n, row) in rows.iter().enumerate() {
+            let line = n + 2;
+            let here = format!("{} line {line}", file.display());
+            let (want, first) = settings
+                .entry(&row.scenario)
+                .or_insert_with(|| (row.settings(), here.clone()));
+            if row.settings() != *want {
+                return Err(MergeError::Settings {
+                    file: file.to_path_buf(),
+                    line,
+                    scenario: row.scenario.clone(),
+                    had: row.settings(),
+                    first: first.clone(),
+                    want: want.clone(),
+                });
+            }
+            if let Some(first) = runs.insert(row.sort_key(), here) {
+                return Err(MergeError::Repeated {
+                    file: file.to_path_buf(),
+                    line,
+                    run: format!(
+                        "{} {} seed {} {}",
+                        row.scenario, row.method, row.seed, row.solver
+                    ),
+                    first,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
 /// `units` with the whole method's first: its refinement takes most of a
 /// study's time (README, "Where the open issues' targets stand"), so
 /// started first it does not end last.
@@ -346,6 +418,7 @@ fn longest_first(units: &[Unit]) -> Vec<&Unit> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scenario::Phase1Tf1;
 
     #[test]
     fn the_whole_method_starts_first_and_every_unit_once() {
@@ -366,5 +439,68 @@ mod tests {
             [units[1], units[3], units[0], units[2]],
             "the whole method's units first, each kind in its given order"
         );
+    }
+
+    fn row(scenario: &str, seed: u64, phase1_tf1: Phase1Tf1) -> RunRow {
+        let settings = RowSettings {
+            swarm_size: 100,
+            pso_iterations: 100,
+            points: 10,
+            phase1_tf1,
+        };
+        let provenance = Provenance {
+            commit: "c".into(),
+            cpu: "cpu".into(),
+            cores: 2,
+        };
+        let key = (scenario, Method::TwoPhase, Solver::PsoSqp, seed);
+        RunRow::failed(key, "test", &settings, &provenance)
+    }
+
+    #[test]
+    fn shards_of_one_study_pass_the_check() {
+        let a = [
+            row("static", 0, Phase1Tf1::Free),
+            row("static", 1, Phase1Tf1::Free),
+        ];
+        let b = [
+            row("static", 2, Phase1Tf1::Free),
+            row("offset", 0, Phase1Tf1::Descend),
+        ];
+        let shards = [(Path::new("a.csv"), &a[..]), (Path::new("b.csv"), &b[..])];
+        assert!(
+            check_shards(&shards).is_ok(),
+            "one mode per scenario may differ between scenarios"
+        );
+    }
+
+    #[test]
+    fn a_run_in_two_shards_is_refused_with_both_places() {
+        let a = [
+            row("static", 0, Phase1Tf1::Free),
+            row("static", 1, Phase1Tf1::Free),
+        ];
+        let b = [row("static", 1, Phase1Tf1::Free)];
+        let shards = [(Path::new("a.csv"), &a[..]), (Path::new("b.csv"), &b[..])];
+        let message = check_shards(&shards).unwrap_err().to_string();
+        assert!(message.starts_with("b.csv: line 2 repeats"), "{message}");
+        assert!(
+            message.contains("static two-phase seed 1 pso+sqp of a.csv line 3"),
+            "{message}"
+        );
+    }
+
+    #[test]
+    fn a_scenario_made_in_two_modes_is_refused_naming_both() {
+        let a = [row("static", 0, Phase1Tf1::Free)];
+        let b = [row("static", 1, Phase1Tf1::StartCell)];
+        let shards = [(Path::new("a.csv"), &a[..]), (Path::new("b.csv"), &b[..])];
+        let message = check_shards(&shards).unwrap_err().to_string();
+        assert!(message.starts_with("b.csv: line 2 (static)"), "{message}");
+        assert!(
+            message.contains("phase1_tf1 start-cell, but a.csv line 2"),
+            "{message}"
+        );
+        assert!(message.contains("phase1_tf1 free"), "{message}");
     }
 }

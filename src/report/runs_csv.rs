@@ -161,6 +161,19 @@ pub struct RowSettings {
     pub phase1_tf1: Phase1Tf1,
 }
 
+impl std::fmt::Display for RowSettings {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "swarm_size {}, pso_iterations {}, points {}, phase1_tf1 {}",
+            self.swarm_size,
+            self.pso_iterations,
+            self.points,
+            self.phase1_tf1.name()
+        )
+    }
+}
+
 fn worst(r: &RunRecord, f: Family) -> Option<f64> {
     let v = &r.outcome.violations;
     v.applied(f).then(|| v.worst(f))
@@ -446,6 +459,16 @@ impl RunRow {
             self.separation,
             self.strike_angle,
         ][family.index()]
+    }
+
+    /// The settings the row records it was made with.
+    pub fn settings(&self) -> RowSettings {
+        RowSettings {
+            swarm_size: self.swarm_size,
+            pso_iterations: self.pso_iterations,
+            points: self.points,
+            phase1_tf1: self.phase1_tf1,
+        }
     }
 
     /// The order rows are written in: scenario, method, seed, solver.

@@ -799,6 +799,8 @@ fn phase1_tf1_flag_reaches_the_refinement_and_its_rows() {
         untimed(&out)
     };
     let free = rows_with(&[]);
+    let free_file = dir.path().join("free.csv");
+    std::fs::copy(dir.path().join("runs.csv"), &free_file).unwrap();
     let start_cell = rows_with(&["--phase1-tf1", "start-cell"]);
     assert!(free.iter().all(|r| r.phase1_tf1 == Phase1Tf1::Free));
     assert!(start_cell
@@ -835,4 +837,25 @@ fn phase1_tf1_flag_reaches_the_refinement_and_its_rows() {
     assert_refused(&o, &["runs.csv", "phase1_tf1 start-cell", "free"]);
     let o = run(&bench_args(&scenario, &out, &["--phase1-tf1", "sideways"]));
     assert_refused(&o, &["--phase1-tf1", "sideways"]);
+
+    let merged = dir.path().join("merged.csv");
+    let merge = |inputs: &[&Path]| {
+        let mut args: Vec<OsString> = vec!["merge".into(), "--out".into(), merged.clone().into()];
+        args.extend(inputs.iter().map(|p| p.as_os_str().to_owned()));
+        run(&args)
+    };
+    let o = merge(&[&free_file, &out]);
+    assert_refused(
+        &o,
+        &[
+            "runs.csv: line 2",
+            "phase1_tf1 start-cell",
+            "free.csv line 2",
+        ],
+    );
+    let o = merge(&[&free_file, &free_file]);
+    assert_refused(&o, &["free.csv: line 2 repeats", "free.csv line 2"]);
+    assert!(!merged.exists(), "a refused merge wrote its output");
+    assert_success(&merge(&[&free_file]));
+    assert_eq!(untimed(&merged), free, "one shard merges into itself");
 }
