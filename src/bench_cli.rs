@@ -348,8 +348,8 @@ fn resumed(out: &Path, matrix: &Matrix, units: &[Unit]) -> Result<(Vec<RunRow>, 
     Ok((keep, todo))
 }
 
-/// Refuses a kept row made with other swarm, iteration, point or phase-1
-/// tf1 settings.
+/// Refuses a kept row made with other swarm, iteration, point,
+/// constraint-handling or phase-1 tf1 settings.
 fn check_row_settings(out: &Path, line: usize, row: &RunRow, want: &RowSettings) -> Result<()> {
     let had = row.settings();
     if had != *want {

@@ -184,6 +184,7 @@ fn row_settings(scenario: &Scenario, settings: &RunSettings) -> RowSettings {
         swarm_size: settings.pso.swarm_size,
         pso_iterations: settings.pso.iterations,
         points: settings.points,
+        constraint_handling: settings.pso.constraint_handling.to_string(),
         phase1_tf1: scenario.sqp.refinement.phase1_tf1,
     }
 }
@@ -446,6 +447,7 @@ mod tests {
             swarm_size: 100,
             pso_iterations: 100,
             points: 10,
+            constraint_handling: "graded".into(),
             phase1_tf1,
         };
         let provenance = Provenance {

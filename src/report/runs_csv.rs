@@ -158,6 +158,8 @@ pub struct RowSettings {
     pub swarm_size: usize,
     pub pso_iterations: usize,
     pub points: usize,
+    /// `flat` or `graded` (`pso.constraint_handling`).
+    pub constraint_handling: String,
     pub phase1_tf1: Phase1Tf1,
 }
 
@@ -165,10 +167,11 @@ impl std::fmt::Display for RowSettings {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "swarm_size {}, pso_iterations {}, points {}, phase1_tf1 {}",
+            "swarm_size {}, pso_iterations {}, points {}, constraint_handling {}, phase1_tf1 {}",
             self.swarm_size,
             self.pso_iterations,
             self.points,
+            self.constraint_handling,
             self.phase1_tf1.name()
         )
     }
@@ -337,7 +340,7 @@ impl RunRow {
             swarm_size: settings.swarm_size,
             pso_iterations: settings.pso_iterations,
             points: settings.points,
-            constraint_handling: r.constraint_handling.to_string(),
+            constraint_handling: settings.constraint_handling.clone(),
             phase1_tf1: settings.phase1_tf1,
             replans: r.closed_loop.as_ref().map(|l| l.replans().len()),
             replans_kept: r
@@ -426,7 +429,7 @@ impl RunRow {
             swarm_size: settings.swarm_size,
             pso_iterations: settings.pso_iterations,
             points: settings.points,
-            constraint_handling: String::new(),
+            constraint_handling: settings.constraint_handling.clone(),
             phase1_tf1: settings.phase1_tf1,
             replans: None,
             replans_kept: None,
@@ -467,6 +470,7 @@ impl RunRow {
             swarm_size: self.swarm_size,
             pso_iterations: self.pso_iterations,
             points: self.points,
+            constraint_handling: self.constraint_handling.clone(),
             phase1_tf1: self.phase1_tf1,
         }
     }

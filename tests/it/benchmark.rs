@@ -123,6 +123,7 @@ fn row(solver: Solver, seed: u64, feasible: bool, hit: bool, gap: f64) -> RunRow
             swarm_size: 1,
             pso_iterations: 1,
             points: 2,
+            constraint_handling: "graded".into(),
             phase1_tf1: uaav_auv_bench::scenario::Phase1Tf1::Free,
         },
         &uaav_auv_bench::report::runs_csv::Provenance {

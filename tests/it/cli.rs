@@ -780,7 +780,19 @@ fn resuming_with_other_settings_is_refused() {
         &out,
         &["--solver", "pso", "--resume", "--points", "6"],
     ));
-    assert_refused(&o, &["runs.csv", "same settings"]);
+    assert_refused(&o, &["runs.csv", "points 20", "points 6", "same settings"]);
+    let o = run(&bench_args(
+        &scenario,
+        &out,
+        &[
+            "--solver",
+            "pso",
+            "--resume",
+            "--constraint-handling",
+            "flat",
+        ],
+    ));
+    assert_refused(&o, &["runs.csv", "constraint_handling graded", "flat"]);
     assert_eq!(
         std::fs::read(&out).unwrap(),
         before,
