@@ -12,7 +12,7 @@ use crate::report::runs_csv::{Provenance, RowSettings, RunRow};
 use crate::scenario::Scenario;
 use std::collections::HashMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::Mutex;
 
 /// One unit of work: a scenario, a method and a seed.
@@ -337,40 +337,37 @@ pub fn merge(mut rows: Vec<RunRow>) -> Vec<RunRow> {
     rows
 }
 
-/// Why shards cannot be joined into one study.
+/// Why shards cannot be joined into one study. `at` and `first` name a
+/// file and a line of it.
 #[derive(Debug, thiserror::Error)]
 pub enum MergeError {
     /// One run (scenario, method, seed, solver) in two places.
     #[error(
-        "{file}: line {line} repeats the run {run} of {first}: merge each shard once, \
-         and only shards of one study"
+        "{at} repeats the run {run} of {first}: merge each shard once, and only shards \
+         of one study"
     )]
     Repeated {
-        file: PathBuf,
-        line: usize,
+        at: String,
         run: String,
         first: String,
     },
     /// Rows of one scenario made with other settings: its tables would mix
     /// them, and the row key cannot tell them apart.
-    #[error(
-        "{file}: line {line} ({scenario}) was made with {had}, but {first} with {want}: \
-         merge shards run with the same settings"
-    )]
+    #[error("{at} ({scenario}) was made with {had}, but {first} with {want}: merge shards run with the same settings")]
     Settings {
-        file: PathBuf,
-        line: usize,
+        at: String,
         scenario: String,
-        had: RowSettings,
+        had: String,
         first: String,
-        want: RowSettings,
+        want: String,
     },
 }
 
 /// Refuses shards that [`merge`] cannot join into one study: a scenario
-/// whose rows were made with different settings, or a run that appears
-/// twice (`--phase1-tf1`, swarm size, iterations, points). Each shard is
-/// a file and its rows; lines are counted as in the file, header first.
+/// whose rows were made with different settings (`--phase1-tf1`, swarm
+/// size, iterations, points, constraint handling), or a run that appears
+/// twice. Each shard is a file and its rows; lines are counted as in the
+/// file, header first.
 pub fn check_shards(shards: &[(&Path, &[RunRow])]) -> Result<(), MergeError> {
     let mut runs = HashMap::new();
     let mut settings: HashMap<&str, (RowSettings, String)> = HashMap::new();
@@ -378,23 +375,22 @@ pub fn check_shards(shards: &[(&Path, &[RunRow])]) -> Result<(), MergeError> {
         for (n, row) in rows.iter().enumerate() {
             let line = n + 2;
             let here = format!("{} line {line}", file.display());
+            let at = format!("{}: line {line}", file.display());
             let (want, first) = settings
                 .entry(&row.scenario)
                 .or_insert_with(|| (row.settings(), here.clone()));
             if row.settings() != *want {
                 return Err(MergeError::Settings {
-                    file: file.to_path_buf(),
-                    line,
+                    at,
                     scenario: row.scenario.clone(),
-                    had: row.settings(),
+                    had: row.settings().to_string(),
                     first: first.clone(),
-                    want: want.clone(),
+                    want: want.to_string(),
                 });
             }
             if let Some(first) = runs.insert(row.sort_key(), here) {
                 return Err(MergeError::Repeated {
-                    file: file.to_path_buf(),
-                    line,
+                    at,
                     run: format!(
                         "{} {} seed {} {}",
                         row.scenario, row.method, row.seed, row.solver
