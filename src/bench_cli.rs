@@ -77,13 +77,7 @@ impl SolveArgs {
         &self,
         load: impl Fn(&[PathBuf]) -> Result<Vec<Scenario>>,
     ) -> Result<Vec<Scenario>> {
-        let mut scenarios = load(&self.scenarios)?;
-        if let Some(mode) = self.phase1_tf1 {
-            for s in &mut scenarios {
-                s.sqp.refinement.phase1_tf1 = mode;
-            }
-        }
-        Ok(scenarios)
+        Ok(with_phase1_tf1(load(&self.scenarios)?, self.phase1_tf1))
     }
 
     /// The flags as overrides of the scenario's settings, with `seed`.
@@ -174,9 +168,23 @@ pub struct GateArgs {
     /// The committed thresholds and seeds.
     #[arg(long, default_value = "gate.toml")]
     pub config: PathBuf,
+    /// Where phase 1's refinement may move tf1 (overrides sqp.phase1_tf1
+    /// of the gate's scenarios): `free`, `start-cell` or `descend`.
+    #[arg(long, value_name = "MODE")]
+    pub phase1_tf1: Option<Phase1Tf1>,
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
+}
+
+/// `scenarios` with `sqp.phase1_tf1` set to `mode`, when one was chosen.
+fn with_phase1_tf1(mut scenarios: Vec<Scenario>, mode: Option<Phase1Tf1>) -> Vec<Scenario> {
+    if let Some(mode) = mode {
+        for s in &mut scenarios {
+            s.sqp.refinement.phase1_tf1 = mode;
+        }
+    }
+    scenarios
 }
 
 /// The chosen values, or every value when none was chosen, without repeats.
@@ -477,13 +485,22 @@ pub fn gate(args: &GateArgs, load: impl Fn(&[PathBuf]) -> Result<Vec<Scenario>>)
     let mut rows = Vec::new();
     for runs in &cfg.runs {
         let matrix = Matrix {
-            scenarios: load(std::slice::from_ref(&runs.scenario))?,
+            scenarios: with_phase1_tf1(
+                load(std::slice::from_ref(&runs.scenario))?,
+                args.phase1_tf1,
+            ),
             methods: vec![Method::TwoPhase],
             solvers: vec![Solver::Pso, Solver::PsoSqp],
             seeds: runs.seeds.clone(),
             overrides: Overrides::default(),
         };
         rows.extend(run_with_progress(&matrix, &matrix.units()));
+    }
+    if let Some(mode) = args.phase1_tf1 {
+        super::say(&format!(
+            "gate: phase 1's tf1 {} (--phase1-tf1)",
+            mode.name()
+        ));
     }
     let verdict = judge(&rows, &cfg);
     for line in &verdict.lines {

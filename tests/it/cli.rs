@@ -871,3 +871,48 @@ fn phase1_tf1_flag_reaches_the_refinement_and_its_rows() {
     assert_success(&merge(&[&free_file]));
     assert_eq!(untimed(&merged), free, "one shard merges into itself");
 }
+
+/// `gate --phase1-tf1` runs the gate's scenarios with that mode: the
+/// refined strikes, and so their median gap, change, and the mode is said.
+#[test]
+fn gate_takes_the_phase1_tf1_mode() {
+    let dir = tempfile::tempdir().unwrap();
+    let static_file = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/static.toml");
+    let config = write(
+        dir.path(),
+        "gate.toml",
+        &format!(
+            "pso_sqp_median_gap_m = 1.0\npso_median_gap_m = 1000.0\n\n[[runs]]\n\
+             scenario = {:?}\nseeds = [0]\n",
+            static_file.display().to_string()
+        ),
+    );
+    let gate = |extra: &[&str]| {
+        let mut args: Vec<OsString> = vec!["gate".into(), "--config".into(), config.clone().into()];
+        args.extend(extra.iter().map(OsString::from));
+        let out = run(&args);
+        assert_success(&out);
+        text_of(&out.stdout)
+    };
+    let median = |text: &str| -> String {
+        text.lines()
+            .find(|l| l.starts_with("gate: pso+sqp two-phase median gap"))
+            .unwrap_or_else(|| panic!("no median line in {text}"))
+            .to_string()
+    };
+    let free = gate(&[]);
+    let descend = gate(&["--phase1-tf1", "descend"]);
+    assert!(!free.contains("phase 1's tf1"), "{free}");
+    assert!(
+        descend.contains("gate: phase 1's tf1 descend (--phase1-tf1)"),
+        "{descend}"
+    );
+    assert_ne!(
+        median(&free),
+        median(&descend),
+        "the mode left the refinement alone"
+    );
+    let mut args: Vec<OsString> = vec!["gate".into(), "--config".into(), config.into()];
+    args.extend(["--phase1-tf1", "sideways"].map(OsString::from));
+    assert_refused(&run(&args), &["--phase1-tf1", "sideways"]);
+}
