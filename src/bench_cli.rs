@@ -357,10 +357,11 @@ fn resumed(out: &Path, matrix: &Matrix, units: &[Unit]) -> Result<(Vec<RunRow>, 
 }
 
 /// Refuses a kept row made with other swarm, iteration, point,
-/// constraint-handling or phase-1 tf1 settings.
+/// constraint-handling or phase-1 tf1 settings, or another scenario file
+/// or swarm flag (its `settings_id`).
 fn check_row_settings(out: &Path, line: usize, row: &RunRow, want: &RowSettings) -> Result<()> {
     let had = row.settings();
-    if had != *want {
+    if !had.agrees(want) {
         bail!(
             "{}: line {line} was made with {had}; this run uses {want}: resume with the same \
              settings, or run without --resume",

@@ -186,7 +186,23 @@ fn row_settings(scenario: &Scenario, settings: &RunSettings) -> RowSettings {
         points: settings.points,
         constraint_handling: settings.pso.constraint_handling.to_string(),
         phase1_tf1: scenario.sqp.refinement.phase1_tf1,
+        settings_id: settings_id(scenario, settings),
     }
+}
+
+/// A fingerprint of everything a unit's rows depend on but its seed: the
+/// scenario as run (its file with the flags that override it) and the run
+/// settings after the flags. FNV-1a (64 bits) over their debug text, which
+/// holds every field in a fixed order.
+fn settings_id(scenario: &Scenario, settings: &RunSettings) -> String {
+    let mut unseeded = settings.clone();
+    unseeded.seed = 0;
+    unseeded.pso.seed = 0;
+    let text = format!("{scenario:?}{unseeded:?}");
+    let hash = text.bytes().fold(0xcbf2_9ce4_8422_2325_u64, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    });
+    format!("{hash:016x}")
 }
 
 /// The PSO run of a unit and, when asked for, its refinement and the
@@ -379,7 +395,7 @@ pub fn check_shards(shards: &[(&Path, &[RunRow])]) -> Result<(), MergeError> {
             let (want, first) = settings
                 .entry(&row.scenario)
                 .or_insert_with(|| (row.settings(), here.clone()));
-            if row.settings() != *want {
+            if !row.settings().agrees(want) {
                 return Err(MergeError::Settings {
                     at,
                     scenario: row.scenario.clone(),
@@ -445,6 +461,7 @@ mod tests {
             points: 10,
             constraint_handling: "graded".into(),
             phase1_tf1,
+            settings_id: String::new(),
         };
         let provenance = Provenance {
             commit: "c".into(),
@@ -453,6 +470,31 @@ mod tests {
         };
         let key = (scenario, Method::TwoPhase, Solver::PsoSqp, seed);
         RunRow::failed(key, "test", &settings, &provenance)
+    }
+
+    #[test]
+    fn the_settings_id_ignores_the_seed_and_sees_the_scenario_and_the_flags() {
+        let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/static.toml");
+        let scenario = Scenario::load(&file).unwrap();
+        let id = |scenario: &Scenario, overrides: &Overrides| {
+            settings_id(scenario, &RunSettings::new(scenario, overrides))
+        };
+        let plain = Overrides::default();
+        let base = id(&scenario, &plain);
+        assert_eq!(base.len(), 16);
+        let seeded = Overrides {
+            seed: Some(7),
+            ..Overrides::default()
+        };
+        assert_eq!(id(&scenario, &seeded), base, "the seed changed the id");
+        let redraw = Overrides {
+            bound_handling: Some(pso::BoundHandling::Redraw),
+            ..Overrides::default()
+        };
+        assert_ne!(id(&scenario, &redraw), base, "a swarm flag left the id");
+        let mut edited = scenario.clone();
+        edited.strike.d_safe_m += 1.0;
+        assert_ne!(id(&edited, &plain), base, "a scenario field left the id");
     }
 
     #[test]
@@ -496,7 +538,7 @@ mod tests {
         let message = check_shards(&shards).unwrap_err().to_string();
         assert!(message.starts_with("b.csv: line 2 (static)"), "{message}");
         assert!(
-            message.contains("phase1_tf1 start-cell, but a.csv line 2"),
+            message.contains("phase1_tf1 start-cell, settings_id unrecorded, but a.csv line 2"),
             "{message}"
         );
         assert!(message.contains("phase1_tf1 free"), "{message}");

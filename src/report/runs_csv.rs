@@ -74,6 +74,11 @@ pub struct RunRow {
     /// files written before the column.
     #[serde(default)]
     pub phase1_tf1: Phase1Tf1,
+    /// A fingerprint of the scenario and the flags the row was made with,
+    /// its seed apart (`bench::matrix`); empty in files written before the
+    /// column.
+    #[serde(default)]
+    pub settings_id: String,
     /// Closed-loop runs (issue 13): replans made and kept (the previous
     /// plan flew on), each replan's wall time (s) and SQP or PSO
     /// iterations, space-separated in time order, and the prediction error
@@ -161,18 +166,48 @@ pub struct RowSettings {
     /// `flat` or `graded` (`pso.constraint_handling`).
     pub constraint_handling: String,
     pub phase1_tf1: Phase1Tf1,
+    /// Everything else the rows depend on but the seed, as a fingerprint;
+    /// empty when not recorded.
+    pub settings_id: String,
+}
+
+impl RowSettings {
+    /// Whether rows made with `self` and with `other` may stand in one
+    /// study: the same named settings and, where both recorded one, the
+    /// same fingerprint.
+    pub fn agrees(&self, other: &RowSettings) -> bool {
+        let ids = self.settings_id.is_empty()
+            || other.settings_id.is_empty()
+            || self.settings_id == other.settings_id;
+        let named = |s: &RowSettings| {
+            (
+                s.swarm_size,
+                s.pso_iterations,
+                s.points,
+                s.constraint_handling.clone(),
+                s.phase1_tf1,
+            )
+        };
+        ids && named(self) == named(other)
+    }
 }
 
 impl std::fmt::Display for RowSettings {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "swarm_size {}, pso_iterations {}, points {}, constraint_handling {}, phase1_tf1 {}",
+            "swarm_size {}, pso_iterations {}, points {}, constraint_handling {}, phase1_tf1 {}, \
+             settings_id {}",
             self.swarm_size,
             self.pso_iterations,
             self.points,
             self.constraint_handling,
-            self.phase1_tf1.name()
+            self.phase1_tf1.name(),
+            if self.settings_id.is_empty() {
+                "unrecorded"
+            } else {
+                &self.settings_id
+            }
         )
     }
 }
@@ -342,6 +377,7 @@ impl RunRow {
             points: settings.points,
             constraint_handling: settings.constraint_handling.clone(),
             phase1_tf1: settings.phase1_tf1,
+            settings_id: settings.settings_id.clone(),
             replans: r.closed_loop.as_ref().map(|l| l.replans().len()),
             replans_kept: r
                 .closed_loop
@@ -431,6 +467,7 @@ impl RunRow {
             points: settings.points,
             constraint_handling: settings.constraint_handling.clone(),
             phase1_tf1: settings.phase1_tf1,
+            settings_id: settings.settings_id.clone(),
             replans: None,
             replans_kept: None,
             replan_times_s: None,
@@ -472,6 +509,7 @@ impl RunRow {
             points: self.points,
             constraint_handling: self.constraint_handling.clone(),
             phase1_tf1: self.phase1_tf1,
+            settings_id: self.settings_id.clone(),
         }
     }
 

@@ -125,6 +125,7 @@ fn row(solver: Solver, seed: u64, feasible: bool, hit: bool, gap: f64) -> RunRow
             points: 2,
             constraint_handling: "graded".into(),
             phase1_tf1: uaav_auv_bench::scenario::Phase1Tf1::Free,
+            settings_id: String::new(),
         },
         &uaav_auv_bench::report::runs_csv::Provenance {
             commit: "c".into(),

@@ -793,6 +793,12 @@ fn resuming_with_other_settings_is_refused() {
         ],
     ));
     assert_refused(&o, &["runs.csv", "constraint_handling graded", "flat"]);
+    let o = run(&bench_args(
+        &scenario,
+        &out,
+        &["--solver", "pso", "--resume", "--bound-handling", "redraw"],
+    ));
+    assert_refused(&o, &["runs.csv", "settings_id", "same settings"]);
     assert_eq!(
         std::fs::read(&out).unwrap(),
         before,
@@ -835,7 +841,10 @@ fn phase1_tf1_flag_reaches_the_refinement_and_its_rows() {
             .filter(|r| r.solver == Solver::Pso)
             .cloned()
             .collect();
-        rows.iter_mut().for_each(|r| r.phase1_tf1 = Phase1Tf1::Free);
+        rows.iter_mut().for_each(|r| {
+            r.phase1_tf1 = Phase1Tf1::Free;
+            r.settings_id.clear();
+        });
         rows
     };
     assert_eq!(
