@@ -514,15 +514,19 @@ mod tests {
         );
     }
 
+    /// `check_shards`' message on shards `a.csv` and `b.csv`.
+    fn refusal(a: &[RunRow], b: &[RunRow]) -> String {
+        let shards = [(Path::new("a.csv"), a), (Path::new("b.csv"), b)];
+        check_shards(&shards).unwrap_err().to_string()
+    }
+
     #[test]
     fn a_run_in_two_shards_is_refused_with_both_places() {
         let a = [
             row("static", 0, Phase1Tf1::Free),
             row("static", 1, Phase1Tf1::Free),
         ];
-        let b = [row("static", 1, Phase1Tf1::Free)];
-        let shards = [(Path::new("a.csv"), &a[..]), (Path::new("b.csv"), &b[..])];
-        let message = check_shards(&shards).unwrap_err().to_string();
+        let message = refusal(&a, &[row("static", 1, Phase1Tf1::Free)]);
         assert!(message.starts_with("b.csv: line 2 repeats"), "{message}");
         assert!(
             message.contains("static two-phase seed 1 pso+sqp of a.csv line 3"),
@@ -532,10 +536,10 @@ mod tests {
 
     #[test]
     fn a_scenario_made_in_two_modes_is_refused_naming_both() {
-        let a = [row("static", 0, Phase1Tf1::Free)];
-        let b = [row("static", 1, Phase1Tf1::StartCell)];
-        let shards = [(Path::new("a.csv"), &a[..]), (Path::new("b.csv"), &b[..])];
-        let message = check_shards(&shards).unwrap_err().to_string();
+        let message = refusal(
+            &[row("static", 0, Phase1Tf1::Free)],
+            &[row("static", 1, Phase1Tf1::StartCell)],
+        );
         assert!(message.starts_with("b.csv: line 2 (static)"), "{message}");
         assert!(
             message.contains("phase1_tf1 start-cell, settings_id unrecorded, but a.csv line 2"),
