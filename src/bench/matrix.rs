@@ -120,8 +120,8 @@ impl Matrix {
     }
 
     /// The settings a unit's rows record (swarm, iterations, points,
-    /// phase 1's tf1), to tell whether rows of an earlier run were made
-    /// with this matrix's.
+    /// constraint handling, phase 1's tf1, the `settings_id` of the rest),
+    /// to tell whether rows of an earlier run were made with this matrix's.
     pub fn row_settings(&self, unit: &Unit) -> RowSettings {
         let scenario = &self.scenarios[unit.scenario];
         row_settings(scenario, &RunSettings::new(scenario, &self.overrides))
@@ -381,8 +381,8 @@ pub enum MergeError {
 
 /// Refuses shards that [`merge`] cannot join into one study: a scenario
 /// whose rows were made with different settings (`--phase1-tf1`, swarm
-/// size, iterations, points, constraint handling), or a run that appears
-/// twice. Each shard is a file and its rows; lines are counted as in the
+/// size, iterations, points, constraint handling, the `settings_id` of the
+/// rest), or a run that appears twice. Each shard is a file and its rows; lines are counted as in the
 /// file, header first.
 pub fn check_shards(shards: &[(&Path, &[RunRow])]) -> Result<(), MergeError> {
     let mut runs = HashMap::new();
