@@ -382,8 +382,8 @@ pub enum MergeError {
 /// Refuses shards that [`merge`] cannot join into one study: a scenario
 /// whose rows were made with different settings (`--phase1-tf1`, swarm
 /// size, iterations, points, constraint handling, the `settings_id` of the
-/// rest), or a run that appears twice. Each shard is a file and its rows; lines are counted as in the
-/// file, header first.
+/// rest), or a run that appears twice. Each shard is a file and its rows;
+/// lines are counted as in the file, header first.
 pub fn check_shards(shards: &[(&Path, &[RunRow])]) -> Result<(), MergeError> {
     let mut runs = HashMap::new();
     let mut settings: HashMap<&str, (RowSettings, String)> = HashMap::new();
@@ -392,14 +392,15 @@ pub fn check_shards(shards: &[(&Path, &[RunRow])]) -> Result<(), MergeError> {
             let line = n + 2;
             let here = format!("{} line {line}", file.display());
             let at = format!("{}: line {line}", file.display());
+            let had = row.settings();
             let (want, first) = settings
                 .entry(&row.scenario)
-                .or_insert_with(|| (row.settings(), here.clone()));
-            if !row.settings().agrees(want) {
+                .or_insert_with(|| (had.clone(), here.clone()));
+            if !had.agrees(want) {
                 return Err(MergeError::Settings {
                     at,
                     scenario: row.scenario.clone(),
-                    had: row.settings().to_string(),
+                    had: had.to_string(),
                     first: first.clone(),
                     want: want.to_string(),
                 });

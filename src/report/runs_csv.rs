@@ -179,14 +179,9 @@ impl RowSettings {
         let ids = self.settings_id.is_empty()
             || other.settings_id.is_empty()
             || self.settings_id == other.settings_id;
-        let named = |s: &RowSettings| {
-            (
-                s.swarm_size,
-                s.pso_iterations,
-                s.points,
-                s.constraint_handling.clone(),
-                s.phase1_tf1,
-            )
+        let named = |s: &RowSettings| RowSettings {
+            settings_id: String::new(),
+            ..s.clone()
         };
         ids && named(self) == named(other)
     }
